@@ -1,0 +1,45 @@
+"""Export a model for AMPL-protocol solvers and NEOS: AMPL .nl (+ .row/.col) or GAMS .gms."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import pyomo.environ as pyo
+
+from .errors import UserError
+
+FORMATS = ("nl", "gms")
+# The full model as MODEL.md counts it: no presolve, constant rows kept.
+NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
+
+
+def default_export_name(problem: str, dt: float | None, fmt: str) -> str:
+    suffix = f"_dt{dt:g}" if dt is not None else ""
+    return f"{problem}{suffix}.{fmt}"
+
+
+def write_model(model: pyo.ConcreteModel, path: Path, fmt: str) -> list[Path]:
+    """Write into a scratch folder beside the target, then move into place (nothing half written)."""
+    if fmt not in FORMATS:
+        raise UserError(f"unknown export format {fmt!r}: use nl or gms")
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(f"--out {path} is a directory; give a file name")
+    if not path.parent.exists():
+        raise UserError(f"--out {path}: folder {path.parent} does not exist")
+    scratch = Path(tempfile.mkdtemp(dir=path.parent, prefix=".export-"))
+    try:
+        staged = scratch / path.name
+        options = NL_OPTIONS if fmt == "nl" else {"symbolic_solver_labels": True}
+        model.write(str(staged), format=fmt, io_options=options)
+        written = []
+        for produced in sorted(scratch.iterdir()):
+            final = path.parent / produced.name
+            os.replace(produced, final)
+            written.append(final)
+        return written
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)

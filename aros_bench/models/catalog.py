@@ -1,0 +1,117 @@
+"""The named problems P1a … P4b and scene-file problems: from names and flags to an Instance."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import UserError
+from ..motion import time_grid
+from ..robot.kinematics import NUMPY
+from ..scene import Scene, load_scene, packaged_scene_file
+from .instance import (
+    FINGER_JOINTS,
+    SPREAD_JOINT,
+    Instance,
+    bounce_posture_instance,
+    final_posture_instance,
+)
+from .rows import final_posture_rows, violation
+
+PAPER_SCENES = ("P1", "P2", "P3", "P4")
+PAPER_DTS = (0.1, 0.05, 0.025)
+FEAS_TOL = 1e-6
+PROBLEM_NAME = re.compile(r"^(?P<scene>P\d+)(?P<part>[ab])$")
+
+
+def parse_problem(name: str) -> tuple[Path, str]:
+    """'P2b' → (packaged P2.toml, 'b')."""
+    match = PROBLEM_NAME.match(name or "")
+    if not match:
+        raise UserError(f"unknown problem {name!r}: expected P1a … P4b, or --scene FILE --part a|b")
+    try:
+        return packaged_scene_file(match["scene"]), match["part"]
+    except UserError:
+        raise UserError(
+            f"unknown problem {name!r}: the packaged scenes are {', '.join(PAPER_SCENES)}"
+        ) from None
+
+
+def check_final_posture(scene: Scene, theta_f_rad: np.ndarray, what: str) -> np.ndarray:
+    """A θf for Pb must be a final posture: 11 finite values, θf8 = 0, fingers at θ*, Pa rows hold."""
+    theta_f = np.asarray(theta_f_rad, dtype=float)
+    if theta_f.shape != (11,) or not np.all(np.isfinite(theta_f)):
+        raise UserError(f"{what}: expected 11 finite joint angles")
+    instance = final_posture_instance(scene)
+    if abs(theta_f[SPREAD_JOINT - 1]) > 1e-8:
+        raise UserError(f"{what}: θf8 (spread) must be 0, got {math.degrees(theta_f[7]):.6g}°")
+    star = instance.grip.theta_star_rad
+    for j in FINGER_JOINTS:
+        if abs(theta_f[j - 1] - star) > 1e-8:
+            raise UserError(
+                f"{what}: θf{j} must equal the grip's θ* = {math.degrees(star):.9g}°, "
+                f"got {math.degrees(theta_f[j - 1]):.9g}°"
+            )
+    for row in final_posture_rows(instance, list(theta_f), NUMPY):
+        excess = violation(float(row.body), row.lower, row.upper)
+        if excess > FEAS_TOL:
+            raise UserError(
+                f"{what}: not a feasible final posture: row {row.block}{list(row.index)} "
+                f"is violated by {excess:.3g}"
+            )
+    return theta_f
+
+
+def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str | None) -> tuple[Scene, str]:
+    if (problem is None) == (scene_file is None):
+        raise UserError("give either --problem NAME or --scene FILE --part a|b")
+    if problem is not None:
+        if part is not None:
+            raise UserError("--part goes with --scene, not with --problem")
+        path, part = parse_problem(problem)
+    else:
+        if part not in ("a", "b"):
+            raise UserError("--scene needs --part a or --part b")
+        path = Path(scene_file)
+    scene = load_scene(path)
+    if scene.reference is not None:
+        check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.file}: reference.theta_f_deg")
+    return scene, part
+
+
+def resolve_instance(
+    scene: Scene, part: str, dt: float | None, theta_f_deg: Sequence[float] | None = None
+) -> Instance:
+    """Instance for a part of a scene; Pb takes θf from --theta-f-deg or the scene's [reference]."""
+    if part == "a":
+        if dt is not None:
+            raise UserError(f"--dt applies to Pb problems only, not to {scene.name}a")
+        if theta_f_deg is not None:
+            raise UserError("--theta-f-deg applies to Pb problems only")
+        return final_posture_instance(scene)
+    if dt is None:
+        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+    grid = time_grid(dt)
+    if theta_f_deg is not None:
+        theta_f = check_final_posture(
+            scene, np.radians(np.asarray(theta_f_deg, dtype=float)), "--theta-f-deg"
+        )
+    elif scene.reference is not None:
+        theta_f = scene.reference.theta_f_rad  # checked when the scene was resolved
+    else:
+        raise UserError(f"{scene.name}b needs θf: {scene.file} has no [reference]; give --theta-f-deg")
+    return bounce_posture_instance(scene, grid, theta_f)
+
+
+def paper_instances() -> list[tuple[Scene, str, float | None]]:
+    """(scene, part, Δ) of the paper's Tables 1–2: Pa once, Pb at each of the three Δ."""
+    listing = []
+    for name in PAPER_SCENES:
+        scene, _ = resolve_scene(f"{name}a", None, None)
+        listing.append((scene, "a", None))
+        listing.extend((scene, "b", dt) for dt in PAPER_DTS)
+    return listing

@@ -1,0 +1,59 @@
+"""A problem instance: the data that defines one of P1a … P4b (or any scene's part a / b)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..grip import Grip, grip_geometry
+from ..motion import TimeGrid
+from ..robot.data import N_JOINTS
+from ..scene import Scene
+
+SPREAD_JOINT = 8  # θ8, fixed at 0 in both parts
+FINGER_JOINTS = (9, 10, 11)
+JOINTS = tuple(range(1, N_JOINTS + 1))
+LIMITED_JOINTS = tuple(j for j in JOINTS if j != SPREAD_JOINT)  # joints with limit rows
+
+
+@dataclass(frozen=True)
+class Instance:
+    scene: Scene
+    part: str  # "a" (final posture) or "b" (bounce posture)
+    grip: Grip
+    grid: TimeGrid | None = None  # Pb only
+    theta_f_rad: np.ndarray | None = None  # Pb only: the final posture it moves to
+
+    @property
+    def name(self) -> str:
+        return f"{self.scene.name}{self.part}"
+
+    @property
+    def fixed(self) -> dict[int, float]:
+        """Joints held fixed (Pyomo `fix`), rad."""
+        if self.part == "a":
+            star = self.grip.theta_star_rad
+            return {SPREAD_JOINT: 0.0, **{j: star for j in FINGER_JOINTS}}
+        return {SPREAD_JOINT: 0.0}
+
+    @property
+    def free_joints(self) -> tuple[int, ...]:
+        return tuple(j for j in JOINTS if j not in self.fixed)
+
+    @property
+    def start_rad(self) -> np.ndarray:
+        """θ0, with the fixed joints at their values (MODEL.md §6–7)."""
+        start = self.scene.robot.theta_home_rad.copy()
+        for j, value in self.fixed.items():
+            start[j - 1] = value
+        return start
+
+
+def final_posture_instance(scene: Scene) -> Instance:
+    return Instance(scene=scene, part="a", grip=grip_geometry(scene))
+
+
+def bounce_posture_instance(scene: Scene, grid: TimeGrid, theta_f_rad: np.ndarray) -> Instance:
+    theta_f = np.asarray(theta_f_rad, dtype=float)
+    return Instance(scene=scene, part="b", grip=grip_geometry(scene), grid=grid, theta_f_rad=theta_f)

@@ -1,0 +1,135 @@
+"""The rows of Pa and Pb, in MODEL.md's order, over any number type.
+
+The Pyomo builders turn these rows into Constraint components; verification evaluates the
+same rows with numpy floats. Each row is `lower ≤ body ≤ upper` (None: no bound).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..motion import joint_at
+from ..robot.frames import MathOps, Scalar
+from ..robot.kinematics import posture
+from ..task import ORIENTATION_TOLERANCE, ellipsoid_margin, orientation_error, palm_residual
+from .instance import LIMITED_JOINTS, Instance
+
+
+@dataclass(frozen=True)
+class Row:
+    block: str  # the Pyomo component: position, orientation, obstacle, joint_limit, ...
+    index: tuple
+    body: Scalar
+    lower: float | None
+    upper: float | None
+
+
+def _joint_limit_rows(instance: Instance, theta: Sequence[Scalar], block: str) -> list[Row]:
+    robot = instance.scene.robot
+    rows = []
+    for j in LIMITED_JOINTS:
+        rows.append(Row(block, (j, "low"), theta[j - 1], float(robot.theta_min_rad[j - 1]), None))
+        rows.append(Row(block, (j, "high"), theta[j - 1], None, float(robot.theta_max_rad[j - 1])))
+    return rows
+
+
+def final_posture_rows(instance: Instance, theta_f: Sequence[Scalar], ops: MathOps) -> list[Row]:
+    """Pa: position x, y, z; orientation; obstacles × spheres; joint limits (MODEL.md §6)."""
+    scene = instance.scene
+    body = posture(scene.robot, theta_f, ops)
+    rows = [
+        Row("position", (axis,), value, 0.0, 0.0)
+        for axis, value in zip(
+            "xyz", palm_residual(body.hand, instance.grip.palm_distance_mm, scene.target), strict=True
+        )
+    ]
+    rows.append(
+        Row(
+            "orientation",
+            (),
+            orientation_error(body.hand, scene.target, scene.grip_type),
+            None,
+            ORIENTATION_TOLERANCE,
+        )
+    )
+    for obj in scene.obstacles:
+        for s, (centre, radius) in enumerate(body.spheres, start=1):
+            rows.append(
+                Row(
+                    "obstacle",
+                    (obj.name, s),
+                    ellipsoid_margin(centre, radius, obj, scene.obstacle_clearance_mm),
+                    1.0,
+                    None,
+                )
+            )
+    rows.extend(_joint_limit_rows(instance, theta_f, "joint_limit"))
+    return rows
+
+
+def target_clearance_mm(instance: Instance, tau: Scalar) -> Scalar:
+    """ε(τ) = ε0 (1 − τ): shrinks to zero at the grasp."""
+    return instance.scene.target_clearance0_mm * (1.0 - tau)
+
+
+def trajectory_point(instance: Instance, tau: Scalar, theta_b: Sequence[Scalar], ops: MathOps) -> list:
+    """θ(τ) for all 11 joints, each value named through ops."""
+    theta0 = instance.scene.robot.theta_home_rad
+    return [
+        ops.keep(
+            "theta",
+            (j,),
+            joint_at(tau, float(theta0[j - 1]), float(instance.theta_f_rad[j - 1]), theta_b[j - 1]),
+        )
+        for j in range(1, 12)
+    ]
+
+
+def bounce_point_rows(
+    instance: Instance, tau: Scalar, theta: Sequence[Scalar], ops: MathOps
+) -> tuple[list[Row], list[Row]]:
+    """Pb's rows at one interior time point: (joint limits, obstacles then target × spheres)."""
+    scene = instance.scene
+    body = posture(scene.robot, theta, ops)
+    limits = _joint_limit_rows(instance, theta, "joint_limit")
+    objects = [(obj, scene.obstacle_clearance_mm) for obj in scene.obstacles]
+    objects.append((scene.target, target_clearance_mm(instance, tau)))
+    clear = [
+        Row("obstacle", (obj.name, s), ellipsoid_margin(centre, radius, obj, eps), 1.0, None)
+        for obj, eps in objects
+        for s, (centre, radius) in enumerate(body.spheres, start=1)
+    ]
+    return limits, clear
+
+
+def bounce_posture_rows(instance: Instance, theta_b: Sequence[Scalar], ops: MathOps) -> list[Row]:
+    """Pb: joint limits (t, joint); obstacles and target (t, object, sphere); θb9 − θb10 = 0;
+    bounds of θb (MODEL.md §7). Time runs outermost within each block."""
+    limits: list[Row] = []
+    clear: list[Row] = []
+    for t in instance.grid.interior:
+        at = ops.at((t,))
+        tau = instance.grid.tau(t)
+        theta = trajectory_point(instance, tau, theta_b, at)
+        point_limits, point_clear = bounce_point_rows(instance, tau, theta, at)
+        limits.extend(Row(r.block, (t, *r.index), r.body, r.lower, r.upper) for r in point_limits)
+        clear.extend(Row(r.block, (t, *r.index), r.body, r.lower, r.upper) for r in point_clear)
+    coupling = Row("finger_coupling", (), theta_b[8] - theta_b[9], 0.0, 0.0)
+    return [*limits, *clear, coupling, *_joint_limit_rows(instance, theta_b, "bounce_limit")]
+
+
+def model_rows(instance: Instance, x: Sequence[Scalar], ops: MathOps) -> list[Row]:
+    if instance.part == "a":
+        return final_posture_rows(instance, x, ops)
+    return bounce_posture_rows(instance, x, ops)
+
+
+def violation(value: float, lower: float | None, upper: float | None) -> float:
+    """Excess of a row over its bound, divided by max(1, |bound|) (HARNESS.md)."""
+    worst = 0.0
+    if lower is not None and value < lower:
+        worst = max(worst, (lower - value) / max(1.0, abs(lower)))
+    if upper is not None and value > upper:
+        worst = max(worst, (value - upper) / max(1.0, abs(upper)))
+    return worst

@@ -1,0 +1,5 @@
+"""The robot: its data, forward kinematics of arm and hand, and the body spheres."""
+
+from .data import Robot, SphereSpec, load_robot
+
+__all__ = ["Robot", "SphereSpec", "load_robot"]

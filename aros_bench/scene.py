@@ -1,0 +1,156 @@
+"""Scene files (problems/P*.toml, MODEL.md §8): load, validate, and hold as dataclasses.
+
+Scene files are in mm and degrees; the dataclasses hold mm and rad.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import problems_dir
+from .errors import UserError
+from .robot.data import N_JOINTS, Robot, load_robot, robot_file
+from .tomlcheck import Table, load_toml
+
+GRIP_TYPES = ("side", "above")
+CLOSURES = ("full", "precision")
+
+
+def rotation_rpy(rpy_rad: tuple[float, float, float]) -> np.ndarray:
+    """R = Rz(roll) Ry(pitch) Rx(yaw), ARoS convention: rpy[0] turns about z, rpy[2] about x."""
+    roll, pitch, yaw = rpy_rad
+    cz, sz = math.cos(roll), math.sin(roll)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(yaw), math.sin(yaw)
+    Rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    Ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    R = Rz @ Ry @ Rx
+    R[np.abs(R) < 1e-15] = 0.0  # exact zeros keep the algebraic rows short
+    return R
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """An ellipsoid: centre (mm), orientation, semi-axes (mm) along its own x, y, z."""
+
+    name: str
+    position_mm: tuple[float, float, float]
+    rpy_rad: tuple[float, float, float]
+    half_size_mm: tuple[float, float, float]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Columns are the object's axes x̂, ŷ, ẑ in world coordinates."""
+        return rotation_rpy(self.rpy_rad)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The θf that Pb uses, and how it was obtained."""
+
+    theta_f_rad: np.ndarray
+    obtained: str
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    description: str
+    robot: Robot
+    target: SceneObject
+    grip_type: str
+    closure: str
+    obstacle_clearance_mm: float
+    target_clearance0_mm: float
+    obstacles: tuple[SceneObject, ...]
+    reference: Reference | None
+    file: Path
+    sha256: str = field(repr=False)
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self.obstacles)
+
+
+def _object(t: Table, default_name: str) -> SceneObject:
+    name = t.string("name", default_name)
+    obj = SceneObject(
+        name=name,
+        position_mm=t.numbers("position", 3),
+        rpy_rad=tuple(math.radians(v) for v in t.numbers("rpy", 3, [0.0, 0.0, 0.0])),
+        half_size_mm=t.numbers("half_size", 3, positive=True),
+    )
+    t.done()
+    return obj
+
+
+def load_scene(path: Path | str) -> Scene:
+    """Load and validate a scene file; any defect is one UserError naming the file and key."""
+    path = Path(path)
+    raw = path.read_bytes() if path.is_file() else None
+    top = Table(load_toml(path), path)
+    name = top.string("name")
+    if not name.strip():
+        raise top.fail("name", "must not be empty")
+    description = top.string("description", "")
+    robot_name = top.string("robot", "aros")
+    target = _object(top.table("target"), "target")
+    grip = top.table("grip")
+    grip_type = grip.string("type", choices=GRIP_TYPES)
+    closure = grip.string("closure", choices=CLOSURES)
+    grip.done()
+    clearance = top.table("clearance", required=False)
+    obstacle_clearance = clearance.number("obstacle_mm", 5.0, nonnegative=True)
+    target_clearance0 = clearance.number("target0_mm", 10.0, nonnegative=True)
+    clearance.done()
+    obstacles = tuple(_object(t, f"O{i + 1}") for i, t in enumerate(top.tables("obstacles")))
+    names = [target.name] + [o.name for o in obstacles]
+    if len(set(names)) != len(names):
+        raise top.fail("obstacles", f"object names must be distinct, got {names}")
+    reference = None
+    if top.has("reference"):
+        ref = top.table("reference")
+        theta_f = np.radians(ref.numbers("theta_f_deg", N_JOINTS))
+        reference = Reference(theta_f_rad=theta_f, obtained=ref.string("obtained", ""))
+        ref.done()
+    top.done()
+
+    try:
+        found = robot_file(robot_name, path.parent)
+    except UserError as exc:
+        raise top.fail("robot", str(exc)) from None
+    robot = load_robot(found)
+    distance = float(np.linalg.norm(np.array(target.position_mm) - robot.shoulder_mm))
+    if distance >= robot.reach_mm:
+        raise top.fail(
+            "target.position",
+            f"out of reach: {distance:.1f} mm from the shoulder, the arm reaches {robot.reach_mm:.1f} mm",
+        )
+    return Scene(
+        name=name,
+        description=description,
+        robot=robot,
+        target=target,
+        grip_type=grip_type,
+        closure=closure,
+        obstacle_clearance_mm=obstacle_clearance,
+        target_clearance0_mm=target_clearance0,
+        obstacles=obstacles,
+        reference=reference,
+        file=path.resolve(),
+        sha256=hashlib.sha256(raw or b"").hexdigest(),
+    )
+
+
+def packaged_scene_file(name: str) -> Path:
+    """problems/<name>.toml of the package, for the named problems P1..P4."""
+    candidate = problems_dir() / f"{name}.toml"
+    if not candidate.is_file() or name == "aros":
+        raise UserError(f"unknown scene {name!r}")
+    return candidate
