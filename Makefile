@@ -19,3 +19,7 @@ lint:
 
 clean:
 	rm -rf .cache build dist *.egg-info .pytest_cache .ruff_cache
+
+# θf of P1–P4 (MODEL.md §7): the best verified ipopt Pa result over 16 starts, into [reference].
+reference:
+	$(BIN)/python -m aros_bench.reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml

@@ -101,6 +101,82 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
         click.echo(str(path), err=True)
 
 
+RUN_COLUMNS = [
+    "problem",
+    "dt",
+    "M",
+    "solver",
+    "start",
+    "status",
+    "objective",
+    "cpu_s",
+    "max_violation",
+    "collision_free",
+]
+
+
+def _cell(record: dict, key: str) -> str | None:
+    value = record.get(key)
+    if value is None:
+        return None
+    if key == "objective":
+        return f"{value:.6f}"
+    if key == "cpu_s":
+        return f"{value:.3f}"
+    if key == "max_violation":
+        return f"{value:.1e}"
+    return str(value)
+
+
+@cli.command("run")
+@problem_options
+@click.option("--solver", "solvers", multiple=True, help="Solver name (repeatable); 'all' = every available.")
+@click.option("--starts", type=int, default=1, show_default=True, help="Deterministic multi-start count.")
+@click.option("--option", "options", multiple=True, help="SOLVER.KEY=VALUE (repeatable).")
+@click.option(
+    "--time-limit", "time_limit", type=float, default=60.0, show_default=True, help="Per solve, seconds."
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output directory (default results/runs/<UTC timestamp>).",
+)
+@click.option("--json", "as_json", is_flag=True, help="One JSON record per solve on stdout.")
+def run_command(
+    problem, scene_file, part, dt, theta_f_deg, solvers, starts, options, time_limit, out, as_json
+) -> None:
+    """Solve one problem with one or more solvers; every answer is checked independently."""
+    from .options import parse_options
+    from .run import RunRequest, execute
+
+    request = RunRequest(
+        problem=problem,
+        scene_file=scene_file,
+        part=part,
+        dt=dt,
+        solvers=solvers,
+        starts=starts,
+        options=parse_options(options),
+        theta_f_deg=parse_angles(theta_f_deg),
+        time_limit_s=time_limit,
+        out_dir=out,
+    )
+    shown: list[dict] = []
+
+    def emit(record) -> None:
+        if as_json:
+            click.echo(record.to_json())
+        else:
+            shown.append(json.loads(record.to_json()))
+            click.echo(f"  {record.problem} {record.solver} start {record.start}: {record.status}", err=True)
+
+    out_dir = execute(request, emit)
+    if not as_json:
+        emit_table([{k: _cell(r, k) for k in RUN_COLUMNS} for r in shown], RUN_COLUMNS)
+    click.echo(f"records: {out_dir}", err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input is one line on stderr and exit status 2, never a traceback."""
     try:

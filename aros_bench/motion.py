@@ -6,6 +6,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from .errors import UserError
 from .robot.frames import Scalar, add, mul
 
@@ -19,14 +21,15 @@ def bounce_exponent(t_b: float = BOUNCE_TIME) -> float:
     return -math.log(2.0) / math.log(t_b)
 
 
-def direct_profile(tau: float) -> float:
+def direct_profile(tau: float | np.ndarray) -> float | np.ndarray:
     """10τ³ − 15τ⁴ + 6τ⁵: the bell-shaped (minimum-jerk) position profile."""
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 
 
-def bounce_profile(tau: float) -> float:
+def bounce_profile(tau: float | np.ndarray) -> float | np.ndarray:
     """sin²(π τ^ϑ): out to the bounce posture at t_b and back."""
-    return math.sin(math.pi * tau ** bounce_exponent()) ** 2
+    value = np.sin(np.pi * np.power(tau, bounce_exponent())) ** 2
+    return float(value) if np.ndim(value) == 0 else value
 
 
 def joint_at(tau: float, theta0: float, theta_f: Scalar, theta_b: Scalar) -> Scalar:

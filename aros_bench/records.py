@@ -1,0 +1,177 @@
+"""One record per solve: the HARNESS.md keys, provenance, and atomic JSON-lines / CSV files."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import subprocess
+from dataclasses import asdict, dataclass, field
+from functools import cache
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as dist_version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .atomic import append_line_atomic, write_text_atomic
+
+RECORDS_JSONL = "records.jsonl"
+RECORDS_CSV = "records.csv"
+PACKAGES = (
+    "aros-bench",
+    "pyomo",
+    "casadi",
+    "numpy",
+    "scipy",
+    "nlopt",
+    "unopy",
+    "pyscipopt",
+    "drake",
+    "cyipopt",
+    "pyomo-ripopt",
+)
+
+
+@dataclass
+class Record:
+    run_id: str
+    timestamp: str
+    problem: str
+    scene: str
+    scene_file: str
+    scene_sha256: str
+    part: str
+    dt: float | None
+    N_T: int | None
+    n_vars: int
+    M: int
+    rows_to_solver: int
+    solver: str
+    solver_version: str | None
+    options: dict
+    repeat: int
+    status: str
+    solver_status: str | None
+    message: str | None
+    objective: float | None
+    cpu_s: float | None
+    wall_s: float | None
+    build_s: float | None
+    iterations: int | None
+    evaluations: dict | None
+    max_violation: float | None
+    feas_tol: float
+    dense_min_margin: float | None
+    dense_where: dict | None
+    joint_excess: float | None
+    collision_free: bool | None
+    primal_bound: float | None
+    dual_bound: float | None
+    gap: float | None
+    x: list[float] | None
+    theta_f: list[float] | None
+    start: int
+    start_x: list[float] | None
+    jobs: int
+    provenance: dict = field(default_factory=dict)
+
+    def to_json(self) -> str:
+        return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)
+
+
+RECORD_KEYS = tuple(Record.__dataclass_fields__)
+
+
+def clean(value: Any) -> Any:
+    """JSON-ready: numpy to Python, NaN and ±inf to null (never NaN in a record)."""
+    if isinstance(value, dict):
+        return {k: clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [clean(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+@cache
+def provenance() -> dict:
+    packages = {}
+    for name in PACKAGES:
+        try:
+            packages[name] = dist_version(name)
+        except PackageNotFoundError:
+            packages[name] = None
+    return {
+        "platform": platform.platform(),
+        "cpu": _cpu_name(),
+        "python": platform.python_version(),
+        "packages": packages,
+        "git_commit": _git_commit(),
+    }
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).parent
+        )
+        return out.stdout.strip() or None if out.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def append_record(out_dir: Path, record: Record) -> None:
+    """Append one JSON line (atomically), then regenerate the CSV from all lines."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    append_line_atomic(out_dir / RECORDS_JSONL, record.to_json())
+    write_csv(out_dir)
+
+
+def read_records(out_dir: Path) -> list[dict]:
+    path = out_dir / RECORDS_JSONL
+    if not path.is_file():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue  # a line cut short by a crash is not a record
+    return records
+
+
+def _flat(record: dict) -> dict:
+    row = {}
+    for key, value in record.items():
+        if key in ("x", "theta_f") and isinstance(value, list):
+            row.update({f"{key}{i + 1}": v for i, v in enumerate(value)})
+        elif key in ("x", "theta_f"):
+            row.update({f"{key}{i + 1}": None for i in range(11)})
+        elif isinstance(value, dict | list):
+            row[key] = json.dumps(value)
+        else:
+            row[key] = value
+    return row
+
+
+def write_csv(out_dir: Path) -> None:
+    rows = [_flat(r) for r in read_records(out_dir)]
+    write_text_atomic(out_dir / RECORDS_CSV, pd.DataFrame(rows).to_csv(index=False))

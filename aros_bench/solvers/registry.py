@@ -1,0 +1,53 @@
+"""The solver registry: built-in plugins, plugins from the entry-point group
+`aros_bench.solvers`, and any that tests register directly."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib.metadata import entry_points
+
+from ..errors import UserError
+from .base import Solver
+
+ENTRY_POINT_GROUP = "aros_bench.solvers"
+_registry: dict[str, Callable[[], Solver]] = {}
+_loaded = False
+
+
+def register(name: str, factory: Callable[[], Solver]) -> None:
+    """Add a solver under `name`; `factory()` builds the plugin object."""
+    _registry[name] = factory
+
+
+def unregister(name: str) -> None:
+    _registry.pop(name, None)
+
+
+def _builtin() -> None:
+    from .ipopt import Ipopt
+
+    register("ipopt", lambda: Ipopt("ipopt"))
+    register("ipopt-lbfgs", lambda: Ipopt("ipopt-lbfgs", limited_memory=True))
+
+
+def _load() -> None:
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    _builtin()
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        if entry.name not in _registry:
+            register(entry.name, entry.load())
+
+
+def names() -> list[str]:
+    _load()
+    return list(_registry)
+
+
+def get(name: str) -> Solver:
+    _load()
+    if name not in _registry:
+        raise UserError(f"unknown solver {name!r}; known: {', '.join(_registry)}")
+    return _registry[name]()

@@ -1,0 +1,214 @@
+import contextlib
+import dataclasses
+import io
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from aros_bench.cli import cli, main
+from aros_bench.models.catalog import resolve_instance
+from aros_bench.models.instance import bounce_posture_instance, final_posture_instance
+from aros_bench.models.rows import model_rows
+from aros_bench.motion import time_grid
+from aros_bench.records import RECORD_KEYS, read_records
+from aros_bench.reference import reference_final_posture
+from aros_bench.robot.kinematics import NUMPY, posture
+from aros_bench.runner import prepare, solve_one, start_points
+from aros_bench.scene import SceneObject
+from aros_bench.solvers import registry
+from aros_bench.solvers.base import CONVERGED, OptionSpec, Solver, SolveResult
+from aros_bench.verify import classify, dense_check, posture_at_many, verify_point
+
+BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # MODEL.md §8
+
+
+class ClaimsSuccessAtStart(Solver):
+    """A dishonest test plugin: says 'converged' and returns the start unchanged."""
+
+    name = "liar"
+    family = "test"
+    options = OptionSpec()
+
+    def available(self):
+        return True, ""
+
+    def version(self):
+        return "0"
+
+    def solve(self, nlp, options, limits):
+        return SolveResult(x=nlp.x0.copy(), claim=CONVERGED, solver_status="I am done")
+
+
+@pytest.fixture
+def liar():
+    registry.register("liar", ClaimsSuccessAtStart)
+    yield "liar"
+    registry.unregister("liar")
+
+
+def test_wrong_success_claim_is_infeasible_point(scenes, liar):
+    prepared = prepare(final_posture_instance(scenes["P1"]))
+    record = solve_one(prepared, liar, {}, 10.0, "t")
+    assert record.solver_status == "I am done"
+    assert record.status == "infeasible_point"  # θ0 does not grasp the column
+    assert record.max_violation > 1e-6
+
+
+def test_target_enclosed_by_obstacle_is_never_optimal(scenes):
+    scene = scenes["P1"]
+    box = SceneObject("box", scene.target.position_mm, (0.0, 0.0, 0.0), (150.0, 150.0, 150.0))
+    enclosed = dataclasses.replace(scene, obstacles=(box,))
+    prepared = prepare(final_posture_instance(enclosed))
+    record = solve_one(prepared, "ipopt", {}, 30.0, "t")
+    assert record.status != "optimal"
+    assert record.status in (
+        "local_infeasibility",
+        "infeasible_point",
+        "iteration_limit",
+        "failed",
+        "time_limit",
+    )
+
+
+@pytest.mark.parametrize(
+    ("claim", "feasible", "status"),
+    [
+        ("converged", True, "optimal"),
+        ("converged", False, "infeasible_point"),
+        ("infeasible", True, "local_infeasibility"),
+        ("time_limit", True, "time_limit"),
+        ("acceptable", True, "feasible"),
+        ("iteration_limit", True, "feasible"),
+        ("iteration_limit", False, "iteration_limit"),
+        ("failed", False, "failed"),
+        ("acceptable", False, "failed"),
+    ],
+)
+def test_status_order(claim, feasible, status):
+    assert classify(claim, feasible) == status
+
+
+def test_dense_check_catches_a_pass_between_grid_points(scenes):
+    scene = scenes["P1"]
+    theta_f = scene.reference.theta_f_rad
+    grid = time_grid(0.1)
+    plain = bounce_posture_instance(scene, grid, theta_f)
+    theta_b = plain.start_rad  # θb = θ0: the direct movement only
+
+    tau = np.array([0.55])  # between the grid points 0.5 and 0.6
+    theta = [v[0] for v in posture_at_many(plain, tau, theta_b)]
+    tip = np.array(posture(scene.robot, theta).spheres[10][0], dtype=float)  # F1's fingertip sphere
+    pebble = SceneObject("pebble", tuple(tip), (0.0, 0.0, 0.0), (2.0, 2.0, 2.0))
+    instance = dataclasses.replace(
+        plain, scene=dataclasses.replace(scene, obstacles=(*scene.obstacles, pebble))
+    )
+    # at every grid point the pebble is clear of every sphere (its rows hold) ...
+    pebble_rows = [r for r in model_rows(instance, list(theta_b), NUMPY) if r.index[1:2] == ("pebble",)]
+    assert pebble_rows and min(float(r.body) for r in pebble_rows) >= 1.0
+    # ... yet the fingertip passes through it between them
+    dense = dense_check(instance, theta_b)
+    assert not dense.collision_free
+    assert dense.where["object"] == "pebble"
+    assert 0.5 < dense.where["tau"] < 0.6
+
+
+def test_footnote_4_with_the_best_known_final_posture(scenes):
+    """MODEL.md §8: at Δ = 0.1 ipopt's P1b trajectory passes through the column between grid points
+    (margin ≈ 0.06 at τ ≈ 0.92, a finger sphere); at Δ = 0.025 it is collision-free."""
+    coarse = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.1)), "ipopt", {}, 60.0, "t")
+    assert coarse.status == "optimal"
+    assert coarse.collision_free is False
+    assert coarse.dense_where["object"] == "column"
+    assert coarse.dense_where["sphere"] > 6  # a finger sphere
+    assert coarse.dense_min_margin == pytest.approx(0.06, abs=0.01)
+    assert coarse.dense_where["tau"] == pytest.approx(0.92, abs=0.01)
+    fine = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.025)), "ipopt", {}, 60.0, "t")
+    assert fine.status == "optimal"
+    assert fine.collision_free is True
+
+
+@pytest.mark.parametrize("name", ["P1", "P2", "P3", "P4"])
+def test_stored_reference_is_a_verified_optimal_final_posture(scenes, name):
+    scene = scenes[name]
+    instance = final_posture_instance(scene)
+    check = verify_point(instance, scene.reference.theta_f_rad)
+    assert check.feasible, check.worst_row
+    assert check.objective <= BEST_KNOWN_PA[name] + 1e-6
+
+
+@pytest.mark.parametrize("name", ["P1", "P3"])
+def test_re_solving_reproduces_the_reference(scenes, name):
+    scene = scenes[name]
+    solve = reference_final_posture(scene, f"--problem {name}a")
+    assert solve.theta_f_rad is not None
+    np.testing.assert_allclose(solve.theta_f_rad, scene.reference.theta_f_rad, atol=1e-6)
+    assert scene.reference.obtained.startswith(f"aros-bench run --problem {name}a --solver ipopt --starts 16")
+
+
+def test_start_set_is_deterministic(scenes):
+    prepared = prepare(final_posture_instance(scenes["P2"]))
+    first, second = start_points(prepared, 5), start_points(prepared, 5)
+    np.testing.assert_array_equal(np.array(first), np.array(second))
+    np.testing.assert_array_equal(first[0], prepared.nlp.x0)
+    assert all(np.all(s >= prepared.nlp.lbx) and np.all(s <= prepared.nlp.ubx) for s in first)
+    assert len({tuple(s) for s in first}) == 5
+
+
+def test_run_json_records(tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        cli,
+        [
+            "run",
+            "--problem",
+            "P1b",
+            "--dt",
+            "0.1",
+            "--solver",
+            "ipopt",
+            "--starts",
+            "2",
+            "--json",
+            "--out",
+            str(out),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    assert len(lines) == 2
+    for record in lines:
+        assert tuple(record) == RECORD_KEYS
+        assert (record["M"], record["rows_to_solver"], record["N_T"]) == (579, 379, 10)
+        assert len(record["x"]) == 11 and len(record["theta_f"]) == 11
+        assert record["collision_free"] in (True, False)
+        assert record["evaluations"]["f"] > 0
+    assert [r["start"] for r in lines] == [0, 1]
+    assert read_records(out) == lines
+    header = (out / "records.csv").read_text().splitlines()[0].split(",")
+    assert "x11" in header and "theta_f1" in header
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--problem", "P1a", "--solver", "nosuch"],
+        ["--problem", "P1a", "--option", "ipopt.no_such_key=1"],
+        ["--problem", "P1a", "--option", "ipopt-lbfgs.tol=1"],
+        ["--problem", "P1a", "--dt", "0.1"],
+        ["--problem", "P1b"],
+        ["--problem", "P1b", "--dt", "0.3"],
+        ["--problem", "P9a"],
+        ["--problem", "P1a", "--starts", "0"],
+        ["--problem", "P1b", "--dt", "0.1", "--theta-f-deg", "1,2,3"],
+    ],
+)
+def test_run_bad_input_one_line_exit_2_nothing_written(tmp_path, args):
+    out = tmp_path / "never"
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(["run", *args, "--out", str(out)])
+    assert code == 2
+    assert len(err.getvalue().strip().splitlines()) == 1
+    assert not out.exists()
