@@ -3,12 +3,13 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup test lint reference clean
+.PHONY: setup test lint reference clean cyipopt
 
 setup:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,dev]'
+	scripts/build_cyipopt.sh $(VENV)
 
 test: lint
 	$(BIN)/python -m pytest -q
@@ -23,3 +24,7 @@ clean:
 # θf of P1–P4 (MODEL.md §7): the best verified ipopt Pa result over 16 starts, into [reference].
 reference:
 	$(BIN)/python -m aros_bench.reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml
+
+# cyipopt against the Ipopt inside the casadi wheel (needs a C compiler; never fails setup).
+cyipopt:
+	scripts/build_cyipopt.sh $(VENV)

@@ -10,10 +10,9 @@ from pathlib import Path
 import pyomo.environ as pyo
 
 from .errors import UserError
+from .nlp.compiled import NL_OPTIONS  # the full model as MODEL.md counts it: no presolve
 
 FORMATS = ("nl", "gms")
-# The full model as MODEL.md counts it: no presolve, constant rows kept.
-NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
 
 
 def default_export_name(problem: str, dt: float | None, fmt: str) -> str:

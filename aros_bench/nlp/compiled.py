@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -19,6 +20,9 @@ from scipy import sparse
 
 from .presolve import RawRow, presolve
 from .to_casadi import Translator
+
+# .nl files exactly as the model is (no presolve by the writer, constant rows kept)
+NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
 
 
 @dataclass
@@ -35,7 +39,28 @@ class CompiledNLP:
     var_names: list[str]
     symbolic: dict  # {"x": SX, "f": SX, "g": SX}, for solvers built on casadi
     M: int  # rows of the model before presolve
+    source: pyo.ConcreteModel | None = field(default=None, repr=False)
     _functions: dict = field(default_factory=dict, repr=False)
+
+    # --- the same reduced problem as an AMPL .nl, for solvers that read files ----------------
+    def write_nl(self, path: Path) -> Path:
+        """Write the reduced problem (rows = m, bounds = lbx/ubx, start = x0) with .row/.col names."""
+        if self.source is None:
+            raise ValueError("this NLP was not compiled from a Pyomo model")
+        clone = self.source.clone()
+        kept = set(self.row_names)
+        for con in clone.component_data_objects(pyo.Constraint, active=True):
+            if con.name not in kept:
+                con.deactivate()
+        by_name = {v.name: v for v in clone.component_data_objects(pyo.Var) if not v.fixed}
+        for j, name in enumerate(self.var_names):
+            var = by_name[name]
+            var.setlb(None if math.isinf(self.lbx[j]) else float(self.lbx[j]))
+            var.setub(None if math.isinf(self.ubx[j]) else float(self.ubx[j]))
+            var.set_value(float(self.x0[j]), skip_validation=True)
+        path = Path(path)
+        clone.write(str(path), format="nl", io_options=NL_OPTIONS)
+        return path
 
     # --- numeric callbacks (casadi Functions, compiled lazily, shared) -------------------------
     def _fn(self, key: str) -> ca.Function:
@@ -143,4 +168,5 @@ def compile_model(model: pyo.ConcreteModel, name: str | None = None) -> Compiled
         var_names=var_names,
         symbolic={"x": x, "f": ca.SX(f), "g": g},
         M=len(constraints),
+        source=model,
     )

@@ -28,6 +28,10 @@ def _builtin() -> None:
 
     register("ipopt", lambda: Ipopt("ipopt"))
     register("ipopt-lbfgs", lambda: Ipopt("ipopt-lbfgs", limited_memory=True))
+    from . import bonmin, cyipopt_solver, nlopt_solvers, scipy_solvers, snopt, uno
+
+    for module in (cyipopt_solver, snopt, bonmin, uno, nlopt_solvers, scipy_solvers):
+        module.register_all(register)
 
 
 def _load() -> None:

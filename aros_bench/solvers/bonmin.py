@@ -1,0 +1,105 @@
+"""Bonmin as shipped in the casadi wheel (all variables continuous): plugin `bonmin`.
+
+| option | default | note |
+|---|---|---|
+| algorithm | Bonmin's own (B-BB) | B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP |
+| time_limit | the run's time limit | Bonmin's wall limit, checked between nodes; the smaller one wins |
+| node_limit, allowable_gap | Bonmin's own | |
+| max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
+
+The run's time limit goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time. Status map
+(return_status → claim): SUCCESS → converged; INFEASIBLE → infeasible; LIMIT_EXCEEDED →
+iteration_limit, or time_limit once the time limit has elapsed; anything else → failed, except
+time_limit once the time limit has elapsed (an exhausted inner Ipopt shows up as MINLP_ERROR).
+Bonmin reports no iteration count (casadi says 0), so iterations stay unknown. Only SUCCESS and
+LIMIT_EXCEEDED come with a point; on other statuses casadi returns zeros, so x is None.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    CONVERGED,
+    FAILED,
+    INFEASIBLE,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    solver_output_to,
+)
+
+EXTRA = frozenset({"algorithm", "time_limit", "node_limit", "max_iter", "tol", "allowable_gap"})
+WITH_POINT = ("SUCCESS", "LIMIT_EXCEEDED")  # otherwise casadi hands back zeros, not a point
+STATUS = {"SUCCESS": CONVERGED, "INFEASIBLE": INFEASIBLE, "LIMIT_EXCEEDED": ITERATION_LIMIT}
+
+
+def bonmin_version() -> str:
+    """Bonmin's version from the pkg-config file in the casadi wheel, e.g. "1.8.9 (casadi 3.8.2)"."""
+    found = "unknown"
+    pc = Path(ca.__file__).parent / "pkgconfig" / "bonmin.pc"
+    if pc.exists():
+        for line in pc.read_text(errors="replace").splitlines():
+            if line.startswith("Version:"):
+                found = line.split(":", 1)[1].strip()
+    return f"{found} (casadi {ca.__version__})"
+
+
+class Bonmin(Solver):
+    name = "bonmin"
+    family = "bonmin"
+    options = OptionSpec({}, EXTRA)
+
+    def available(self) -> tuple[bool, str]:
+        return (True, "") if ca.has_nlpsol("bonmin") else (False, "casadi has no bonmin plugin")
+
+    def version(self) -> str | None:
+        return bonmin_version()
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        budget = float(min(options.get("time_limit", np.inf), limits.time_s))
+        settings = {f"bonmin.{key}": value for key, value in options.items()}
+        if np.isfinite(budget):
+            settings["bonmin.time_limit"] = settings["bonmin.max_cpu_time"] = budget
+        settings["print_time"] = False
+        wall, cpu = time.perf_counter(), time.process_time()
+        with solver_output_to(limits.log_path):
+            solver = ca.nlpsol("bonmin", "bonmin", nlp.symbolic, settings)
+            solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        elapsed = max(time.perf_counter() - wall, time.process_time() - cpu)
+        stats = solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        claim = STATUS.get(status, FAILED)
+        if claim != CONVERGED and claim != INFEASIBLE and elapsed >= budget:
+            claim = TIME_LIMIT
+        evaluations = {
+            key: int(stats[f"n_call_nlp_{name}"])
+            for key, name in (
+                ("f", "f"),
+                ("g", "g"),
+                ("grad", "grad_f"),
+                ("jac", "jac_g"),
+                ("hess", "hess_l"),
+            )
+            if f"n_call_nlp_{name}" in stats
+        }
+        return SolveResult(
+            x=np.asarray(solution["x"], dtype=float).ravel() if status in WITH_POINT else None,
+            claim=claim,
+            solver_status=status,
+            iterations=None,
+            evaluations=evaluations,
+        )
+
+
+def register_all(register: Any) -> None:
+    register("bonmin", Bonmin)

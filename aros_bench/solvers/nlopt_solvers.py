@@ -1,0 +1,186 @@
+"""nlopt: `nlopt-slsqp` (LD_SLSQP) and `nlopt-auglag` (AUGLAG around a local LD_SLSQP).
+
+| option | default | note |
+|---|---|---|
+| ftol_rel | 1e-10 | relative tolerance on f |
+| maxeval | 20000 | objective evaluations, all subproblems together for AUGLAG |
+| xtol_rel | nlopt's own (off) | relative tolerance on x |
+| local_ftol_rel | ftol_rel | `nlopt-auglag` only: the local SLSQP's ftol_rel |
+| local_maxeval | nlopt's own (off) | `nlopt-auglag` only: the local SLSQP's maxeval |
+
+Rows lbg ≤ g ≤ ubg become equality constraints g − b = 0 (lbg == ubg) and inequality constraints
+lbg − g ≤ 0, g − ubg ≤ 0 (finite sides), each with tolerance 1e-8, with dense Jacobians. x0 is
+clipped into the bounds; the time limit goes to set_maxtime. nlopt reports no iterations; the
+evaluations are counted here. Status map (nlopt result → claim): SUCCESS, STOPVAL_REACHED,
+FTOL_REACHED, XTOL_REACHED → converged; MAXEVAL_REACHED → iteration_limit; MAXTIME_REACHED →
+time_limit; a raised failure (FAILURE, INVALID_ARGS, OUT_OF_MEMORY, ROUNDOFF_LIMITED, FORCED_STOP)
+→ failed, with the best point evaluated so far. nlopt never detects infeasibility.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    CONVERGED,
+    FAILED,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    solver_output_to,
+)
+
+try:
+    import nlopt
+except ImportError as error:  # pragma: no cover - depends on the environment
+    nlopt = None
+    IMPORT_ERROR = str(error)
+
+# nlopt raises on negative result codes; its SWIG wrapper's own classes (nlopt.runtime_error, ...,
+# all under nlopt.exception) are not Python's RuntimeError etc.
+FAILURES = (RuntimeError, ValueError, MemoryError) + (
+    () if nlopt is None else (nlopt.exception, nlopt.RoundoffLimited, nlopt.ForcedStop)
+)
+
+ROW_TOL = 1e-8
+CODES = {
+    1: ("SUCCESS", CONVERGED),
+    2: ("STOPVAL_REACHED", CONVERGED),
+    3: ("FTOL_REACHED", CONVERGED),
+    4: ("XTOL_REACHED", CONVERGED),
+    5: ("MAXEVAL_REACHED", ITERATION_LIMIT),
+    6: ("MAXTIME_REACHED", TIME_LIMIT),
+    -1: ("FAILURE", FAILED),
+    -2: ("INVALID_ARGS", FAILED),
+    -3: ("OUT_OF_MEMORY", FAILED),
+    -4: ("ROUNDOFF_LIMITED", FAILED),
+    -5: ("FORCED_STOP", FAILED),
+}
+
+
+class _Problem:
+    """The NLP's callbacks in nlopt's form, with g and its Jacobian cached per point, evaluation
+    counts and the best point seen (least violation first, then least f)."""
+
+    def __init__(self, nlp: CompiledNLP):
+        self.nlp = nlp
+        self.eq = nlp.equality
+        self.lower = np.isfinite(nlp.lbg) & ~self.eq
+        self.upper = np.isfinite(nlp.ubg) & ~self.eq
+        self.counts = {"f": 0, "g": 0, "jac": 0}
+        self.best: tuple[float, float, np.ndarray] | None = None  # (violation, f, x)
+        self._g: tuple[bytes, np.ndarray] | None = None
+        self._jac: tuple[bytes, np.ndarray] | None = None
+
+    def g(self, x: np.ndarray) -> np.ndarray:
+        key = x.tobytes()
+        if self._g is None or self._g[0] != key:
+            self.counts["g"] += 1
+            self._g = key, self.nlp.g(x)
+        return self._g[1]
+
+    def jac(self, x: np.ndarray) -> np.ndarray:
+        key = x.tobytes()
+        if self._jac is None or self._jac[0] != key:
+            self.counts["jac"] += 1
+            self._jac = key, self.nlp.jac(x).toarray()
+        return self._jac[1]
+
+    def objective(self, x: np.ndarray, grad: np.ndarray) -> float:
+        self.counts["f"] += 1
+        value = self.nlp.f(x)
+        if grad.size:
+            grad[:] = self.nlp.grad(x)
+        g = self.g(x) if self.nlp.m else np.zeros(0)
+        violation = float(np.max(np.maximum(self.nlp.lbg - g, g - self.nlp.ubg), initial=0.0))
+        score = (max(violation, ROW_TOL), value)
+        if np.isfinite(value) and (self.best is None or score < self.best[:2]):
+            self.best = (*score, x.copy())
+        return value
+
+    def rows(self, mask: np.ndarray, sign: float, side: np.ndarray) -> Callable:
+        """nlopt mconstraint for sign·(g − side) over the rows in mask."""
+
+        def constraint(result: np.ndarray, x: np.ndarray, grad: np.ndarray) -> None:
+            result[:] = sign * (self.g(x)[mask] - side[mask])
+            if grad.size:
+                grad[:] = sign * self.jac(x)[mask]
+
+        return constraint
+
+
+class NloptSolver(Solver):
+    family = "nlopt"
+
+    def __init__(self, name: str, auglag: bool = False):
+        self.name = name
+        self.auglag = auglag
+        extra = {"xtol_rel"} | ({"local_ftol_rel", "local_maxeval"} if auglag else set())
+        self.options = OptionSpec({"ftol_rel": 1e-10, "maxeval": 20000}, frozenset(extra))
+
+    def available(self) -> tuple[bool, str]:
+        return (True, "") if nlopt is not None else (False, f"nlopt not importable: {IMPORT_ERROR}")
+
+    def version(self) -> str | None:
+        return None if nlopt is None else str(nlopt.__version__)
+
+    def _optimizer(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> Any:
+        opt = nlopt.opt(nlopt.AUGLAG if self.auglag else nlopt.LD_SLSQP, nlp.n)
+        opt.set_lower_bounds(nlp.lbx)
+        opt.set_upper_bounds(nlp.ubx)
+        opt.set_ftol_rel(float(options["ftol_rel"]))
+        opt.set_maxeval(int(options["maxeval"]))
+        if "xtol_rel" in options:
+            opt.set_xtol_rel(float(options["xtol_rel"]))
+        opt.set_maxtime(float(limits.time_s))
+        if self.auglag:
+            local = nlopt.opt(nlopt.LD_SLSQP, nlp.n)
+            local.set_ftol_rel(float(options.get("local_ftol_rel", options["ftol_rel"])))
+            if "local_maxeval" in options:
+                local.set_maxeval(int(options["local_maxeval"]))
+            opt.set_local_optimizer(local)
+        return opt
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        problem = _Problem(nlp)
+        opt = self._optimizer(nlp, options, limits)
+        opt.set_min_objective(problem.objective)
+        for mask, sign, side, add in (
+            (problem.eq, 1.0, nlp.lbg, opt.add_equality_mconstraint),
+            (problem.lower, -1.0, nlp.lbg, opt.add_inequality_mconstraint),
+            (problem.upper, 1.0, nlp.ubg, opt.add_inequality_mconstraint),
+        ):
+            if mask.any():
+                add(problem.rows(mask, sign, side), np.full(int(mask.sum()), ROW_TOL))
+        x0 = np.clip(nlp.x0, nlp.lbx, nlp.ubx)
+        message = ""
+        with solver_output_to(limits.log_path):
+            try:
+                x = np.asarray(opt.optimize(x0), dtype=float)
+            except FAILURES as e:
+                message = f"{type(e).__name__}: {str(e) or opt.get_errmsg() or 'no message'}"
+                x = problem.best[2] if problem.best is not None else x0
+        code = int(opt.last_optimize_result())
+        status, claim = CODES.get(code, (f"code {code}", FAILED))
+        if message:
+            claim = FAILED
+        return SolveResult(
+            x=np.clip(x, nlp.lbx, nlp.ubx),
+            claim=claim,
+            solver_status=status,
+            message=message,
+            iterations=None,
+            evaluations=dict(problem.counts),
+        )
+
+
+def register_all(register: Callable[[str, Callable[[], Solver]], None]) -> None:
+    register("nlopt-slsqp", lambda: NloptSolver("nlopt-slsqp"))
+    register("nlopt-auglag", lambda: NloptSolver("nlopt-auglag", auglag=True))

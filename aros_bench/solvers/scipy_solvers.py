@@ -1,0 +1,173 @@
+"""scipy.optimize.minimize: `scipy-slsqp` (SLSQP) and `scipy-trust-constr` (trust-constr with
+exact sparse Jacobian and Hessians).
+
+| solver | option | default | note |
+|---|---|---|---|
+| scipy-slsqp | ftol | 1e-10 | |
+| scipy-slsqp | maxiter | 3000 | |
+| scipy-trust-constr | gtol | 1e-8 | stops early on HS071 at 17.014034 (see below) |
+| scipy-trust-constr | maxiter | 3000 | |
+| scipy-trust-constr | xtol, barrier_tol, initial_tr_radius | scipy's own | |
+
+Rows go in as NonlinearConstraint(g, lbg, ubg) (for SLSQP one for the equality rows, one for the
+rest), bounds as Bounds(lbx, ubx). scipy has no time limit: a callback raises StopIteration once
+the wall time passes limits.time_s (SLSQP then reports status 99). Evaluations: f, grad, hess as
+scipy counts them, g and jac counted here. Status map:
+SLSQP 0 → converged, 9 → iteration_limit, stopped by the time callback → time_limit, anything else
+(4, inequality constraints incompatible, included: scipy proves no infeasibility) → failed;
+trust-constr 1 (gtol), 2 (xtol) → converged, 0 → iteration_limit, 3 (the time callback) →
+time_limit, anything else (4, constraint violation exceeds gtol) → failed. With the default gtol
+trust-constr stops on HS071 at f = 17.014034 (barrier parameter still 6e-6); gtol 1e-12, xtol 1e-16,
+barrier_tol 1e-12 reach f* = 17.0140173.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    CONVERGED,
+    FAILED,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    solver_output_to,
+)
+
+try:
+    import scipy
+    from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, minimize
+except ImportError as error:  # pragma: no cover - depends on the environment
+    scipy = None
+    IMPORT_ERROR = str(error)
+
+METHODS = {
+    "scipy-slsqp": ("SLSQP", OptionSpec({"ftol": 1e-10, "maxiter": 3000})),
+    "scipy-trust-constr": (
+        "trust-constr",
+        OptionSpec({"gtol": 1e-8, "maxiter": 3000}, frozenset({"xtol", "barrier_tol", "initial_tr_radius"})),
+    ),
+}
+SLSQP_STATUS = {0: CONVERGED, 9: ITERATION_LIMIT}
+TRUST_CONSTR_STATUS = {1: CONVERGED, 2: CONVERGED, 0: ITERATION_LIMIT, 3: TIME_LIMIT}
+
+
+def symmetric(lower: sparse.spmatrix) -> sparse.csr_matrix:
+    """The full symmetric matrix from its lower triangle."""
+    return sparse.csr_matrix(lower + lower.T - sparse.diags(lower.diagonal()))
+
+
+class _Counted:
+    """g and its Jacobian, cached at the last point (SLSQP asks for the equality and inequality
+    parts separately) and counted."""
+
+    def __init__(self, nlp: CompiledNLP):
+        self.nlp = nlp
+        self.counts = {"g": 0, "jac": 0}
+        self._last: dict[str, tuple[bytes, Any]] = {}
+
+    def _cached(self, key: str, x: np.ndarray, evaluate: Callable[[np.ndarray], Any]) -> Any:
+        point = np.asarray(x, dtype=float).tobytes()
+        if key not in self._last or self._last[key][0] != point:
+            self.counts[key] += 1
+            self._last[key] = point, evaluate(x)
+        return self._last[key][1]
+
+    def g(self, x: np.ndarray) -> np.ndarray:
+        return self._cached("g", x, self.nlp.g)
+
+    def jac(self, x: np.ndarray) -> sparse.csc_matrix:
+        return self._cached("jac", x, self.nlp.jac)
+
+
+class ScipySolver(Solver):
+    family = "scipy"
+
+    def __init__(self, name: str):
+        self.name = name
+        self.method, self.options = METHODS[name]
+
+    def available(self) -> tuple[bool, str]:
+        return (True, "") if scipy is not None else (False, f"scipy not importable: {IMPORT_ERROR}")
+
+    def version(self) -> str | None:
+        return None if scipy is None else str(scipy.__version__)
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        trust = self.method == "trust-constr"
+        rows = _Counted(nlp)
+        constraints = []
+        if trust and nlp.m:
+            constraints.append(
+                NonlinearConstraint(
+                    rows.g, nlp.lbg, nlp.ubg, jac=rows.jac, hess=lambda x, v: symmetric(nlp.hess(x, 0.0, v))
+                )
+            )
+        elif nlp.m:  # SLSQP wants equality and inequality rows apart
+            for mask in (nlp.equality, ~nlp.equality):
+                if mask.any():
+                    constraints.append(
+                        NonlinearConstraint(
+                            lambda x, mask=mask: rows.g(x)[mask],
+                            nlp.lbg[mask],
+                            nlp.ubg[mask],
+                            jac=lambda x, mask=mask: rows.jac(x).toarray()[mask],
+                        )
+                    )
+        extra: dict[str, Any] = {}
+        if trust:
+            zeros = np.zeros(nlp.m)
+            extra["hess"] = lambda x: symmetric(nlp.hess(x, 1.0, zeros))
+
+        start = time.monotonic()
+        timed_out = False
+
+        def stop_at_time_limit(intermediate_result: OptimizeResult) -> None:
+            nonlocal timed_out
+            if time.monotonic() - start > limits.time_s:
+                timed_out = True
+                raise StopIteration
+
+        with solver_output_to(limits.log_path):
+            result = minimize(
+                nlp.f,
+                np.clip(nlp.x0, nlp.lbx, nlp.ubx),
+                jac=nlp.grad,
+                method=self.method,
+                bounds=Bounds(nlp.lbx, nlp.ubx),
+                constraints=constraints,
+                options=dict(options),
+                callback=stop_at_time_limit,
+                **extra,
+            )
+        status = int(result.status)
+        if trust:
+            claim = TRUST_CONSTR_STATUS.get(status, FAILED)
+        else:
+            claim = TIME_LIMIT if timed_out else SLSQP_STATUS.get(status, FAILED)
+        evaluations = {
+            key: int(result[name])
+            for key, name in (("f", "nfev"), ("grad", "njev"), ("hess", "nhev"))
+            if name in result
+        }
+        return SolveResult(
+            x=np.asarray(result.x, dtype=float),
+            claim=claim,
+            solver_status=f"{status}: {result.message}",
+            iterations=int(result.nit) if "nit" in result else None,
+            evaluations={**evaluations, **rows.counts},
+        )
+
+
+def register_all(register: Callable[[str, Callable[[], Solver]], None]) -> None:
+    for name in METHODS:
+        register(name, lambda name=name: ScipySolver(name))

@@ -1,0 +1,247 @@
+"""SNOPT through Drake's `SnoptSolver` (SNOPT ships inside the drake wheel): plugin `snopt`.
+
+The NLP goes into a MathematicalProgram as one cost (f, ∇f), one vector constraint
+lbg ≤ g(x) ≤ ubg whose sparse Jacobian pattern is declared, and bounding boxes; our own
+derivatives are handed over through AutoDiffXd, Drake never differentiates anything.
+
+| option | default | SNOPT name |
+|---|---|---|
+| major_iterations_limit | SNOPT's own | Major iterations limit |
+| major_optimality_tolerance | SNOPT's own | Major optimality tolerance |
+| major_feasibility_tolerance | SNOPT's own | Major feasibility tolerance |
+| iterations_limit | SNOPT's own | Iterations limit (minor) |
+| time_limit | the run's time limit | Time limit (the smaller one wins; SNOPT 7.4 may not act on it) |
+| scale_option | SNOPT's own (0) | Scale option (2 scales the nonlinear rows too; P1a needs it) |
+
+The SNOPT print file is the run's log. Status map (SNOPT INFO → claim): 1 → converged;
+2, 3 → acceptable; 11–16 → infeasible; 31, 32, 33 → iteration_limit; 34 → time_limit;
+anything else → failed. Without an INFO, Drake's SolutionResult decides.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import tempfile
+from importlib.metadata import version as dist_version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    ACCEPTABLE,
+    CONVERGED,
+    FAILED,
+    INFEASIBLE,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    solver_output_to,
+)
+
+NAMES = {
+    "major_iterations_limit": "Major iterations limit",
+    "major_optimality_tolerance": "Major optimality tolerance",
+    "major_feasibility_tolerance": "Major feasibility tolerance",
+    "iterations_limit": "Iterations limit",
+    "time_limit": "Time limit",
+    "scale_option": "Scale option",
+}
+INFO_TEXT = {
+    1: "optimality conditions satisfied",
+    2: "feasible point found",
+    3: "requested accuracy could not be achieved",
+    5: "elastic objective minimized",
+    6: "elastic infeasibilities minimized",
+    11: "infeasible linear constraints",
+    12: "infeasible linear equalities",
+    13: "nonlinear infeasibilities minimized",
+    14: "linear infeasibilities minimized",
+    15: "infeasible linear constraints in QP subproblem",
+    16: "infeasible nonelastic constraints",
+    21: "unbounded objective",
+    22: "constraint violation limit reached",
+    31: "iteration limit reached",
+    32: "major iteration limit reached",
+    33: "the superbasics limit is too small",
+    34: "time limit reached",
+    41: "current point cannot be improved",
+    42: "singular basis",
+    43: "cannot satisfy the general constraints",
+    44: "ill-conditioned null-space basis",
+    45: "unable to compute acceptable LU factors",
+    51: "incorrect objective derivatives",
+    52: "incorrect constraint derivatives",
+    56: "irregular or badly scaled problem functions",
+    61: "undefined function at the first feasible point",
+    62: "undefined function at the initial point",
+    63: "unable to proceed into undefined region",
+    71: "terminated during function evaluation",
+    74: "terminated from monitor routine",
+    81: "work arrays must have at least 500 elements",
+    82: "not enough character storage",
+    83: "not enough integer storage",
+    84: "not enough real storage",
+    91: "invalid input argument",
+}
+
+
+def info_claim(info: int) -> str:
+    if info == 1:
+        return CONVERGED
+    if info in (2, 3):
+        return ACCEPTABLE
+    if 11 <= info <= 16:
+        return INFEASIBLE
+    if info in (31, 32, 33):
+        return ITERATION_LIMIT
+    return TIME_LIMIT if info == 34 else FAILED
+
+
+def _drake_version() -> str:
+    try:
+        return dist_version("drake")
+    except Exception:
+        return "unknown"
+
+
+def _solve_program(prog: Any, x0: np.ndarray, settings: dict[str, Any], print_file: Path) -> Any:
+    from pydrake.solvers import CommonSolverOption, SnoptSolver, SolverOptions
+
+    options = SolverOptions()
+    options.SetOption(CommonSolverOption.kPrintFileName, str(print_file))
+    for key, value in settings.items():
+        options.SetOption(SnoptSolver.id(), key, value)
+    return SnoptSolver().Solve(prog, x0, options)
+
+
+@functools.cache
+def snopt_version() -> str:
+    """SNOPT's version from the print-file banner of one tiny solve, e.g. "7.4-1.2 (drake 1.51.1)"."""
+    drake = _drake_version()
+    try:
+        from pydrake.solvers import MathematicalProgram
+
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(1, "x")
+        prog.AddBoundingBoxConstraint(-1.0, 1.0, x)
+        prog.AddQuadraticCost(x.dot(x))
+        with tempfile.TemporaryDirectory() as tmp:
+            banner = Path(tmp, "snopt.out")
+            with solver_output_to(None):
+                _solve_program(prog, np.ones(1), {}, banner)
+            found = re.search(r"S N O P T\s+(\S+)", banner.read_text(errors="replace"))
+        if found:
+            return f"{found.group(1)} (drake {drake})"
+    except Exception:
+        pass
+    return f"SNOPT (drake {drake})"
+
+
+def _with_gradient(value: Any, jacobian: Any, counts: dict[str, int], key: str) -> Any:
+    """A Drake-callable function: floats in → value; AutoDiffXd in → value with our Jacobian."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    def fn(z: np.ndarray) -> np.ndarray:
+        counts[key] += 1
+        if z.dtype != object:
+            return np.atleast_1d(value(z))
+        counts[f"{key}_grad"] += 1
+        zv = ExtractValue(z).ravel()
+        return InitializeAutoDiff(np.atleast_1d(value(zv)), jacobian(zv) @ ExtractGradient(z)).ravel()
+
+    return fn
+
+
+class Snopt(Solver):
+    name = "snopt"
+    family = "snopt"
+    options = OptionSpec({}, frozenset(NAMES))
+
+    def available(self) -> tuple[bool, str]:
+        try:
+            from pydrake.solvers import SnoptSolver
+        except Exception as error:
+            return False, f"pydrake is not importable: {error}"
+        solver = SnoptSolver()
+        if not solver.available():
+            return False, "this drake build has no SNOPT"
+        if not solver.enabled():
+            return False, "Drake's SnoptSolver is not enabled"
+        return True, ""
+
+    def version(self) -> str | None:
+        return snopt_version()
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        from pydrake.solvers import MathematicalProgram, SolutionResult
+
+        counts = dict.fromkeys(("f", "f_grad", "g", "g_grad"), 0)
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(nlp.n, "x")
+        bounded = np.isfinite(nlp.lbx) | np.isfinite(nlp.ubx)
+        if bounded.any():
+            prog.AddBoundingBoxConstraint(nlp.lbx[bounded], nlp.ubx[bounded], x[bounded])
+        cost = _with_gradient(nlp.f, lambda z: nlp.grad(z)[None, :], counts, "f")
+        prog.AddCost(lambda z: cost(z)[0], vars=x)
+        if nlp.m:
+            constraint = _with_gradient(nlp.g, lambda z: nlp.jac(z).toarray(), counts, "g")
+            binding = prog.AddConstraint(constraint, lb=nlp.lbg, ub=nlp.ubg, vars=x)
+            pattern = list(zip(*(index.tolist() for index in nlp.jac_structure), strict=True))
+            binding.evaluator().SetGradientSparsityPattern(pattern)
+
+        settings = {NAMES[key]: value for key, value in options.items()}
+        budget = min(options.get("time_limit", np.inf), limits.time_s)
+        if np.isfinite(budget):
+            settings["Time limit"] = budget
+        settings = {
+            k: float(v) if k == "Time limit" or "tolerance" in k else int(v) for k, v in settings.items()
+        }
+
+        with tempfile.TemporaryDirectory() as tmp:
+            print_file = limits.log_path or Path(tmp, "snopt.out")
+            start = print_file.stat().st_size if print_file.exists() else 0
+            with solver_output_to(limits.log_path):
+                result = _solve_program(prog, nlp.x0, settings, print_file)
+            with open(print_file, "rb") as log:
+                log.seek(start)
+                text = log.read().decode(errors="replace")
+
+        info = getattr(result.get_solver_details(), "info", None)
+        found = re.search(r"SNOPT\w? INFO\s+(\d+)\s+--\s*(.*)", text)
+        if info is None and found:
+            info = int(found.group(1))
+        if info is not None:
+            claim = info_claim(int(info))
+            meaning = INFO_TEXT.get(int(info)) or (found.group(2).strip() if found else "unknown")
+            status = f"INFO {info}: {meaning}"
+        else:
+            outcome = result.get_solution_result()
+            claim = {
+                SolutionResult.kSolutionFound: CONVERGED,
+                SolutionResult.kInfeasibleConstraints: INFEASIBLE,
+                SolutionResult.kIterationLimit: ITERATION_LIMIT,
+            }.get(outcome, FAILED)
+            status = str(outcome)
+        majors = re.search(r"No\. of major iterations\s+(\d+)", text)
+        return SolveResult(
+            x=np.asarray(result.GetSolution(x), dtype=float).ravel(),
+            claim=claim,
+            solver_status=status,
+            iterations=int(majors.group(1)) if majors else None,
+            evaluations={
+                "f": counts["f"],
+                "grad": counts["f_grad"],
+                "g": counts["g"],
+                "jac": counts["g_grad"],
+            },
+        )
+
+
+def register_all(register: Any) -> None:
+    register("snopt", Snopt)

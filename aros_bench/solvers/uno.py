@@ -1,0 +1,156 @@
+"""Uno through unopy with the `filtersqp` preset: plugin `uno-filtersqp`.
+
+Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L = σf + λᵀg
+(Uno's MULTIPLIER_POSITIVE convention).
+
+| option | default | note |
+|---|---|---|
+| max_iterations, primal_tolerance, dual_tolerance | Uno's own (preset filtersqp) | |
+| time_limit | the run's time limit | seconds; the smaller one wins |
+
+Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT or
+FEASIBLE_FJ_POINT → converged; SUCCESS with FEASIBLE_SMALL_STEP → acceptable;
+INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP → infeasible; ITERATION_LIMIT →
+iteration_limit; TIME_LIMIT → time_limit; anything else → failed.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    ACCEPTABLE,
+    CONVERGED,
+    FAILED,
+    INFEASIBLE,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    solver_output_to,
+)
+
+EXTRA = frozenset({"max_iterations", "primal_tolerance", "dual_tolerance", "time_limit"})
+INTEGER = frozenset({"max_iterations"})
+
+
+def nonzero_order(matrix: sparse.csc_matrix, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Indices into `matrix.data` that list the nonzeros in the order of (rows, cols)."""
+    tagged = sparse.csc_matrix((np.arange(1.0, matrix.nnz + 1), matrix.indices, matrix.indptr), matrix.shape)
+    order = np.asarray(tagged[rows, cols]).ravel().astype(int) - 1
+    if (order < 0).any():
+        raise ValueError("the sparsity structure does not match the matrix")
+    return order
+
+
+def claim_of(optimization: str, solution: str) -> str:
+    if solution in ("INFEASIBLE_STATIONARY_POINT", "INFEASIBLE_SMALL_STEP"):
+        return INFEASIBLE
+    if optimization == "SUCCESS":
+        if solution in ("FEASIBLE_KKT_POINT", "FEASIBLE_FJ_POINT"):
+            return CONVERGED
+        return ACCEPTABLE if solution == "FEASIBLE_SMALL_STEP" else FAILED
+    return {"ITERATION_LIMIT": ITERATION_LIMIT, "TIME_LIMIT": TIME_LIMIT}.get(optimization, FAILED)
+
+
+class Uno(Solver):
+    family = "uno"
+    options = OptionSpec({}, EXTRA)
+
+    def __init__(self, name: str = "uno-filtersqp", preset: str = "filtersqp"):
+        self.name = name
+        self.preset = preset
+
+    def available(self) -> tuple[bool, str]:
+        try:
+            import unopy  # noqa: F401
+        except Exception as error:
+            return False, f"unopy is not importable: {error}"
+        return True, ""
+
+    def version(self) -> str | None:
+        from importlib.metadata import version
+
+        import unopy
+
+        return f"{unopy.current_uno_version()} (unopy {version('unopy')})"
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        import unopy
+
+        model = unopy.Model(
+            unopy.PROBLEM_NONLINEAR, nlp.n, nlp.lbx.tolist(), nlp.ubx.tolist(), unopy.ZERO_BASED_INDEXING
+        )
+
+        def objective(x: np.ndarray) -> float:
+            return nlp.f(x)
+
+        def gradient(x: np.ndarray, out: np.ndarray) -> None:
+            out[:] = nlp.grad(x)
+
+        model.set_objective(unopy.MINIMIZE, objective, gradient)
+        if nlp.m:
+            jac_rows, jac_cols = nlp.jac_structure
+            jac_order = nonzero_order(nlp.jac(nlp.x0), jac_rows, jac_cols)
+
+            def constraints(x: np.ndarray, out: np.ndarray) -> None:
+                out[:] = nlp.g(x)
+
+            def jacobian(x: np.ndarray, out: np.ndarray) -> None:
+                out[:] = nlp.jac(x).data[jac_order]
+
+            model.set_constraints(
+                nlp.m,
+                constraints,
+                nlp.lbg.tolist(),
+                nlp.ubg.tolist(),
+                len(jac_rows),
+                jac_rows.tolist(),
+                jac_cols.tolist(),
+                jacobian,
+            )
+        hess_rows, hess_cols = nlp.hess_structure
+        hess_order = nonzero_order(nlp.hess(nlp.x0, 1.0, np.zeros(nlp.m)), hess_rows, hess_cols)
+
+        def hessian(x: np.ndarray, sigma: float, y: np.ndarray, out: np.ndarray) -> None:
+            out[:] = nlp.hess(x, sigma, np.asarray(y)).data[hess_order]
+
+        model.set_lagrangian_hessian(
+            len(hess_rows), unopy.LOWER_TRIANGLE, hess_rows.tolist(), hess_cols.tolist(), hessian
+        )
+        model.set_lagrangian_sign_convention(unopy.MULTIPLIER_POSITIVE)
+        model.set_initial_primal_iterate(nlp.x0.tolist())
+
+        solver = unopy.UnoSolver()
+        solver.set_preset(self.preset)
+        settings = {**options, "time_limit": min(options.get("time_limit", np.inf), limits.time_s)}
+        for key, value in settings.items():
+            solver.set_option(key, int(value) if key in INTEGER else float(value))
+        with solver_output_to(limits.log_path):
+            solver.set_logger_stream(sys.stdout)
+            result = solver.optimize(model)
+        optimization, solution = result.optimization_status.name, result.solution_status.name
+        return SolveResult(
+            x=np.asarray(result.primal_solution, dtype=float).ravel(),
+            claim=claim_of(optimization, solution),
+            solver_status=f"{optimization}/{solution}",
+            iterations=int(result.number_iterations),
+            evaluations={
+                "f": int(result.number_objective_evaluations),
+                "g": int(result.number_constraint_evaluations),
+                "grad": int(result.number_objective_gradient_evaluations),
+                "jac": int(result.number_jacobian_evaluations),
+                "hess": int(result.number_hessian_evaluations),
+            },
+        )
+
+
+def register_all(register: Any) -> None:
+    register("uno-filtersqp", lambda: Uno("uno-filtersqp", "filtersqp"))

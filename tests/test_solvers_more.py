@@ -1,0 +1,97 @@
+"""The snopt, bonmin, uno-filtersqp and cyipopt plugins on HS071, an infeasible HS071 and P1a."""
+
+import numpy as np
+import pytest
+from hs071 import F_STAR, hs071
+from scipy import sparse
+
+from aros_bench.errors import UserError
+from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.models.pyomo_model import build_model
+from aros_bench.nlp.compiled import compile_model
+from aros_bench.solvers import bonmin, cyipopt_solver, snopt, uno
+from aros_bench.solvers.base import CLAIMS, CONVERGED, Limits
+from aros_bench.solvers.uno import nonzero_order
+
+FACTORIES = {}
+for module in (snopt, bonmin, uno, cyipopt_solver):
+    module.register_all(FACTORIES.__setitem__)
+TOL = 1e-6
+
+
+@pytest.fixture(params=sorted(FACTORIES))
+def plugin(request):
+    solver = FACTORIES[request.param]()
+    ok, why = solver.available()
+    if not ok:
+        pytest.skip(f"{request.param}: {why}")
+    return solver
+
+
+@pytest.fixture(scope="module")
+def p1a():
+    scene, part = resolve_scene("P1a", None, None)
+    return compile_model(build_model(resolve_instance(scene, part, None)).model)
+
+
+def solve(plugin, nlp, tmp_path, **options):
+    limits = Limits(time_s=30.0, log_path=tmp_path / f"{plugin.name}.log")
+    return plugin.solve(nlp, plugin.options.merge(plugin.name, options), limits)
+
+
+def feasible(nlp, x) -> bool:
+    if x is None or not np.all(np.isfinite(x)):
+        return False
+    g = nlp.g(x)
+    return bool(
+        np.all(x >= nlp.lbx - TOL) and np.all(x <= nlp.ubx + TOL)
+        and np.all(g >= nlp.lbg - TOL) and np.all(g <= nlp.ubg + TOL)
+    )  # fmt: skip
+
+
+def test_registered_names():
+    assert set(FACTORIES) == {"snopt", "bonmin", "uno-filtersqp", "cyipopt"}
+    assert {name: FACTORIES[name]().family for name in FACTORIES} == {
+        "snopt": "snopt", "bonmin": "bonmin", "uno-filtersqp": "uno", "cyipopt": "ipopt",
+    }  # fmt: skip
+
+
+def test_hs071(plugin, tmp_path):
+    nlp = compile_model(hs071())
+    result = solve(plugin, nlp, tmp_path)
+    assert result.claim == CONVERGED, result.solver_status
+    assert abs(nlp.f(result.x) - F_STAR) <= TOL * F_STAR
+    assert feasible(nlp, result.x)
+    assert plugin.version()
+    assert (tmp_path / f"{plugin.name}.log").stat().st_size > 0
+
+
+def test_p1a(plugin, p1a, tmp_path):
+    result = solve(plugin, p1a, tmp_path)
+    assert result.claim in CLAIMS
+    if result.claim == CONVERGED:
+        assert feasible(p1a, result.x)
+
+
+def test_infeasible_hs071_is_not_converged(plugin, tmp_path):
+    model = hs071()
+    model.sphere.set_value(sum(model.x[i] ** 2 for i in model.x) == 200.0)
+    nlp = compile_model(model)
+    result = solve(plugin, nlp, tmp_path)
+    assert not (result.claim == CONVERGED and feasible(nlp, result.x))
+
+
+@pytest.mark.parametrize("name", sorted(FACTORIES))
+def test_unknown_option_is_rejected(name):
+    solver = FACTORIES[name]()
+    with pytest.raises(UserError, match="unknown option"):
+        solver.options.merge(name, {"no_such_option": 1})
+    known = sorted(solver.options.extra)[0]
+    assert known in solver.options.merge(name, {known: 1})
+
+
+def test_nonzero_order_follows_any_structure_order():
+    dense = np.array([[1.0, 0.0, 2.0], [0.0, 3.0, 4.0]])
+    matrix = sparse.csc_matrix(dense)
+    rows, cols = np.array([1, 0, 1, 0]), np.array([2, 2, 1, 0])
+    np.testing.assert_array_equal(matrix.data[nonzero_order(matrix, rows, cols)], dense[rows, cols])
