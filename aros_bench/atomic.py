@@ -25,8 +25,11 @@ def write_text_atomic(path: Path, text: str) -> None:
 def append_line_atomic(path: Path, line: str) -> None:
     """Append one whole line with a single write(2) on an O_APPEND descriptor."""
     data = (line.rstrip("\n") + "\n").encode("utf-8")
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
     try:
+        size = os.fstat(fd).st_size
+        if size and os.pread(fd, 1, size - 1) != b"\n":
+            data = b"\n" + data  # a line cut short by a crash stays a line of its own
         written = os.write(fd, data)
         if written != len(data):
             raise OSError(f"short write to {path}")

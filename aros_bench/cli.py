@@ -41,7 +41,22 @@ def list_command(what: str, as_json: bool) -> None:
         rows = problem_listing()
         columns = ["problem", "part", "scene", "dt", "n_vars", "M"]
     else:
-        raise UserError("list solvers: no solver plugins are registered yet")
+        from .solvers import registry
+
+        rows = []
+        for name in registry.names():
+            solver = registry.get(name)
+            ok, reason = solver.available()
+            rows.append(
+                {
+                    "name": name,
+                    "family": solver.family,
+                    "available": ok,
+                    "version": solver.version() if ok else None,
+                    "reason": reason or None,
+                }
+            )
+        columns = ["name", "family", "available", "version", "reason"]
     if as_json:
         emit_json(rows)
     else:
@@ -177,6 +192,90 @@ def run_command(
     click.echo(f"records: {out_dir}", err=True)
 
 
+@cli.command("bench")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="Sweep config, e.g. configs/paper.toml.",
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output directory (default results/runs/<UTC timestamp>).",
+)
+@click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
+@click.option("--resume", is_flag=True, help="Continue --out DIR, skipping what it already holds.")
+@click.option("--repeats", type=int, default=None, help="Repeats per solve (overrides the config).")
+def bench_command(config_file, out, jobs, resume, repeats) -> None:
+    """Run a sweep: every solve in its own worker process under its time limit."""
+    from .config import load_config
+    from .progress import progress_bar
+    from .run import default_out_dir
+    from .runner import new_run_id
+    from .sweep import Sweep
+
+    if jobs < 1:
+        raise UserError(f"-j must be at least 1, got {jobs}")
+    if repeats is not None and repeats < 1:
+        raise UserError(f"--repeats must be at least 1, got {repeats}")
+    if resume and out is None:
+        raise UserError("--resume needs --out DIR (the run to continue)")
+    if resume and not out.is_dir():
+        raise UserError(f"--resume: no run directory {out}")
+    config = load_config(config_file)
+    out = out or default_out_dir(new_run_id())
+    out.mkdir(parents=True, exist_ok=True)
+    if jobs > 1:
+        click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
+    with progress_bar() as update:
+        counts = Sweep(config, out, jobs, repeats, resume, update).run()
+    summary = ", ".join(f"{status} {n}" for status, n in sorted(counts.items())) or "nothing left to run"
+    click.echo(f"{summary}; records: {out}", err=True)
+
+
+@cli.command("table")
+@click.argument("run_dir", type=click.Path(path_type=Path))
+@click.option("--table", "which", type=click.Choice(["1", "2"]), default=None, help="Default: both.")
+@click.option(
+    "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
+)
+@click.option(
+    "--starts",
+    type=click.Choice(["first", "best"]),
+    default="first",
+    show_default=True,
+    help="Start 0 only, or each solver's best verified start.",
+)
+def table_command(run_dir, which, fmt, starts) -> None:
+    """Tables 1–2 of the paper from a run directory's records."""
+    from .records import read_records
+    from .report.tables import render
+
+    if not run_dir.is_dir():
+        raise UserError(f"no run directory {run_dir}")
+    records = read_records(run_dir)
+    if not records:
+        raise UserError(f"{run_dir} holds no records (records.jsonl)")
+    click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
+
+
+@cli.command("verify")
+@click.argument("run_dir", type=click.Path(path_type=Path))
+def verify_command(run_dir) -> None:
+    """Re-check every record of a run directory with today's code (exit 1 on any disagreement)."""
+    from .recheck import recheck_run
+
+    count, disagreements = recheck_run(run_dir)
+    for line in disagreements:
+        click.echo(line)
+    click.echo(f"{count} records re-checked, {len(disagreements)} disagreements", err=True)
+    if disagreements:
+        raise SystemExit(1)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input is one line on stderr and exit status 2, never a traceback."""
     try:
@@ -193,6 +292,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         click.echo("aros-bench: interrupted", err=True)
         return 130
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 1
     return 0
 
 

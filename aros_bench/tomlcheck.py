@@ -89,6 +89,25 @@ class Table:
             raise self.fail(name, f"expected a list of {length} numbers, got {value!r}")
         return tuple(self._check_number(f"{name}[{i}]", v, positive=positive) for i, v in enumerate(value))
 
+    def number_list(self, name: str, default: list[float] | None = None) -> tuple[float, ...]:
+        """A list of any length of finite numbers."""
+        value = self._get(name, default, default is None)
+        if not isinstance(value, list):
+            raise self.fail(name, f"expected a list of numbers, got {value!r}")
+        return tuple(self._check_number(f"{name}[{i}]", v) for i, v in enumerate(value))
+
+    def strings(self, name: str, default: list[str] | None = None) -> list[str]:
+        value = self._get(name, default, default is None)
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.fail(name, f"expected a list of strings, got {value!r}")
+        return list(value)
+
+    def integer(self, name: str, default: int | None = None, *, minimum: int = 0) -> int:
+        value = self._get(name, default, default is None)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(name, f"expected a whole number ≥ {minimum}, got {value!r}")
+        return value
+
     def table(self, name: str, *, required: bool = True) -> Table:
         value = self._get(name, {} if not required else None, required)
         return Table(value, self.file, self.key(name))

@@ -28,9 +28,9 @@ def _builtin() -> None:
 
     register("ipopt", lambda: Ipopt("ipopt"))
     register("ipopt-lbfgs", lambda: Ipopt("ipopt-lbfgs", limited_memory=True))
-    from . import bonmin, cyipopt_solver, nlopt_solvers, scipy_solvers, snopt, uno
+    from . import ampl, bonmin, cyipopt_solver, nlopt_solvers, scip, scipy_solvers, snopt, uno
 
-    for module in (cyipopt_solver, snopt, bonmin, uno, nlopt_solvers, scipy_solvers):
+    for module in (cyipopt_solver, snopt, bonmin, ampl, uno, nlopt_solvers, scipy_solvers, scip):
         module.register_all(register)
 
 
@@ -51,7 +51,15 @@ def names() -> list[str]:
 
 
 def get(name: str) -> Solver:
+    """The plugin for a name; `ampl:<exe>` gives one for any AMPL-protocol executable."""
     _load()
+    if name.startswith("ampl:"):
+        from .ampl import ampl_solver
+
+        solver = ampl_solver(name)
+        if solver is None:
+            raise UserError(f"{name!r}: expected ampl:<executable>")
+        return solver
     if name not in _registry:
         raise UserError(f"unknown solver {name!r}; known: {', '.join(_registry)}")
     return _registry[name]()

@@ -1,0 +1,120 @@
+"""Sweep configs (configs/*.toml, HARNESS.md "Sweep configs"): load and validate.
+
+problems = ["P1a", "P1b", "path/to/scene.toml:b"]   # names, or scene files with :a / :b
+dts = [0.1, 0.05, 0.025]                           # for Pb only
+solvers = ["ipopt", "snopt"]
+repeats = 1
+starts = 1
+time_limit_s = 60
+[options.ipopt]        # per solver, as --option
+max_iter = 500
+[limits.scip]          # per solver: time_limit_s (any part), pb_time_limit_s (Pb only)
+pb_time_limit_s = 20
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import UserError
+from .models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
+from .motion import time_grid
+from .solvers import registry
+from .tomlcheck import Table, load_toml
+
+
+@dataclass(frozen=True)
+class ProblemSpec:
+    problem: str | None  # "P1a" … or None for a scene file
+    scene_file: Path | None
+    part: str
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    file: Path
+    problems: tuple[ProblemSpec, ...]
+    dts: tuple[float, ...]
+    solvers: tuple[str, ...]
+    repeats: int = 1
+    starts: int = 1
+    time_limit_s: float = 60.0
+    options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    limits: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def time_limit(self, solver: str, part: str) -> float:
+        mine = self.limits.get(solver, {})
+        if part == "b" and "pb_time_limit_s" in mine:
+            return mine["pb_time_limit_s"]
+        return mine.get("time_limit_s", self.time_limit_s)
+
+
+def _problem(top: Table, text: str, base: Path) -> ProblemSpec:
+    if PROBLEM_NAME.match(text):
+        try:
+            parse_problem(text)
+        except UserError as exc:
+            raise top.fail("problems", str(exc)) from None
+        return ProblemSpec(text, None, text[-1])
+    path, sep, part = text.rpartition(":")
+    if not sep or part not in ("a", "b") or not path.endswith(".toml"):
+        raise top.fail("problems", f"{text!r} is neither a problem name (P1a … P4b) nor FILE.toml:a|b")
+    scene = Path(path)
+    scene = scene if scene.is_absolute() else base / scene
+    try:
+        resolve_scene(None, scene, part)
+    except UserError as exc:
+        raise top.fail("problems", str(exc)) from None
+    return ProblemSpec(None, scene, part)
+
+
+def load_config(path: Path) -> SweepConfig:
+    path = Path(path)
+    top = Table(load_toml(path), path)
+    problems = tuple(_problem(top, p, path.parent) for p in top.strings("problems"))
+    if not problems:
+        raise top.fail("problems", "names no problem")
+    dts = top.number_list("dts", [])
+    for dt in dts:
+        try:
+            time_grid(dt)
+        except UserError as exc:
+            raise top.fail("dts", str(exc)) from None
+    if any(p.part == "b" for p in problems) and not dts:
+        raise top.fail("dts", "Pb problems need at least one Δ")
+    solvers = tuple(top.strings("solvers"))
+    for name in solvers:
+        try:
+            registry.get(name)
+        except UserError as exc:
+            raise top.fail("solvers", str(exc)) from None
+    repeats = top.integer("repeats", 1, minimum=1)
+    starts = top.integer("starts", 1, minimum=1)
+    time_limit_s = top.number("time_limit_s", 60.0, positive=True)
+    options: dict[str, dict[str, Any]] = {}
+    option_table = top.table("options", required=False)
+    for solver in list(option_table.data):
+        values = option_table.table(solver).data
+        if solver not in solvers:
+            raise option_table.fail(solver, "options for a solver that the sweep does not run")
+        try:
+            registry.get(solver).options.merge(solver, values)
+        except UserError as exc:
+            raise option_table.fail(solver, str(exc)) from None
+        options[solver] = dict(values)
+    limits: dict[str, dict[str, float]] = {}
+    limit_table = top.table("limits", required=False)
+    for solver in list(limit_table.data):
+        entry = limit_table.table(solver)
+        if solver not in solvers:
+            raise limit_table.fail(solver, "limits for a solver that the sweep does not run")
+        limits[solver] = {
+            k: entry.number(k, positive=True) for k in ("time_limit_s", "pb_time_limit_s") if entry.has(k)
+        }
+        entry.done()
+    option_table.done()
+    limit_table.done()
+    top.done()
+    return SweepConfig(path, problems, dts, solvers, repeats, starts, time_limit_s, options, limits)

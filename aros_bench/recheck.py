@@ -1,0 +1,73 @@
+"""`aros-bench verify RUN`: re-check every record of a run directory with today's code."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+from .models.catalog import resolve_scene
+from .models.instance import bounce_posture_instance, final_posture_instance
+from .motion import time_grid
+from .records import read_records
+from .verify import verify_point
+
+NEEDS_FEASIBLE = {"optimal", "feasible"}
+NEEDS_INFEASIBLE = {"infeasible_point", "iteration_limit"}
+
+
+def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
+    if a is None or b is None:
+        return (a is None) != (b is None)
+    return not math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
+
+
+def recheck_record(record: dict) -> list[str]:
+    """What today's checks say differently about one record (empty: they agree)."""
+    label = (
+        f"{record['problem']} dt={record['dt']} {record['solver']} start {record['start']} "
+        f"repeat {record['repeat']}"
+    )
+    path = Path(record["scene_file"])
+    if not path.is_file():
+        return [f"{label}: scene file {path} is gone"]
+    if hashlib.sha256(path.read_bytes()).hexdigest() != record["scene_sha256"]:
+        return [f"{label}: scene file {path} has changed since the run"]
+    if record["x"] is None:
+        return []
+    scene, _ = resolve_scene(None, path, record["part"])
+    if record["part"] == "a":
+        instance = final_posture_instance(scene)
+    else:
+        instance = bounce_posture_instance(scene, time_grid(record["dt"]), np.array(record["theta_f"]))
+    check = verify_point(instance, np.array(record["x"], dtype=float))
+    problems = []
+    if _differs(check.objective, record["objective"]):
+        problems.append(f"objective {record['objective']} → {check.objective}")
+    if _differs(check.max_violation, record["max_violation"], rel=1e-6, abs_=1e-12):
+        problems.append(f"max_violation {record['max_violation']} → {check.max_violation}")
+    status = record["status"]
+    if status in NEEDS_FEASIBLE and not check.feasible:
+        problems.append(f"status {status} but the point is not feasible now")
+    if status in NEEDS_INFEASIBLE and check.feasible:
+        problems.append(f"status {status} but the point is feasible now")
+    if check.dense is not None:
+        if check.dense.collision_free != record["collision_free"]:
+            problems.append(f"collision_free {record['collision_free']} → {check.dense.collision_free}")
+        if _differs(check.dense.min_margin, record["dense_min_margin"], rel=1e-9):
+            problems.append(f"dense_min_margin {record['dense_min_margin']} → {check.dense.min_margin}")
+    return [f"{label}: {p}" for p in problems]
+
+
+def recheck_run(out_dir: Path) -> tuple[int, list[str]]:
+    """(records checked, disagreements)."""
+    if not Path(out_dir).is_dir():
+        raise UserError(f"no run directory {out_dir}")
+    records = read_records(Path(out_dir))
+    if not records:
+        raise UserError(f"{out_dir} holds no records (records.jsonl)")
+    disagreements = [line for record in records for line in recheck_record(record)]
+    return len(records), disagreements

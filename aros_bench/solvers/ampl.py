@@ -1,0 +1,294 @@
+"""Any AMPL-protocol executable fed the reduced problem as an .nl file: plugins `ampl:<exe>` and
+`couenne` (= the executable `couenne`).
+
+The executable is looked up on PATH first, then in known package folders (pyomo-ripopt's
+`bin/ripopt`); without one the plugin is not available (the harness records not_installed).
+It runs as `<exe> problem.nl -AMPL key=value ...` in a fresh temporary directory that holds
+problem.nl/.row/.col (written by `CompiledNLP.write_nl`); stdout and stderr go to the run's log.
+
+| option | default | note |
+|---|---|---|
+| any key | the executable's own | on argv as key=str(value); keys with whitespace or '=' are rejected |
+| max_wall_time (ripopt only) | the run's time limit | the smaller one wins |
+
+The run's time limit is the subprocess timeout; when the executable got the limit itself
+(ripopt's max_wall_time) the timeout allows a grace of GRACE_S seconds more, so that it can stop on
+its own and write its point. On the timeout the whole process group is killed: claim time_limit,
+x = None. The answer is read from problem.sol (a small parser of the text format; the primal
+values come in .nl order, which problem.col names) and mapped back to the NLP's variable order.
+A variable the .nl does not contain (it appears in no kept row nor the objective) keeps its start,
+clipped into its bounds.
+
+Status map (solve_result_num → claim): 0–99 → converged; 100–199 → acceptable; 200–299 →
+infeasible; 300–399 → failed (unbounded); 400–499 → iteration_limit, or time_limit when the
+message mentions time (ripopt's 401 "Maximum CPU Time Exceeded"); 500 and above → failed; no .sol
+file or no solve_result_num → failed, with the exit code and the last line of output. The solver
+status is the .sol's message plus " (solve_result_num N)". The iteration count is not reported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import UserError
+from ..nlp.compiled import CompiledNLP
+from .base import (
+    ACCEPTABLE,
+    CONVERGED,
+    FAILED,
+    INFEASIBLE,
+    ITERATION_LIMIT,
+    TIME_LIMIT,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+)
+
+# (python package, folder inside it) where AMPL executables ship
+KNOWN_FOLDERS: tuple[tuple[str, str], ...] = (("pyomo_ripopt", "bin"),)
+# executables that take the time limit as an option of their own
+TIME_OPTION = {"ripopt": "max_wall_time"}
+GRACE_S = 1.0
+VERSION_TIMEOUT_S = 5.0
+_versions: dict[str, str | None] = {}
+
+
+@dataclass(frozen=True)
+class AnyOptions(OptionSpec):
+    """No defaults; any key the executable knows, handed over as key=value on its command line."""
+
+    def merge(self, solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
+        for key in overrides:
+            text = str(key)
+            if not text or "=" in text or any(c.isspace() for c in text):
+                raise UserError(f"bad option key {solver}.{key!r}: no whitespace or '=' allowed")
+        return {**self.defaults, **overrides}
+
+
+def find_executable(exe: str) -> str | None:
+    """The executable's path: PATH first, then the known package folders."""
+    found = shutil.which(exe)
+    if found:
+        return found
+    if os.sep in exe:
+        return None
+    for package, folder in KNOWN_FOLDERS:
+        try:
+            spec = importlib.util.find_spec(package)  # a top-level package: not imported
+        except (ImportError, ValueError):
+            continue
+        if spec is None or not spec.submodule_search_locations:
+            continue
+        for location in spec.submodule_search_locations:
+            candidate = Path(location) / folder / exe
+            if candidate.is_file() and os.access(candidate, os.X_OK):
+                return str(candidate)
+    return None
+
+
+@dataclass
+class SolFile:
+    message: str
+    primals: list[float]
+    solve_result_num: int | None
+
+
+def read_sol(path: Path) -> SolFile:
+    """Parse an AMPL .sol file in text format: message, optional Options block, the four counts
+    (n_con, n_dual, n_var, n_primal), duals, primals, then `objno <i> <solve_result_num>`."""
+    lines = path.read_text(errors="replace").splitlines()
+    if "Options" in (line.strip() for line in lines):
+        end = next(i for i, line in enumerate(lines) if line.strip() == "Options")
+        message = [line.strip() for line in lines[:end] if line.strip()]
+        i = end + 1
+        nopts = int(lines[i])
+        i += 1
+        vbtol = nopts > 4
+        if vbtol:
+            nopts -= 2
+        i += nopts + (1 if vbtol else 0)
+    else:  # no Options block: the message ends at the first blank line
+        end = next((i for i, line in enumerate(lines) if not line.strip()), len(lines))
+        message = [line.strip() for line in lines[:end]]
+        i = end + 1
+    _n_con, n_dual, _n_var, n_primal = (int(lines[i + k]) for k in range(4))
+    i += 4 + n_dual
+    primals = [float(value) for value in lines[i : i + n_primal]]
+    i += n_primal
+    solve_result_num = None
+    for line in lines[i:]:
+        words = line.split()
+        if words and words[0] == "objno" and len(words) >= 3:
+            solve_result_num = int(words[2])
+            break
+    return SolFile("; ".join(message), primals, solve_result_num)
+
+
+def claim_of(solve_result_num: int, message: str) -> str:
+    if 0 <= solve_result_num <= 99:
+        return CONVERGED
+    if 100 <= solve_result_num <= 199:
+        return ACCEPTABLE
+    if 200 <= solve_result_num <= 299:
+        return INFEASIBLE
+    if 400 <= solve_result_num <= 499:
+        return TIME_LIMIT if "time" in message.lower() else ITERATION_LIMIT
+    return FAILED
+
+
+def to_nlp_order(nlp: CompiledNLP, values: dict[str, float]) -> np.ndarray:
+    """Values keyed by Pyomo name → an x in nlp.var_names order; a name missing from `values`
+    (not in the .nl) keeps its start, clipped into its bounds."""
+    start = np.clip(nlp.x0, nlp.lbx, nlp.ubx)
+    return np.array([values.get(name, start[j]) for j, name in enumerate(nlp.var_names)], dtype=float)
+
+
+def _argument(key: str, value: Any) -> str:
+    return f"{key}={value}"
+
+
+def _last_line(path: Path | None) -> str:
+    if path is None or not path.exists():
+        return ""
+    with open(path, "rb") as log:
+        log.seek(max(0, path.stat().st_size - 4096))
+        tail = log.read().decode(errors="replace").splitlines()
+    return next((line.strip() for line in reversed(tail) if line.strip()), "")
+
+
+def _kill_group(process: subprocess.Popen) -> None:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(process.pid, signal.SIGKILL)
+    with contextlib.suppress(ProcessLookupError):
+        process.kill()
+    process.wait()
+
+
+class AmplSolver(Solver):
+    family = "ampl"
+
+    def __init__(self, executable: str, name: str | None = None):
+        self.executable = executable
+        self.name = name or f"ampl:{executable}"
+        self.options = AnyOptions()
+
+    def path(self) -> str | None:
+        return find_executable(self.executable)
+
+    def available(self) -> tuple[bool, str]:
+        if self.path() is None:
+            return False, f"no executable {self.executable!r} on PATH or in known package folders"
+        return True, ""
+
+    def version(self) -> str | None:
+        path = self.path()
+        if path is None:
+            return None
+        if path not in _versions:
+            found = None
+            try:
+                done = subprocess.run(
+                    [path, "-v"],
+                    capture_output=True,
+                    text=True,
+                    timeout=VERSION_TIMEOUT_S,
+                    stdin=subprocess.DEVNULL,
+                    errors="replace",
+                )
+                lines = [line.strip() for line in (done.stdout or done.stderr).splitlines() if line.strip()]
+                found = lines[0] if lines else None
+            except (OSError, subprocess.SubprocessError):
+                found = None
+            _versions[path] = found
+        return _versions[path]
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        path = self.path()
+        if path is None:
+            return SolveResult(None, FAILED, "not run", message=self.available()[1])
+        settings = dict(options)
+        timeout = float(limits.time_s)
+        time_option = TIME_OPTION.get(Path(path).name)
+        if time_option is not None:
+            given = settings.get(time_option)
+            settings[time_option] = min(float(given), timeout) if given is not None else timeout
+            timeout += GRACE_S
+        with tempfile.TemporaryDirectory(prefix="aros-ampl-") as folder:
+            work = Path(folder)
+            nlp.write_nl(work / "problem.nl")
+            command = [path, "problem.nl", "-AMPL", *(_argument(k, v) for k, v in settings.items())]
+            with (
+                open(limits.log_path, "ab") if limits.log_path is not None else open(os.devnull, "wb")
+            ) as log:
+                process = subprocess.Popen(
+                    command,
+                    cwd=work,
+                    stdin=subprocess.DEVNULL,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    process_group=0,  # its own group, so a timeout kills its children too
+                )
+                try:
+                    code = process.wait(timeout=timeout)
+                except subprocess.TimeoutExpired:
+                    _kill_group(process)
+                    return SolveResult(
+                        None,
+                        TIME_LIMIT,
+                        "killed",
+                        message=f"{self.executable} killed at the time limit ({limits.time_s:g} s)",
+                    )
+                except BaseException:
+                    _kill_group(process)
+                    raise
+            sol_path = work / "problem.sol"
+            if not sol_path.exists():
+                return SolveResult(
+                    None,
+                    FAILED,
+                    f"exit code {code}",
+                    message=f"{self.executable} wrote no .sol (exit code {code}): "
+                    f"{_last_line(limits.log_path) or 'no output'}",
+                )
+            try:
+                sol = read_sol(sol_path)
+            except (ValueError, IndexError, StopIteration) as error:
+                return SolveResult(
+                    None, FAILED, f"exit code {code}", message=f"unreadable .sol (exit code {code}): {error}"
+                )
+            columns = (work / "problem.col").read_text().split()
+        number = sol.solve_result_num
+        status = f"{sol.message} (solve_result_num {number})"
+        x = None
+        if len(sol.primals) == len(columns) and columns:
+            x = to_nlp_order(nlp, dict(zip(columns, sol.primals, strict=True)))
+        elif not columns and nlp.n:  # nothing in the .nl: every variable keeps its start
+            x = to_nlp_order(nlp, {})
+        message = "" if code == 0 else f"exit code {code}"
+        if number is None:
+            return SolveResult(x, FAILED, status, message=message or "no solve_result_num in the .sol")
+        return SolveResult(x, claim_of(number, sol.message), status, message=message)
+
+
+def ampl_solver(name: str) -> Solver | None:
+    """`ampl:<exe>` → AmplSolver(exe); any other name → None."""
+    if not name.startswith("ampl:"):
+        return None
+    executable = name.removeprefix("ampl:")
+    return AmplSolver(executable) if executable else None
+
+
+def register_all(register: Any) -> None:
+    register("couenne", lambda: AmplSolver("couenne", name="couenne"))

@@ -1,0 +1,36 @@
+import json
+
+from click.testing import CliRunner
+
+from aros_bench.cli import cli, main
+
+
+def _run(tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(cli, ["run", "--problem", "P3a", "--solver", "ipopt", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_verify_agrees_with_an_untouched_run(tmp_path):
+    out = _run(tmp_path)
+    result = CliRunner().invoke(cli, ["verify", str(out)])
+    assert result.exit_code == 0
+    assert "0 disagreements" in result.stderr
+
+
+def test_verify_flags_a_tampered_record(tmp_path):
+    out = _run(tmp_path)
+    path = out / "records.jsonl"
+    record = json.loads(path.read_text())
+    record["x"][0] += 0.3  # the point no longer grasps the wheel, yet the record says optimal
+    path.write_text(json.dumps(record) + "\n")
+    result = CliRunner().invoke(cli, ["verify", str(out)])
+    assert result.exit_code == 1
+    assert "not feasible now" in result.output
+    assert "objective" in result.output
+
+
+def test_verify_missing_run_directory(tmp_path, capsys):
+    assert main(["verify", str(tmp_path / "none")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1

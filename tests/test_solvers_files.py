@@ -1,0 +1,194 @@
+"""The solvers that read the problem as an .nl file: scip (pyscipopt) and ampl:<exe> (ripopt, couenne,
+and fake executables for the timeout and the no-.sol paths)."""
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hs071 import F_STAR, hs071
+
+from aros_bench.errors import UserError
+from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.models.pyomo_model import build_model
+from aros_bench.nlp.compiled import compile_model
+from aros_bench.solvers import ampl, scip
+from aros_bench.solvers.ampl import AmplSolver, ampl_solver, read_sol
+from aros_bench.solvers.base import CLAIMS, CONVERGED, FAILED, TIME_LIMIT, Limits
+
+TOL = 1e-6
+X_STAR = np.array([1.0, 4.7429994, 3.8211503, 1.3794082])
+
+
+@pytest.fixture(scope="module")
+def nlp():
+    return compile_model(hs071())
+
+
+@pytest.fixture(scope="module")
+def p1a():
+    scene, part = resolve_scene("P1a", None, None)
+    return compile_model(build_model(resolve_instance(scene, part, None)).model)
+
+
+def usable(solver):
+    ok, why = solver.available()
+    if not ok:
+        pytest.skip(f"{solver.name}: {why}")
+    return solver
+
+
+def solve(solver, nlp, tmp_path, time_s=30.0, **options):
+    limits = Limits(time_s=time_s, log_path=tmp_path / f"{solver.name.replace(':', '_')}.log")
+    return solver.solve(nlp, solver.options.merge(solver.name, options), limits)
+
+
+def feasible(nlp, x) -> bool:
+    g = nlp.g(x)
+    return bool(
+        np.all(x >= nlp.lbx - TOL) and np.all(x <= nlp.ubx + TOL)
+        and np.all(g >= nlp.lbg - TOL) and np.all(g <= nlp.ubg + TOL)
+    )  # fmt: skip
+
+
+def fake_executable(folder: Path, name: str, body: str) -> str:
+    path = folder / name
+    path.write_text("#!/bin/sh\n" + body)
+    path.chmod(0o755)
+    return name
+
+
+def gone(pid: int) -> bool:
+    """No such process, or only a zombie waiting to be reaped."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] in ("Z", "X")
+
+
+def test_registration():
+    found = {}
+    for module in (scip, ampl):
+        module.register_all(found.__setitem__)
+    assert set(found) == {"scip", "couenne"}
+    assert (found["scip"]().family, found["couenne"]().family) == ("scip", "ampl")
+    assert found["couenne"]().name == "couenne"
+    assert ampl_solver("ipopt") is None
+    solver = ampl_solver("ampl:ripopt")
+    assert (solver.name, solver.family, solver.executable) == ("ampl:ripopt", "ampl", "ripopt")
+
+
+def test_options():
+    assert scip.Scip().options.merge("scip", {}) == {"gap": 1e-4}
+    with pytest.raises(UserError):
+        scip.Scip().options.merge("scip", {"tol": 1e-6})
+    options = AmplSolver("ripopt").options
+    assert options.merge("ampl:ripopt", {"tol": 1e-9, "print_level": 3}) == {"tol": 1e-9, "print_level": 3}
+    for bad in ("a b", "a=b", ""):
+        with pytest.raises(UserError):
+            options.merge("ampl:ripopt", {bad: 1})
+
+
+def test_scip_hs071(nlp, tmp_path):
+    solver = usable(scip.Scip())
+    assert "pyscipopt" in solver.version()
+    result = solve(solver, nlp, tmp_path)
+    assert result.claim == CONVERGED, result.solver_status
+    assert abs(nlp.f(result.x) - F_STAR) <= 1e-6 * F_STAR
+    assert feasible(nlp, result.x)
+    assert result.primal_bound is not None and result.dual_bound is not None and result.gap is not None
+    assert abs(result.primal_bound - F_STAR) <= 1e-6 * F_STAR
+    assert result.primal_bound >= result.dual_bound - 1e-9
+    assert result.gap <= 1e-4
+    assert result.iterations >= 1  # nodes
+    assert (tmp_path / "scip.log").stat().st_size > 0
+
+
+def test_ripopt_hs071(nlp, tmp_path):
+    solver = usable(AmplSolver("ripopt"))
+    assert solver.version().startswith("ripopt")
+    result = solve(solver, nlp, tmp_path, tol=1e-8)
+    assert result.claim == CONVERGED, result.solver_status
+    assert "solve_result_num 0" in result.solver_status
+    assert abs(nlp.f(result.x) - F_STAR) <= 1e-6 * F_STAR
+    assert feasible(nlp, result.x)
+    assert np.allclose(result.x, X_STAR, atol=1e-4)  # in nlp.var_names order
+    assert (tmp_path / "ampl_ripopt.log").stat().st_size > 0
+
+
+def test_missing_executable(nlp, tmp_path):
+    solver = AmplSolver("no-such-exe")
+    ok, why = solver.available()
+    assert not ok and "no-such-exe" in why
+    assert solver.version() is None
+    couenne = AmplSolver("couenne", name="couenne")
+    if not couenne.available()[0]:
+        assert "couenne" in couenne.available()[1]
+
+
+def test_timeout_kills_the_process(nlp, tmp_path, monkeypatch):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    name = fake_executable(
+        bin_dir,
+        "aros-fake-sleeper",
+        f'echo $$ > "{tmp_path}/sh.pid"\nsleep 30 &\necho $! > "{tmp_path}/sleep.pid"\nwait\n',
+    )
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
+    solver = AmplSolver(name)
+    assert solver.available() == (True, "")
+    start = time.perf_counter()
+    result = solver.solve(nlp, solver.options.merge(solver.name, {}), Limits(time_s=0.5))
+    assert time.perf_counter() - start < 5.0
+    assert result.claim == TIME_LIMIT and result.x is None
+    pids = [int((tmp_path / f"{which}.pid").read_text()) for which in ("sh", "sleep")]
+    deadline = time.monotonic() + 3.0
+    while not all(gone(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert all(gone(pid) for pid in pids)
+
+
+@pytest.mark.parametrize("with_log", [True, False])
+def test_no_sol_file_is_a_failure(nlp, tmp_path, monkeypatch, with_log):
+    name = fake_executable(tmp_path, "aros-fake-crash", 'echo "fake: cannot read the problem" >&2\nexit 3\n')
+    monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ.get('PATH', '')}")
+    solver = AmplSolver(name)
+    log = tmp_path / "crash.log" if with_log else None
+    result = solver.solve(nlp, {}, Limits(time_s=10.0, log_path=log))
+    assert result.claim == FAILED and result.x is None
+    assert "exit code 3" in result.message
+    if with_log:
+        assert "fake: cannot read the problem" in result.message
+
+
+def test_read_sol(tmp_path):
+    sol = tmp_path / "p.sol"
+    sol.write_text(
+        "\nsome solver: Maximum CPU Time Exceeded\n\nOptions\n3\n1\n1\n0\n2\n2\n3\n3\n0.5\n-0.5\n"
+        "1\n2\n3\nobjno 0 401\n"
+    )
+    parsed = read_sol(sol)
+    assert parsed.primals == [1.0, 2.0, 3.0] and parsed.solve_result_num == 401
+    assert ampl.claim_of(401, parsed.message) == TIME_LIMIT
+    assert ampl.claim_of(400, "Maximum Iterations Exceeded") == "iteration_limit"
+    assert [ampl.claim_of(n, "") for n in (0, 100, 200, 300, 500)] == [
+        CONVERGED, "acceptable", "infeasible", FAILED, FAILED,
+    ]  # fmt: skip
+
+
+def test_scip_p1a(p1a, tmp_path):
+    """Any claim, no exception. 10 s rather than 20 s: SCIP's root multistart heuristic does not
+    check the time limit: here it overran 20 s limits by 1-19 s, 10 s ones by 6-12 s."""
+    solver = usable(scip.Scip())
+    start = time.perf_counter()
+    result = solve(solver, p1a, tmp_path, time_s=10.0)
+    elapsed = time.perf_counter() - start
+    assert result.claim in CLAIMS
+    assert result.x is None or len(result.x) == p1a.n
+    print(
+        f"scip P1a: claim {result.claim} ({result.solver_status}), "
+        f"f {p1a.f(result.x) if result.x is not None else None}, primal {result.primal_bound}, "
+        f"dual {result.dual_bound}, gap {result.gap}, nodes {result.iterations}, {elapsed:.1f} s"
+    )

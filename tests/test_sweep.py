@@ -1,0 +1,152 @@
+import json
+import os
+import signal
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from aros_bench.config import load_config
+from aros_bench.errors import UserError
+from aros_bench.records import RECORD_KEYS, read_records
+from aros_bench.solvers import registry
+from aros_bench.solvers.base import CONVERGED, OptionSpec, Solver, SolveResult
+from aros_bench.sweep import Sweep
+
+
+class Aborts(Solver):
+    """Test plugin: takes the whole process down, as a crashing C solver would."""
+
+    name = "test-abort"
+    family = "test"
+    options = OptionSpec()
+
+    def available(self):
+        return True, ""
+
+    def version(self):
+        return "0"
+
+    def solve(self, nlp, options, limits):
+        os.kill(os.getpid(), signal.SIGABRT)
+        return SolveResult(x=None, claim=CONVERGED, solver_status="unreachable")
+
+
+class Hangs(Aborts):
+    """Test plugin: never returns and ignores the time limit it is given."""
+
+    name = "test-hang"
+
+    def solve(self, nlp, options, limits):
+        while True:
+            time.sleep(0.05)
+
+
+@pytest.fixture
+def misbehaving():
+    registry.register("test-abort", Aborts)
+    registry.register("test-hang", Hangs)
+    yield
+    registry.unregister("test-abort")
+    registry.unregister("test-hang")
+
+
+def write_config(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "sweep.toml"
+    path.write_text(text)
+    return path
+
+
+def test_tiny_sweep_end_to_end_and_resume(tmp_path):
+    config = load_config(
+        write_config(
+            tmp_path,
+            """
+problems = ["P1a", "P3b"]
+dts = [0.1]
+solvers = ["ipopt", "scipy-slsqp"]
+repeats = 2
+time_limit_s = 30
+""",
+        )
+    )
+    out = tmp_path / "run"
+    counts = Sweep(config, out, jobs=2, repeats=None, resume=False).run()
+    records = read_records(out)
+    assert len(records) == 2 * 2 * 2
+    assert sum(counts.values()) == 8
+    assert all(tuple(r) == RECORD_KEYS for r in records)
+    assert all(r["jobs"] == 2 for r in records)
+    assert {(r["problem"], r["solver"], r["repeat"]) for r in records} == {
+        (p, s, k) for p in ("P1a", "P3b") for s in ("ipopt", "scipy-slsqp") for k in (0, 1)
+    }
+    ipopt_pa = [r for r in records if r["problem"] == "P1a" and r["solver"] == "ipopt"]
+    assert all(r["status"] == "optimal" for r in ipopt_pa)
+    assert (out / "records.csv").is_file()
+    # a second pass with --resume has nothing left to do and writes nothing twice
+    again = Sweep(config, out, jobs=1, repeats=None, resume=True).run()
+    assert sum(again.values()) == 0
+    assert len(read_records(out)) == 8
+
+
+def test_resume_after_a_partial_run_completes_without_duplicates(tmp_path):
+    config = load_config(
+        write_config(
+            tmp_path,
+            """
+problems = ["P1a", "P2a"]
+solvers = ["ipopt", "uno-filtersqp"]
+""",
+        )
+    )
+    out = tmp_path / "run"
+    Sweep(config, out, jobs=1, repeats=None, resume=False).run()
+    lines = (out / "records.jsonl").read_text().splitlines()
+    # as if killed after two records, one of them cut short mid-line
+    (out / "records.jsonl").write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])
+    Sweep(config, out, jobs=1, repeats=None, resume=True).run()
+    records = read_records(out)
+    keys = Counter((r["problem"], r["solver"]) for r in records)
+    assert len(records) == 4 and set(keys.values()) == {1}
+
+
+def test_crashing_and_hanging_solvers_are_contained(tmp_path, misbehaving):
+    config = load_config(
+        write_config(
+            tmp_path,
+            """
+problems = ["P1a"]
+solvers = ["test-abort", "test-hang", "ipopt"]
+time_limit_s = 1
+""",
+        )
+    )
+    out = tmp_path / "run"
+    began = time.monotonic()
+    Sweep(config, out, jobs=2, repeats=None, resume=False).run()
+    assert time.monotonic() - began < 30
+    by_solver = {r["solver"]: r for r in read_records(out)}
+    assert by_solver["test-abort"]["status"] == "error"
+    assert "SIGABRT" in by_solver["test-abort"]["message"]
+    assert by_solver["test-hang"]["status"] == "time_limit"
+    assert by_solver["ipopt"]["status"] == "optimal"
+    assert all(json.dumps(r, allow_nan=False) for r in by_solver.values())
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('problems = ["P9a"]\nsolvers = ["ipopt"]', "problems"),
+        ('problems = ["P1b"]\nsolvers = ["ipopt"]', "dts"),
+        ('problems = ["P1b"]\ndts = [0.3]\nsolvers = ["ipopt"]', "dts"),
+        ('problems = ["P1a"]\nsolvers = ["nosuch"]', "unknown solver"),
+        ('problems = ["P1a"]\nsolvers = ["ipopt"]\n[options.ipopt]\nnope = 1', "unknown option"),
+        ('problems = ["P1a"]\nsolvers = ["ipopt"]\n[limits.snopt]\ntime_limit_s = 3', "limits"),
+        ('problems = ["P1a"]\nsolvers = ["ipopt"]\nrepeat = 2', "repeat: unknown key"),
+        ('problems = ["P1a"]\nsolvers = ["ipopt"]\nrepeats = 0', "repeats"),
+    ],
+)
+def test_bad_config_is_one_line_user_error(tmp_path, text, message):
+    with pytest.raises(UserError, match=message):
+        load_config(write_config(tmp_path, text))

@@ -1,0 +1,404 @@
+"""Tables 1 and 2 (aros_bench.report.tables) from synthetic records only."""
+
+from __future__ import annotations
+
+import io
+import random
+
+import pandas as pd
+import pytest
+
+from aros_bench.records import RECORD_KEYS
+from aros_bench.report.tables import CSV_COLUMNS, SOLVER_ORDER, render, table_frames
+from aros_bench.verify import STATUSES
+
+SCENE_M = {"P1": (45, {0.1: 579, 0.05: 1199, 0.025: 2439}), "P2": (66, {0.1: 768, 0.05: 1598, 0.025: 3258})}
+
+
+def record(**overrides) -> dict:
+    """A complete record (every RECORD_KEYS key) for an optimal, collision-free P1b Δ=0.1 solve;
+    `part="a"` gives a Pa record. Keyword arguments override any key."""
+    part = overrides.get("part", "b")
+    scene = overrides.get("scene", "P1")
+    m_a, m_b = SCENE_M.get(scene, (45, {}))  # other scenes: M = 45 (Pa) or 999 (Pb)
+    dt = overrides.get("dt", 0.1 if part == "b" else None)
+    x = [0.1 * i for i in range(11)]
+    base = {
+        "run_id": "20260101T000000000000Z",
+        "timestamp": "2026-01-01T00:00:00+00:00",
+        "problem": f"{scene}{part}",
+        "scene": scene,
+        "scene_file": f"/problems/{scene}.toml",
+        "scene_sha256": "0" * 64,
+        "part": part,
+        "dt": dt,
+        "N_T": round(1 / dt) if dt else None,
+        "n_vars": 10 if part == "b" else 7,
+        "M": m_b.get(dt, 999) if part == "b" else m_a,
+        "rows_to_solver": 100,
+        "solver": "ipopt",
+        "solver_version": "1.0",
+        "options": {},
+        "repeat": 0,
+        "status": "optimal",
+        "solver_status": "Solve_Succeeded",
+        "message": None,
+        "objective": 1.0,
+        "cpu_s": 0.5,
+        "wall_s": 0.5,
+        "build_s": 0.1,
+        "iterations": 10,
+        "evaluations": {"f": 11, "g": 11, "jac": 11, "hess": 10},
+        "max_violation": 1e-9,
+        "feas_tol": 1e-6,
+        "dense_min_margin": 1.2 if part == "b" else None,
+        "dense_where": {"tau": 0.5, "sphere": 1, "object": "column"} if part == "b" else None,
+        "joint_excess": 0.0 if part == "b" else None,
+        "collision_free": True if part == "b" else None,
+        "primal_bound": None,
+        "dual_bound": None,
+        "gap": None,
+        "x": x,
+        "theta_f": x,
+        "start": 0,
+        "start_x": x,
+        "jobs": 1,
+        "provenance": {
+            "platform": "test",
+            "cpu": "test",
+            "python": "3.11",
+            "packages": {},
+            "git_commit": None,
+        },
+    }
+    unknown = set(overrides) - set(RECORD_KEYS)
+    assert not unknown, unknown
+    base.update(overrides)
+    return base
+
+
+def md_blocks(text: str, table: int) -> list[list[list[str]]]:
+    """The markdown grids under "**Table <table>.**": rows of stripped cells, the rule dropped."""
+    section = text.split(f"**Table {table}.**", 1)[1].split("**Table ", 1)[0]
+    blocks, current = [], []
+    for line in section.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if not all(set(c) <= set("-:") for c in cells):
+                current.append(cells)
+        elif current:
+            blocks.append(current)
+            current = []
+    if current:
+        blocks.append(current)
+    return blocks
+
+
+def table2_cells(text: str) -> dict[str, dict[str, str]]:
+    """{solver: {header: cell}} over every half of Table 2."""
+    out: dict[str, dict[str, str]] = {}
+    for header, *rows in md_blocks(text, 2):
+        for row in rows:
+            out.setdefault(row[0], {}).update(dict(zip(header[1:], row[1:], strict=True)))
+    return out
+
+
+def table1_cells(text: str) -> dict[str, dict[str, tuple[str, str]]]:
+    """{solver: {header: (Obj., CPU)}}."""
+    [[header, sub, *rows]] = md_blocks(text, 1)
+    assert sub[1:3] == ["Obj.", "CPU(sec.)"]
+    heads = header[1::2]
+    return {row[0]: {h: (row[1 + 2 * i], row[2 + 2 * i]) for i, h in enumerate(heads)} for row in rows}
+
+
+P1B = "P1b Δ=0.1 (M=579)"
+P1A = "P1a (M=45)"
+
+# Every status, with its variants: (overrides, Table 2 cell, Table 1 (Obj., CPU)).
+# The objective 1.234567 is the column's only optimal (collision-free) one, so it is bold.
+NOT_FEASIBLE = {"max_violation": 0.1}
+CASES = {
+    "optimal": [
+        ({}, "**1.234567**/0.500", ("**1.234567**", "0.500")),
+        ({"collision_free": False}, "1.234567/0.500°", None),
+    ],
+    "feasible": [
+        ({"solver_status": "Solved_To_Acceptable_Level"}, "1.234567/0.500*", ("1.234567*", "0.500"))
+    ],
+    "time_limit": [
+        ({}, "1.234567/0.500*", ("1.234567*", "0.500")),
+        (NOT_FEASIBLE, "†", ("†", "")),
+        ({"objective": None, "max_violation": None}, "†", ("†", "")),
+    ],
+    "local_infeasibility": [
+        (NOT_FEASIBLE, "1.234567/0.500#", ("1.234567#", "0.500")),
+        ({"objective": None, "max_violation": None}, "#", ("#", "")),
+    ],
+    "infeasible_point": [(NOT_FEASIBLE, "†", ("†", ""))],
+    "iteration_limit": [(NOT_FEASIBLE, "†", ("†", ""))],
+    "failed": [({"objective": None, "max_violation": None, "x": None}, "†", ("†", ""))],
+    "error": [({"objective": None, "cpu_s": None, "max_violation": None, "message": "boom"}, "†", ("†", ""))],
+    "not_installed": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", ""))],
+    "skipped": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", ""))],
+}
+
+
+def test_record_helper_fills_every_key():
+    assert set(record()) == set(RECORD_KEYS)
+    assert set(record(part="a")) == set(RECORD_KEYS)
+
+
+def test_cases_cover_every_status():
+    assert set(CASES) == set(STATUSES)
+
+
+def _case_records(part: str) -> tuple[list[dict], dict[str, tuple]]:
+    records, expected = [], {}
+    for status, variants in CASES.items():
+        for i, (overrides, cell2, cell1) in enumerate(variants):
+            if part == "a" and cell1 is None:
+                continue
+            solver = f"s-{status}-{i}"
+            records.append(
+                record(
+                    **{"part": part, "solver": solver, "status": status, "objective": 1.234567, **overrides}
+                )
+            )
+            expected[solver] = cell2 if part == "b" else cell1
+    # a solver with a record elsewhere only: no record in this column → ‡
+    other = "P2b" if part == "b" else "P2a"
+    records.append(record(part=part, scene="P2", problem=other, solver="s-elsewhere"))
+    return records, expected
+
+
+def test_every_status_marks_its_table2_cell():
+    records, expected = _case_records("b")
+    cells = table2_cells(render(records, table=2))
+    for solver, text in expected.items():
+        assert cells[solver][P1B] == text, solver
+    assert cells["s-elsewhere"][P1B] == "‡"
+    assert cells["s-optimal-0"]["P2b Δ=0.1 (M=768)"] == "‡"
+
+
+def test_every_status_marks_its_table1_cell():
+    records, expected = _case_records("a")
+    cells = table1_cells(render(records, table=1))
+    for solver, pair in expected.items():
+        assert cells[solver][P1A] == pair, solver
+    assert cells["s-elsewhere"][P1A] == ("‡", "")
+    assert all("°" not in obj for by in cells.values() for obj, _ in by.values())
+
+
+def test_bold_goes_to_lowest_optimal_collision_free_pb():
+    records = [
+        record(solver="ipopt", objective=2.0),
+        record(solver="snopt", objective=1.0, collision_free=False),  # lower, but collides
+        record(solver="bonmin", objective=0.5, status="feasible"),  # lower, but not converged
+        record(solver="scip", objective=0.4, status="time_limit"),  # lower, feasible point only
+        record(solver="cyipopt", objective=2.0 + 1e-7),  # the same solution within 1e-6 + 1e-6·|f|
+        record(solver="couenne", objective=2.1),
+    ]
+    cells = table2_cells(render(records, table=2))
+    assert cells["ipopt"][P1B] == "**2.000000**/0.500"
+    assert cells["cyipopt"][P1B] == "**2.000000**/0.500"
+    assert cells["snopt"][P1B] == "1.000000/0.500°"
+    assert cells["bonmin"][P1B] == "0.500000/0.500*"
+    assert cells["scip"][P1B] == "0.400000/0.500*"
+    assert cells["couenne"][P1B] == "2.100000/0.500"
+    latex = render(records, table=2, fmt="latex")
+    assert latex.count(r"\textbf{") == 2
+    assert r"\textbf{2.000000}/0.500" in latex
+    tidy = pd.read_csv(io.StringIO(render(records, fmt="csv")))
+    assert set(tidy.loc[tidy["best"], "solver"]) == {"ipopt", "cyipopt"}
+
+
+def test_bold_in_table1_ignores_feasible_only():
+    records = [
+        record(part="a", solver="ipopt", objective=4.579811),
+        record(part="a", solver="snopt", objective=5.913691),
+        record(part="a", solver="bonmin", objective=1.0, status="feasible"),
+        record(part="a", solver="scip", objective=0.5, status="local_infeasibility", max_violation=0.2),
+    ]
+    cells = table1_cells(render(records, table=1))
+    assert cells["ipopt"][P1A] == ("**4.579811**", "0.500")
+    assert cells["snopt"][P1A] == ("5.913691", "0.500")
+    assert cells["bonmin"][P1A] == ("1.000000*", "0.500")
+    assert cells["scip"][P1A] == ("0.500000#", "0.500")
+
+
+def _repeats(part: str) -> list[dict]:
+    """Three repeats, out of order: an iteration limit, then two optimal with different objectives."""
+    return [
+        record(part=part, repeat=2, objective=1.4, cpu_s=2.0),
+        record(part=part, repeat=0, status="iteration_limit", objective=5.0, max_violation=1.0, cpu_s=1.0),
+        record(part=part, repeat=1, objective=1.5, cpu_s=9.0),
+    ]
+
+
+def test_repeats_median_cpu_and_first_repeat_with_best_status():
+    # median CPU 2.000 (not the mean 4.000); objective of repeat 1, the first optimal one
+    assert table2_cells(render(_repeats("b"), table=2))["ipopt"][P1B] == "**1.500000**/2.000"
+    assert table1_cells(render(_repeats("a"), table=1))["ipopt"][P1A] == ("**1.500000**", "2.000")
+    tidy = pd.read_csv(io.StringIO(render(_repeats("b"), fmt="csv")))
+    assert tidy.loc[0, "repeats"] == 3
+    assert tidy.loc[0, "status"] == "optimal"
+    assert tidy.loc[0, "cpu_s"] == pytest.approx(2.0)
+    assert tidy.loc[0, "objective"] == pytest.approx(1.5)
+
+
+def test_headers_carry_m_and_columns_are_ordered():
+    records = [
+        record(part="a", scene="P2", solver="ipopt"),
+        record(part="a", scene="P1", solver="ipopt"),
+        record(scene="P1", dt=0.025),
+        record(scene="P2", dt=0.1),
+        record(scene="P1", dt=0.1),
+        record(scene="P1", dt=0.05),
+    ]
+    text = render(records)
+    [[header1, *_]] = md_blocks(text, 1)
+    assert header1 == ["Solver", "P1a (M=45)", "", "P2a (M=66)", ""]
+    [[header2, *_]] = md_blocks(text, 2)
+    assert header2 == [
+        "Solver",
+        "P1b Δ=0.1 (M=579)",
+        "P1b Δ=0.05 (M=1199)",
+        "P1b Δ=0.025 (M=2439)",
+        "P2b Δ=0.1 (M=768)",
+    ]
+    latex = render(records, fmt="latex")
+    assert r"P1a ($M=45$)" in latex
+    assert r"$\Delta=0.025$ ($M=2439$)" in latex
+
+
+def test_table2_is_split_into_halves_as_in_the_paper():
+    records = [
+        record(scene=s, problem=f"{s}b", solver=v)
+        for s in ("P4", "P1", "P3", "P2")
+        for v in ("snopt", "ipopt")
+    ]
+    blocks = md_blocks(render(records, table=2), 2)
+    assert [b[0][1:] for b in blocks] == [
+        ["P1b Δ=0.1 (M=579)", "P2b Δ=0.1 (M=768)"],
+        ["P3b Δ=0.1 (M=999)", "P4b Δ=0.1 (M=999)"],
+    ]
+    assert [[row[0] for row in b[1:]] for b in blocks] == [["ipopt", "snopt"]] * 2
+    latex = render(records, table=2, fmt="latex")
+    assert latex.count(r"\begin{tabular}") == 1
+    assert r"\multicolumn{1}{c}{P3b}" in latex
+
+
+def test_all_three_formats_render_both_tables():
+    records = [record(part="a", solver="ipopt"), record(part="a", solver="snopt", objective=2.0), record()]
+    markdown = render(records)
+    assert markdown.index("**Table 1.**") < markdown.index("**Table 2.**")
+    assert "°" not in markdown.split("**Table 2.**")[0]  # Table 1's footnote has no °
+    for note in (
+        "converged to a point of local infeasibility",
+        "feasible, not converged",
+        "not available here",
+    ):
+        assert markdown.count(note) == 2
+    assert "collides between grid points (dense check)" in markdown
+    assert "M - number of constraints" in markdown
+    assert "median over repeats" in markdown
+    assert not any(line.startswith("#") for line in markdown.splitlines())  # no accidental heading
+
+    latex = render(records, fmt="latex")
+    assert latex.count(r"\begin{tabular}") == 2
+    assert latex.count(r"\toprule") == latex.count(r"\bottomrule") == 2
+    assert r"\midrule" in latex
+    assert latex.count(r"\textbf{1.000000}") == 2
+    assert r"$\dagger$" in latex and r"$\ddagger$" in latex
+
+    csv = render(records, fmt="csv")
+    tidy = pd.read_csv(io.StringIO(csv))
+    assert tuple(tidy.columns) == CSV_COLUMNS
+    assert len(tidy) == 2 + 1
+    assert list(tidy["table"]) == [1, 1, 2]
+    assert list(tidy["M"]) == [45, 45, 579]
+    assert tidy.loc[0, "dt"] != tidy.loc[0, "dt"]  # NaN: Pa has no Δ
+    assert tidy["mark"].isna().all()  # optimal: no mark (an empty field)
+    only1 = pd.read_csv(io.StringIO(render(records, table=1, fmt="csv")))
+    assert set(only1["table"]) == {1}
+    assert "**Table 2.**" not in render(records, table=1)
+    assert "**Table 1.**" not in render(records, table=2)
+
+
+def test_starts_first_uses_start_zero_only():
+    records = [record(solver="ipopt", objective=2.0), record(solver="ipopt", start=1, objective=1.0)]
+    assert table2_cells(render(records))["ipopt"][P1B] == "**2.000000**/0.500"
+
+
+def test_starts_best_picks_best_verified_start_and_counts_best_known():
+    a = "ipopt"
+    b = "snopt"
+    records = [
+        record(solver=a, start=0, objective=2.0, cpu_s=0.1),
+        record(solver=a, start=1, objective=1.0, cpu_s=0.2),
+        record(solver=a, start=2, objective=1.0 + 5e-7, cpu_s=0.3),  # reaches the best known
+        record(solver=a, start=3, status="failed", objective=None, max_violation=None),
+        # lower objectives that are not the best known: colliding, feasible only
+        record(solver=b, start=0, objective=0.5, collision_free=False, cpu_s=0.4),
+        record(solver=b, start=1, objective=0.3, status="feasible", cpu_s=0.5),
+        record(solver="bonmin", start=0, status="iteration_limit", max_violation=1.0),
+        record(solver="bonmin", start=1, status="iteration_limit", max_violation=1.0),
+    ]
+    cells = table2_cells(render(records, table=2, starts="best"))
+    assert cells[a][P1B] == "**1.000000**/0.200 (2/4)"
+    assert cells[b][P1B] == "0.500000/0.400° (0/2)"  # an optimal (colliding) start beats a feasible one
+    assert cells["bonmin"][P1B] == "† (0/2)"
+    assert table2_cells(render(records, table=2))[a][P1B] == "**2.000000**/0.100"
+    tidy = pd.read_csv(io.StringIO(render(records, fmt="csv", starts="best")))
+    row = tidy.set_index("solver").loc[a]
+    assert (row["start"], row["starts_run"], row["starts_at_best"]) == (1, 4, 2)
+    text = render(records, table=2, starts="best")
+    assert "(k/n)" in text and "best verified start" in text
+
+    pa = [record(part="a", solver=a, start=s, objective=f) for s, f in enumerate((3.0, 2.5, 2.5, 4.0))]
+    pa.append(record(part="a", solver=b, start=0, objective=2.5))
+    pa.append(record(part="a", solver=b, start=1, objective=2.0, status="feasible"))
+    cells1 = table1_cells(render(pa, table=1, starts="best"))
+    assert cells1[a][P1A] == ("**2.500000** (2/4)", "0.500")
+    assert cells1[b][P1A] == ("**2.500000** (1/2)", "0.500")
+
+
+def test_row_order():
+    extra = ["zeta", "ampl:ripopt", "alpha"]
+    solvers = [*SOLVER_ORDER, *extra]
+    shuffled = solvers[:]
+    random.Random(1).shuffle(shuffled)
+    records = [record(solver=s) for s in shuffled] + [record(part="a", solver=s) for s in shuffled]
+    expected = [*SOLVER_ORDER, "alpha", "ampl:ripopt", "zeta"]
+    text = render(records)
+    assert [row[0] for row in md_blocks(text, 2)[0][1:]] == expected
+    assert [row[0] for row in md_blocks(text, 1)[0][2:]] == expected
+    assert SOLVER_ORDER[:4] == ("ipopt-lbfgs", "ipopt", "cyipopt", "snopt")
+
+
+def test_jobs_footnote_only_when_a_record_ran_in_parallel():
+    assert "not comparable" not in render([record()])
+    text = render([record(), record(solver="snopt", jobs=2)], table=2)
+    assert "timings under -j N > 1 are not comparable" in text
+    assert "not comparable" in render([record(jobs=2)], fmt="latex")
+
+
+def test_table_frames_for_the_report_page():
+    records = [record(part="a"), record(part="a", solver="snopt", objective=3.0), record(status="skipped")]
+    frames = table_frames(records)
+    t1, t2 = frames["table1"], frames["table2"]
+    assert list(t1.index) == ["ipopt", "snopt"]
+    assert list(t1.columns) == [(P1A, "Obj."), (P1A, "CPU(sec.)")]
+    assert t1.loc["ipopt", (P1A, "Obj.")] == "1.000000"  # plain text, no markup
+    assert bool(t1.attrs["bold"].loc["ipopt", (P1A, "Obj.")])
+    assert not bool(t1.attrs["bold"].loc["snopt", (P1A, "Obj.")])
+    assert t2.loc["ipopt", P1B] == "‡"
+
+
+def test_no_records_and_bad_arguments():
+    assert "No Pa records." in render([], table=1)
+    assert "No Pb records." in render([], table=2, fmt="latex")
+    assert tuple(pd.read_csv(io.StringIO(render([], fmt="csv"))).columns) == CSV_COLUMNS
+    for kwargs in ({"table": 3}, {"fmt": "html"}, {"starts": "all"}):
+        with pytest.raises(ValueError):
+            render([record()], **kwargs)
