@@ -13,6 +13,7 @@ setup:
 
 test: lint
 	$(BIN)/python -m pytest -q
+	$(BIN)/aros-bench regress --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
 lint:
 	$(BIN)/ruff check .

@@ -262,6 +262,59 @@ def table_command(run_dir, which, fmt, starts) -> None:
     click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
 
 
+@cli.command("regress")
+@click.option(
+    "--baseline",
+    "baseline_file",
+    type=click.Path(path_type=Path),
+    default=Path("results/baseline.csv"),
+    show_default=True,
+)
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(path_type=Path),
+    default=Path("configs/ci.toml"),
+    show_default=True,
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Where the re-run's records go (default results/runs/<UTC timestamp>).",
+)
+@click.option("--update", is_flag=True, help="Rewrite the baseline from this run, on purpose.")
+def regress_command(baseline_file, config_file, out, update) -> None:
+    """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
+    from .config import load_config
+    from .records import read_records
+    from .regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
+    from .run import default_out_dir
+    from .runner import new_run_id
+    from .sweep import Sweep
+
+    config = load_config(config_file)
+    baseline = None if update else read_baseline(baseline_file)
+    out = out or default_out_dir(new_run_id())
+    out.mkdir(parents=True, exist_ok=True)
+    Sweep(config, out, jobs=1, repeats=1, resume=False).run()
+    current = baseline_rows(read_records(out))
+    if update:
+        write_baseline(current, baseline_file)
+        click.echo(f"baseline {baseline_file} rewritten: {len(current)} rows from {out}", err=True)
+        return
+    result = compare(baseline, current)
+    for line in result.warnings:
+        click.echo(f"warning: {line}", err=True)
+    for line in result.improvements:
+        click.echo(f"improvement: {line}")
+    if result.failures:
+        click.echo(failure_table(result.failures))
+        click.echo(f"{len(result.failures)} of {result.compared} rows regressed; records: {out}", err=True)
+        raise SystemExit(1)
+    click.echo(f"{result.compared} rows match the baseline; records: {out}", err=True)
+
+
 @cli.command("verify")
 @click.argument("run_dir", type=click.Path(path_type=Path))
 def verify_command(run_dir) -> None:

@@ -10,6 +10,9 @@ import pyomo.environ as pyo
 from pyomo.core.expr import numeric_expr as nx
 from pyomo.core.expr.numvalue import native_numeric_types
 
+# Kinematic chains nest named Expressions a few hundred levels deep.
+sys.setrecursionlimit(max(sys.getrecursionlimit(), 20000))
+
 UNARY: dict[str, Callable] = {
     "sin": ca.sin,
     "cos": ca.cos,
@@ -36,7 +39,6 @@ class Translator:
     def __init__(self, symbols: dict[int, ca.SX]):
         self.symbols = symbols
         self.named: dict[int, ca.SX] = {}
-        sys.setrecursionlimit(max(sys.getrecursionlimit(), 20000))
 
     def __call__(self, node) -> ca.SX | float:
         if type(node) in native_numeric_types:

@@ -1,0 +1,147 @@
+"""`aros-bench regress`: re-run a config and compare with results/baseline.csv (HARNESS.md).
+
+Rows are keyed on (problem, N_T, solver). A worse status class, a changed M, or an objective
+that moved by more than 1e−6 + 1e−4·|f_ref| (either way) fails; a better status class is an
+improvement; a baseline row that is now absent, or a solver version that differs, is a warning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from .atomic import write_text_atomic
+from .errors import UserError
+from .verify import CLASS_OF, CLASS_RANK
+
+BASELINE_COLUMNS = [
+    "problem",
+    "dt",
+    "N_T",
+    "solver",
+    "status_class",
+    "status",
+    "objective",
+    "M",
+    "solver_version",
+]
+ABS_TOL = 1e-6
+REL_TOL = 1e-4
+
+
+@dataclass
+class Comparison:
+    failures: list[dict] = field(default_factory=list)
+    improvements: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    compared: int = 0
+
+
+def baseline_rows(records: list[dict]) -> pd.DataFrame:
+    """One row per (problem, N_T, solver): start 0, repeat 0."""
+    rows = [
+        {
+            "problem": r["problem"],
+            "dt": r["dt"],
+            "N_T": r["N_T"],
+            "solver": r["solver"],
+            "status_class": CLASS_OF[r["status"]],
+            "status": r["status"],
+            "objective": r["objective"],
+            "M": r["M"],
+            "solver_version": r["solver_version"],
+        }
+        for r in records
+        if r["start"] == 0 and r["repeat"] == 0
+    ]
+    frame = pd.DataFrame(rows, columns=BASELINE_COLUMNS)
+    return frame.sort_values(["problem", "N_T", "solver"], na_position="first").reset_index(drop=True)
+
+
+def write_baseline(frame: pd.DataFrame, path: Path) -> None:
+    write_text_atomic(path, frame.to_csv(index=False, float_format="%.17g"))
+
+
+def read_baseline(path: Path) -> pd.DataFrame:
+    if not Path(path).is_file():
+        raise UserError(f"no baseline file {path} (make one with aros-bench regress --update)")
+    try:
+        frame = pd.read_csv(path, dtype={"solver_version": str, "status": str, "status_class": str})
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: not a baseline CSV: {exc}") from None
+    missing = [c for c in BASELINE_COLUMNS if c not in frame.columns]
+    if missing:
+        raise UserError(f"{path}: missing column {missing[0]}")
+    return frame
+
+
+def _key(row) -> tuple:
+    n = row["N_T"]
+    return (
+        row["problem"],
+        None if n is None or (isinstance(n, float) and math.isnan(n)) else int(n),
+        row["solver"],
+    )
+
+
+def _value(x):
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else x
+
+
+def compare(baseline: pd.DataFrame, current: pd.DataFrame) -> Comparison:
+    result = Comparison()
+    now = {_key(row): row for _, row in current.iterrows()}
+    for _, ref in baseline.iterrows():
+        key = _key(ref)
+        label = f"{key[0]} N_T={key[1] if key[1] is not None else '-'} {key[2]}"
+        row = now.get(key)
+        if row is None:
+            result.warnings.append(f"{label}: in the baseline but not in this run")
+            continue
+        result.compared += 1
+        if _value(ref["solver_version"]) != _value(row["solver_version"]):
+            versions = f"{ref['solver_version']} → {row['solver_version']}"
+            result.warnings.append(f"{label}: solver version {versions}")
+        reasons = []
+        if int(ref["M"]) != int(row["M"]):
+            reasons.append(f"M {int(ref['M'])} → {int(row['M'])}")
+        old_rank, new_rank = CLASS_RANK[ref["status_class"]], CLASS_RANK[row["status_class"]]
+        if new_rank > old_rank:
+            old = f"{ref['status']} ({ref['status_class']})"
+            reasons.append(f"status {old} → {row['status']} ({row['status_class']})")
+        elif new_rank < old_rank:
+            result.improvements.append(f"{label}: {ref['status']} → {row['status']}")
+        f_ref, f_new = _value(ref["objective"]), _value(row["objective"])
+        if new_rank == old_rank and f_ref is not None:
+            if f_new is None:
+                reasons.append(f"objective {f_ref:.9g} → none")
+            elif abs(f_new - f_ref) > ABS_TOL + REL_TOL * abs(f_ref):
+                reasons.append(f"objective {f_ref:.9g} → {f_new:.9g}")
+        if reasons:
+            result.failures.append(
+                {
+                    "row": label,
+                    "baseline": ref["status"],
+                    "now": row["status"],
+                    "f_ref": f_ref,
+                    "f_now": f_new,
+                    "why": "; ".join(reasons),
+                }
+            )
+    known = {_key(row) for _, row in baseline.iterrows()}
+    for key in now:
+        if key not in known:
+            result.warnings.append(f"{key[0]} N_T={key[1]} {key[2]}: new, not in the baseline")
+    return result
+
+
+def failure_table(failures: list[dict]) -> str:
+    lines = ["| row | baseline | now | f_ref | f_now | why |", "|---|---|---|---|---|---|"]
+    for f in failures:
+        f_ref = "" if f["f_ref"] is None else f"{f['f_ref']:.9g}"
+        f_now = "" if f["f_now"] is None else f"{f['f_now']:.9g}"
+        lines.append(f"| {f['row']} | {f['baseline']} | {f['now']} | {f_ref} | {f_now} | {f['why']} |")
+    return "\n".join(lines)

@@ -1,0 +1,190 @@
+"""The `plot` and `report` commands (registered in aros_bench.cli with cli.add_command).
+
+- `aros-bench plot (--problem P1b | --scene FILE --part b) --dt 0.05 [--solver ipopt] [--run DIR]
+  [--out DIR] [--theta-f-deg ...]`: the three motion figures of figures.py (scene in 3-D from two
+  viewpoints, joint angles, hand speed), PNG and PDF each, into --out (default `results/figures/`,
+  beside the git-ignored runs; the directory is made if missing). File names:
+  `<problem>_dt<Δ>_<solver>_{scene,joints,speed}.{png,pdf}`.
+  With --run DIR the point is that of DIR's record of (problem, Δ, solver) at start 0, repeat 0, made
+  with the same scene file (sha256); its θf is the record's, so --theta-f-deg is refused there.
+  Without --run the problem is solved once, as `aros-bench run` would (θf from --theta-f-deg or the
+  scene's [reference], time limit 60 s, the solver's log in a temporary directory), and not recorded.
+  A point that is not `optimal` is still drawn; its status is in the figures' titles.
+  Only Pb has a motion: a Pa problem is bad input.
+- `aros-bench report RUN [--out FILE]`: page.write_report (default page RUN/report.md, an HTML twin
+  beside it, figures in `<stem>-figures/`).
+
+Bad input raises UserError (one line on stderr, exit 2, from cli.main). This module does not import
+aros_bench.cli at import time (cli imports this module), so the --problem/--scene/--part/--dt/
+--theta-f-deg options are declared here, with the same names and help as cli.problem_options.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import click
+
+from ..errors import UserError
+
+DEFAULT_FIGURES_DIR = Path("results") / "figures"
+TIME_LIMIT_S = 60.0
+DT_MATCH = 1e-9
+
+
+def _problem_options(func):
+    """--problem | --scene FILE --part a|b, and --dt / --theta-f-deg (as cli.problem_options)."""
+    func = click.option(
+        "--theta-f-deg",
+        "theta_f_deg",
+        type=str,
+        default=None,
+        help="Pb only: the final posture θf, 11 comma-separated angles (deg).",
+    )(func)
+    func = click.option("--dt", type=float, default=None, help="Pb only: time step Δ (T = 1).")(func)
+    func = click.option(
+        "--part",
+        type=click.Choice(["a", "b"]),
+        default=None,
+        help="With --scene: b (bounce posture; plot draws Pb motions only).",
+    )(func)
+    func = click.option(
+        "--scene", "scene_file", type=click.Path(path_type=Path), default=None, help="A scene TOML file."
+    )(func)
+    func = click.option("--problem", default=None, help="P1b … P4b.")(func)
+    return func
+
+
+def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: str) -> dict:
+    """The record of (problem name, Δ, solver) at start 0, repeat 0, made with this scene file."""
+
+    def same_dt(record: dict) -> bool:
+        value = record.get("dt")
+        return isinstance(value, int | float) and abs(float(value) - dt) <= DT_MATCH * max(1.0, abs(dt))
+
+    def plain(record: dict) -> bool:
+        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0
+
+    same = [r for r in records if r.get("problem") == name and r.get("part") == "b"]
+    matches = [r for r in same if same_dt(r) and r.get("solver") == solver and plain(r)]
+    exact = [r for r in matches if r.get("scene_sha256") == sha256]
+    if exact:
+        return exact[-1]
+    if matches:
+        raise UserError(
+            f"the record of {name} Δ={dt:g} {solver} was made with another scene file "
+            "(sha256 differs); give the scene it was run with"
+        )
+    if not any(r.get("solver") == solver for r in same):
+        solvers = sorted({str(r.get("solver")) for r in same})
+        hint = f"; its {name} solvers: {', '.join(solvers)}" if solvers else f"; it has no {name} records"
+        raise UserError(f"no record of {name} with solver {solver}{hint}")
+    dts = sorted({float(r["dt"]) for r in same if r.get("solver") == solver and r.get("dt") is not None})
+    raise UserError(
+        f"no record of {name} Δ={dt:g} with solver {solver} (start 0, repeat 0); "
+        f"it has Δ = {', '.join(f'{d:g}' for d in dts) or 'none'}"
+    )
+
+
+def _label(solver: str, status: str | None) -> str:
+    return solver if status == "optimal" else f"{solver} ({status})"
+
+
+@click.command("plot")
+@_problem_options
+@click.option("--solver", default="ipopt", show_default=True, help="Whose point to draw.")
+@click.option(
+    "--run",
+    "run_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Take the point from this run directory's record (start 0, repeat 0); else solve once.",
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help=f"Output directory (default {DEFAULT_FIGURES_DIR}).",
+)
+def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, out) -> None:
+    """Figures of one Pb motion: the scene in 3-D, the joint angles and the hand speed (PNG and PDF)."""
+    import numpy as np
+
+    from ..cli import parse_angles
+    from ..models.catalog import resolve_instance, resolve_scene
+    from ..motion import time_grid
+    from .figures import dense_summary, motion, motion_figures
+
+    if out is not None and out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} exists and is not a directory")
+    if run_dir is not None and not run_dir.is_dir():
+        raise UserError(f"--run: no run directory {run_dir}")
+    scene, part = resolve_scene(problem, scene_file, part)
+    if part != "b":
+        raise UserError(f"plot draws a Pb motion; {scene.name}a has none (use {scene.name}b or --part b)")
+    if dt is None:
+        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+    time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
+
+    if run_dir is not None:
+        from ..records import read_records
+
+        if theta_f_deg is not None:
+            raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
+        records = read_records(run_dir)
+        if not records:
+            raise UserError(f"{run_dir} holds no records (records.jsonl)")
+        record = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
+        if record.get("x") is None or record.get("theta_f") is None:
+            raise UserError(
+                f"the record of {scene.name}b Δ={dt:g} {solver} has no point (status {record.get('status')})"
+            )
+        instance = resolve_instance(scene, "b", dt, list(np.degrees(record["theta_f"])))
+        theta_b = np.asarray(record["x"], dtype=float)
+        status = record.get("status")
+    else:
+        from ..runner import new_run_id, prepare, solve_one
+        from ..solvers import registry
+
+        registry.get(solver)  # an unknown solver is bad input
+        instance = resolve_instance(scene, "b", dt, parse_angles(theta_f_deg))
+        prepared = prepare(instance)
+        with tempfile.TemporaryDirectory(prefix="aros-bench-plot-") as logs:
+            record = solve_one(prepared, solver, {}, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs))
+        if record.status == "not_installed":
+            raise UserError(f"solver {solver} is not available here: {record.message}")
+        if record.x is None:
+            raise UserError(
+                f"{solver} returned no point for {instance.name} Δ={dt:g} "
+                f"(status {record.status}{': ' + record.message if record.message else ''})"
+            )
+        theta_b = np.asarray(record.x, dtype=float)
+        status = record.status
+
+    data = motion(instance, theta_b)
+    paths = motion_figures(instance, theta_b, _label(solver, status), out or DEFAULT_FIGURES_DIR, data=data)
+    objective = float(np.sum((instance.scene.robot.theta_home_rad - theta_b) ** 2))
+    summary = dense_summary(data.dense)
+    click.echo(f"{instance.name} Δ={dt:g} {solver}: {status}, objective {objective:.6f}; {summary}", err=True)
+    for files in paths.values():
+        for path in files:
+            click.echo(str(path), err=True)
+
+
+@click.command("report")
+@click.argument("run_dir", type=click.Path(path_type=Path))
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="The Markdown page (default RUN/report.md); the HTML and <stem>-figures/ go beside it.",
+)
+def report_command(run_dir, out) -> None:
+    """One Markdown page (and HTML) with Tables 1–2, performance profiles and motion figures."""
+    from .page import write_report
+
+    paths = write_report(run_dir, out)
+    click.echo(f"{paths[0]}", err=True)
+    click.echo(f"{paths[1]}", err=True)
+    click.echo(f"{len(paths) - 2} figure files in {paths[0].parent / (paths[0].stem + '-figures')}", err=True)

@@ -1,0 +1,333 @@
+"""`aros-bench report RUN`: one Markdown page (and an HTML twin) for a paper appendix or a pull request.
+
+The page holds, in this order: what the run is (directory, records, run ids, machine, packages), the
+paper's Tables 1–2 (`tables.render`, markdown, start 0), the Dolan–Moré performance profiles of CPU
+time and the relative-objective figure (`profiles`), then one motion per Pb instance of the run (`figures`:
+the scene in 3-D, the joint angles, the hand speed) for that instance's best optimal record — collision-free
+on the dense check first, then the lowest objective, then the tables' solver order; instances without an
+optimal record are listed as such.
+
+Files: the page `out_file` (default RUN/report.md), `out_file` with suffix .html, and the figures as PNG
+and PDF in `<stem>-figures/` beside the page; the page links them by relative paths, so the page and
+its folder can be moved together. The HTML is written by hand here (no markdown package): headings,
+paragraphs, the tables as HTML tables, figures as <img>. Both pages are written atomically.
+About 1.5 s of plotting per Pb instance; `max_motions` limits how many are drawn.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import html
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text_atomic
+from ..errors import UserError
+from ..models.catalog import resolve_instance
+from ..models.instance import Instance
+from ..records import read_records
+from ..scene import Scene, load_scene, packaged_scene_file
+from . import figures, profiles
+from .tables import TIE_ABS, TIE_REL, render, solver_order
+
+# --------------------------------------------------------------------------------- records → motion
+
+
+def record_scene(record: dict) -> Scene:
+    """The scene a record was made with: its scene_file, else the packaged scene of that name, and
+    only if the file's sha256 is the record's (another scene would draw another problem)."""
+    wanted = record.get("scene_sha256")
+    candidates = []
+    if record.get("scene_file"):
+        candidates.append(Path(record["scene_file"]))
+    with contextlib.suppress(UserError):
+        candidates.append(packaged_scene_file(str(record.get("scene"))))
+    seen = []
+    for path in candidates:
+        if not path.is_file():
+            continue
+        scene = load_scene(path)
+        if wanted is None or scene.sha256 == wanted:
+            return scene
+        seen.append(str(path))
+    if seen:
+        raise UserError(
+            f"the scene of {record.get('problem')} is no longer the one of the record "
+            f"(sha256 differs: {', '.join(seen)})"
+        )
+    raise UserError(f"scene file {record.get('scene_file')} of {record.get('problem')} not found")
+
+
+def record_instance(record: dict) -> tuple[Instance, np.ndarray]:
+    """(Pb instance, θb) of a Pb record with a point: its scene, Δ and θf, and x."""
+    name = f"{record.get('problem')} Δ={record.get('dt')} {record.get('solver')}"
+    if record.get("part") != "b":
+        raise UserError(f"{name}: not a Pb record (motions are drawn for Pb only)")
+    if record.get("x") is None or record.get("theta_f") is None:
+        raise UserError(f"{name}: the record has no point (status {record.get('status')})")
+    scene = record_scene(record)
+    instance = resolve_instance(scene, "b", float(record["dt"]), list(np.degrees(record["theta_f"])))
+    return instance, np.asarray(record["x"], dtype=float)
+
+
+def _collision_free(record: dict) -> bool:
+    return record.get("collision_free") is True
+
+
+def best_motion_records(records: list[dict]) -> dict[tuple[str, float], dict | None]:
+    """Per Pb instance (problem, Δ): its best optimal record with a point, or None. Best = collision-
+    free first, then the lowest objective; objectives within the tables' tie tolerance (1e-6 +
+    1e-6·|f|) count as the same solution, and among those the tables' solver order, then the lowest
+    start, decides (so ties do not go to whichever solver was a rounding error lower)."""
+    rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver", "")) for r in records))}
+    groups: dict[tuple[str, float], list[dict]] = {}
+    for record in records:
+        if record.get("part") != "b" or record.get("dt") is None:
+            continue
+        key = (str(record.get("problem")), round(float(record["dt"]), 12))
+        group = groups.setdefault(key, [])
+        if (
+            record.get("status") == "optimal"
+            and record.get("x") is not None
+            and record.get("objective") is not None
+        ):
+            group.append(record)
+    chosen: dict[tuple[str, float], dict | None] = {}
+    for key, group in groups.items():
+        pool = [r for r in group if _collision_free(r)] or group
+        if not pool:
+            chosen[key] = None
+            continue
+        low = min(float(r["objective"]) for r in pool)
+        ties = [r for r in pool if float(r["objective"]) <= low + TIE_ABS + TIE_REL * abs(low)]
+        chosen[key] = min(ties, key=lambda r: (rank.get(str(r.get("solver")), 99), r.get("start", 0)))
+    return chosen
+
+
+# ------------------------------------------------------------------------------------------ writing
+
+
+def _link(path: Path, page: Path) -> str:
+    return Path(os.path.relpath(path, page.parent)).as_posix()
+
+
+def _image(paths: list[Path], page: Path, alt: str) -> str:
+    png, pdf = paths
+    return f"![{alt}]({_link(png, page)})\n\n[PDF]({_link(pdf, page)})"
+
+
+def _run_summary(run_dir: Path, records: list[dict]) -> list[str]:
+    run_ids = sorted({str(r.get("run_id")) for r in records if r.get("run_id")})
+    stamps = sorted(str(r.get("timestamp")) for r in records if r.get("timestamp"))
+    jobs = max((r.get("jobs") for r in records if isinstance(r.get("jobs"), int)), default=1)
+    prov = next((r.get("provenance") for r in reversed(records) if r.get("provenance")), {}) or {}
+    packages = prov.get("packages") or {}
+    versions = ", ".join(f"{k} {v}" for k, v in packages.items() if v)
+    solvers = {}
+    for r in records:
+        if r.get("solver_version"):
+            solvers[r["solver"]] = r["solver_version"]
+    lines = [
+        f"- Run directory: `{run_dir}` — {len(records)} records"
+        + (f", run ids {', '.join(run_ids[:3])}{' …' if len(run_ids) > 3 else ''}" if run_ids else ""),
+    ]
+    if stamps:
+        lines.append(f"- Solved between {stamps[0]} and {stamps[-1]} (UTC), -j {jobs}")
+    if prov:
+        lines.append(
+            f"- Machine: {prov.get('platform')}, {prov.get('cpu')}, Python {prov.get('python')}"
+            + (f", git {str(prov['git_commit'])[:12]}" if prov.get("git_commit") else "")
+        )
+    if versions:
+        lines.append(f"- Packages: {versions}")
+    if solvers:
+        lines.append("- Solvers: " + ", ".join(f"{s} {solvers[s]}" for s in solver_order(solvers)))
+    return lines
+
+
+def _motion_heading(record: dict) -> str:
+    start = f", start {record['start']}" if record.get("start") else ""
+    return f"{record['problem']}, Δ = {float(record['dt']):g} — {record['solver']}{start}"
+
+
+def _motion_text(record: dict) -> str:
+    where = record.get("dense_where") or {}
+    margin = record.get("dense_min_margin")
+    spot = (
+        f"τ = {float(where['tau']):.3f}, sphere {where.get('sphere')} vs {where.get('object')}"
+        if where.get("tau") is not None
+        else "—"
+    )
+    if _collision_free(record):
+        verdict = f"collision-free on the dense check (smallest margin {margin:.3f} at {spot})"
+    elif margin is not None:
+        verdict = f"**collides between grid points** (smallest margin {margin:.3f} at {spot})"
+    else:
+        verdict = "no dense check in the record"
+    cpu = record.get("cpu_s")
+    cpu_text = f"{cpu:.3f} s" if isinstance(cpu, int | float) else "‡"
+    return f"Objective {record['objective']:.6f}, CPU {cpu_text}; {verdict}."
+
+
+def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int | None = None) -> list[Path]:
+    """Write the report page of a run directory; returns every file written (page, HTML, figures)."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise UserError(f"no run directory {run_dir}")
+    records = read_records(run_dir)
+    if not records:
+        raise UserError(f"{run_dir} holds no records (records.jsonl)")
+    page = Path(out_file) if out_file is not None else run_dir / "report.md"
+    if page.is_dir():
+        raise UserError(f"--out {page} is a directory; give the page's file name")
+    if page.suffix.lower() == ".html":
+        raise UserError(f"--out {page}: give the Markdown page (.md); the HTML is written beside it")
+    folder = page.parent / f"{page.stem}-figures"
+    written: list[Path] = []
+
+    profile = profiles.profile_figure(records, folder / "profile_cpu")
+    objective = profiles.objective_figure(records, folder / "objective_relative")
+    written += profile + objective
+
+    md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
+    md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
+    md += [
+        "## Performance profiles of CPU time",
+        "",
+        _image(profile, page, "Performance profiles of CPU time"),
+        "",
+        profiles.profile_caption(records),
+        "",
+        "## Objective relative to the best",
+        "",
+        _image(objective, page, "Objective relative to the best per instance"),
+        "",
+        profiles.objective_caption(),
+        "",
+    ]
+
+    chosen = best_motion_records(records)
+    if chosen:
+        md += [
+            "## Motions (Pb)",
+            "",
+            "For each Pb instance, its best optimal record (collision-free on the dense check first, then "
+            "the lowest objective): the scene in 3-D with the arm at τ = 0, ¼, ½, ¾, 1 and its body "
+            "spheres at the closest approach, the joint angles, and the hand speed (T = 1 s).",
+            "",
+        ]
+    drawn = 0
+    for key in profiles.instance_order(chosen):
+        record = chosen[key]
+        label = f"{key[0]}, Δ = {key[1]:g}"
+        if record is None:
+            md += [f"### {label}", "", "No optimal record: nothing to draw.", ""]
+            continue
+        if max_motions is not None and drawn >= max_motions:
+            md += [f"### {label}", "", f"Not drawn (the page draws at most {max_motions} motions).", ""]
+            continue
+        try:
+            instance, theta_b = record_instance(record)
+        except UserError as exc:
+            md += [f"### {label}", "", f"Not drawn: {exc}.", ""]
+            continue
+        solver = str(record["solver"]) + (f"-start{record['start']}" if record.get("start") else "")
+        paths = figures.motion_figures(instance, theta_b, solver, folder)
+        drawn += 1
+        md += [f"### {_motion_heading(record)}", "", _motion_text(record), ""]
+        for kind, alt in (("scene", "scene in 3-D"), ("joints", "joint angles"), ("speed", "hand speed")):
+            md += [_image(paths[kind], page, f"{label}: {alt}"), ""]
+            written += paths[kind]
+
+    text = "\n".join(md).rstrip() + "\n"
+    write_text_atomic(page, text)
+    html_page = page.with_suffix(".html")
+    write_text_atomic(html_page, markdown_to_html(text, title=f"aros-bench report — {run_dir.name}"))
+    return [page, html_page, *written]
+
+
+# --------------------------------------------------------------------------------------------- HTML
+
+_IMAGE = re.compile(r"!\[([^\]]*)\]\(([^)]+)\)")
+_LINK = re.compile(r"\[([^\]]+)\]\(([^)]+)\)")
+_BOLD = re.compile(r"\*\*(.+?)\*\*")
+_CODE = re.compile(r"`([^`]+)`")
+_ESCAPED = re.compile(r"\\([\\`*_{}\[\]()#+\-.!|])")
+_STYLE = """body{font-family:sans-serif;max-width:72rem;margin:2rem auto;padding:0 1rem;line-height:1.4}
+table{border-collapse:collapse;margin:1rem 0;font-size:0.85rem}
+td,th{border:1px solid #ccc;padding:0.2rem 0.5rem}
+td.r,th.r{text-align:right}
+img{max-width:100%;height:auto;border:1px solid #eee}
+code{background:#f4f4f4;padding:0 0.2rem}"""
+
+
+def _inline(text: str) -> str:
+    """The inline markdown this page uses: images, links, **bold**, `code`, backslash escapes."""
+    slots: list[str] = []
+
+    def keep(fragment: str) -> str:
+        slots.append(fragment)
+        return f"\x00{len(slots) - 1}\x00"
+
+    text = _ESCAPED.sub(lambda m: keep(html.escape(m[1])), text)
+    text = _CODE.sub(lambda m: keep(f"<code>{html.escape(m[1])}</code>"), text)
+    text = _IMAGE.sub(
+        lambda m: keep(f'<img src="{html.escape(m[2], quote=True)}" alt="{html.escape(m[1], quote=True)}">'),
+        text,
+    )
+    text = _LINK.sub(
+        lambda m: keep(f'<a href="{html.escape(m[2], quote=True)}">{html.escape(m[1])}</a>'), text
+    )
+    text = html.escape(text, quote=False)
+    text = _BOLD.sub(r"<b>\1</b>", text)
+    return re.sub("\x00(\\d+)\x00", lambda m: slots[int(m[1])], text)
+
+
+def _cells(line: str) -> list[str]:
+    body = line.strip()
+    body = body[1:] if body.startswith("|") else body
+    body = body[:-1] if body.endswith("|") and not body.endswith("\\|") else body
+    return [c.strip() for c in re.split(r"(?<!\\)\|", body)]
+
+
+def _table(lines: list[str]) -> list[str]:
+    header, rule, *rows = lines
+    right = [c.endswith(":") for c in _cells(rule)]
+
+    def row(cells: list[str], tag: str) -> str:
+        parts = []
+        for i, cell in enumerate(cells):
+            cls = ' class="r"' if i < len(right) and right[i] else ""
+            parts.append(f"<{tag}{cls}>{_inline(cell)}</{tag}>")
+        return "<tr>" + "".join(parts) + "</tr>"
+
+    return ["<table>", row(_cells(header), "th"), *(row(_cells(r), "td") for r in rows), "</table>"]
+
+
+def markdown_to_html(text: str, title: str = "aros-bench report") -> str:
+    """HTML for the subset of markdown this page writes (headings, lists, pipe tables, paragraphs)."""
+    out = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{html.escape(title)}</title>",
+        f"<style>{_STYLE}</style></head><body>",
+    ]
+    blocks = re.split(r"\n\s*\n", text.strip())
+    for block in blocks:
+        lines = block.splitlines()
+        if all(line.lstrip().startswith("|") for line in lines) and len(lines) >= 2:
+            out += _table(lines)
+        elif lines[0].startswith("#"):
+            level = len(lines[0]) - len(lines[0].lstrip("#"))
+            out.append(f"<h{level}>{_inline(lines[0][level:].strip())}</h{level}>")
+        elif all(line.startswith("- ") for line in lines):
+            out += ["<ul>", *(f"<li>{_inline(line[2:])}</li>" for line in lines), "</ul>"]
+        elif len(lines) == 1 and _IMAGE.fullmatch(lines[0].strip()):
+            out.append(f"<p>{_inline(lines[0].strip())}</p>")
+        else:
+            out.append(f"<p>{_inline(' '.join(lines))}</p>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"

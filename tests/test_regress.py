@@ -1,0 +1,104 @@
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from aros_bench.cli import cli
+from aros_bench.regress import compare, read_baseline
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    """A real baseline from a tiny config, made with --update."""
+    folder = tmp_path_factory.mktemp("regress")
+    config = folder / "tiny.toml"
+    config.write_text('problems = ["P1a", "P3b"]\ndts = [0.1]\nsolvers = ["ipopt", "uno-filtersqp"]\n')
+    path = folder / "baseline.csv"
+    result = CliRunner().invoke(
+        cli,
+        [
+            "regress",
+            "--update",
+            "--baseline",
+            str(path),
+            "--config",
+            str(config),
+            "--out",
+            str(folder / "first"),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    return folder, config, path
+
+
+def run_regress(folder, config, path, name):
+    return CliRunner().invoke(
+        cli, ["regress", "--baseline", str(path), "--config", str(config), "--out", str(folder / name)]
+    )
+
+
+def test_unchanged_baseline_passes(baseline):
+    folder, config, path = baseline
+    result = run_regress(folder, config, path, "again")
+    assert result.exit_code == 0, result.output
+    assert "4 rows match" in result.stderr
+
+
+def test_objective_moved_by_one_percent_fails_naming_the_row(baseline):
+    folder, config, path = baseline
+    moved = folder / "moved.csv"
+    frame = read_baseline(path)
+    row = frame.index[(frame["problem"] == "P3b") & (frame["solver"] == "ipopt")][0]
+    frame.loc[row, "objective"] *= 1.01
+    frame.to_csv(moved, index=False, float_format="%.17g")
+    result = run_regress(folder, config, moved, "moved")
+    assert result.exit_code == 1
+    assert "P3b N_T=10 ipopt" in result.stdout
+    assert "objective" in result.stdout
+    assert "P1a" not in result.stdout
+
+
+def frame(**overrides):
+    row = {
+        "problem": "P1a",
+        "dt": None,
+        "N_T": None,
+        "solver": "ipopt",
+        "status_class": "solved",
+        "status": "optimal",
+        "objective": 1.0,
+        "M": 45,
+        "solver_version": "1",
+    }
+    row.update(overrides)
+    return pd.DataFrame([row])
+
+
+@pytest.mark.parametrize(
+    ("now", "fails"),
+    [
+        ({}, False),
+        ({"objective": 1.0 + 5e-5}, False),  # within 1e-6 + 1e-4 |f|
+        ({"objective": 1.0 + 2e-4}, True),
+        ({"objective": 1.0 - 2e-4}, True),  # either direction
+        ({"M": 46}, True),
+        ({"status_class": "failed", "status": "iteration_limit", "objective": None}, True),
+    ],
+)
+def test_compare_rules(now, fails):
+    result = compare(frame(), frame(**now))
+    assert bool(result.failures) == fails
+
+
+def test_better_class_is_an_improvement_and_versions_are_warnings():
+    old = frame(status_class="feasible", status="feasible", objective=2.0)
+    result = compare(old, frame(solver_version="2"))
+    assert not result.failures
+    assert result.improvements and "feasible → optimal" in result.improvements[0]
+    assert any("version" in w for w in result.warnings)
+
+
+def test_absent_row_is_a_warning():
+    result = compare(frame(), frame(solver="snopt"))
+    assert not result.failures
+    assert any("not in this run" in w for w in result.warnings)
+    assert any("new, not in the baseline" in w for w in result.warnings)
