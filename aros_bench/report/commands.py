@@ -14,9 +14,7 @@
 - `aros-bench report RUN [--out FILE]`: page.write_report (default page RUN/report.md, an HTML twin
   beside it, figures in `<stem>-figures/`).
 
-Bad input raises UserError (one line on stderr, exit 2, from cli.main). This module does not import
-aros_bench.cli at import time (cli imports this module), so the --problem/--scene/--part/--dt/
---theta-f-deg options are declared here, with the same names and help as cli.problem_options.
+Bad input raises UserError (one line on stderr, exit 2, from cli.main).
 """
 
 from __future__ import annotations
@@ -26,34 +24,12 @@ from pathlib import Path
 
 import click
 
+from ..cli_options import parse_angles, problem_options
 from ..errors import UserError
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
 TIME_LIMIT_S = 60.0
 DT_MATCH = 1e-9
-
-
-def _problem_options(func):
-    """--problem | --scene FILE --part a|b, and --dt / --theta-f-deg (as cli.problem_options)."""
-    func = click.option(
-        "--theta-f-deg",
-        "theta_f_deg",
-        type=str,
-        default=None,
-        help="Pb only: the final posture θf, 11 comma-separated angles (deg).",
-    )(func)
-    func = click.option("--dt", type=float, default=None, help="Pb only: time step Δ (T = 1).")(func)
-    func = click.option(
-        "--part",
-        type=click.Choice(["a", "b"]),
-        default=None,
-        help="With --scene: b (bounce posture; plot draws Pb motions only).",
-    )(func)
-    func = click.option(
-        "--scene", "scene_file", type=click.Path(path_type=Path), default=None, help="A scene TOML file."
-    )(func)
-    func = click.option("--problem", default=None, help="P1b … P4b.")(func)
-    return func
 
 
 def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: str) -> dict:
@@ -92,7 +68,7 @@ def _label(solver: str, status: str | None) -> str:
 
 
 @click.command("plot")
-@_problem_options
+@problem_options
 @click.option("--solver", default="ipopt", show_default=True, help="Whose point to draw.")
 @click.option(
     "--run",
@@ -111,7 +87,6 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     """Figures of one Pb motion: the scene in 3-D, the joint angles and the hand speed (PNG and PDF)."""
     import numpy as np
 
-    from ..cli import parse_angles
     from ..models.catalog import resolve_instance, resolve_scene
     from ..motion import time_grid
     from .figures import dense_summary, motion, motion_figures

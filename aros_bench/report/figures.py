@@ -5,17 +5,22 @@ law of MODEL.md §5 with the instance's θ0 and θf and the given θb, the hand 
 spheres from `posture`, the collision marks from the dense check of MODEL.md §9 (τ = j/1000 plus the
 grid points, clearance 0, the target included).
 
-- `scene_figure`: one figure, two 3-D views (oblique and from above) of the same scene: target and
-  obstacles as translucent ellipsoids (target orange, obstacles grey), the arm's links (shoulder –
-  elbow – wrist – hand, and each finger hand – knuckle – distal – tip) at τ = 0, ¼, ½, ¾, 1 coloured by
-  τ, the 21 body spheres drawn translucent at one instant — the dense check's closest approach —, the
-  hand path H(τ), the hand at the grid points τ_i where Pb's rows are imposed, and, when the dense
-  check finds a collision, the path where some sphere is inside some object in red and the worst
-  sphere at its worst instant marked with a red ×. Equal aspect ratio, axes in mm (world frame).
-- `joints_figure`: θ1…θ7 (arm) and θ8…θ11 (hand) in degrees over τ, t_b marked.
+- `scene_figure`: one figure, two 3-D views of the same scene, orthographic, equal aspect ratio (one mm
+  is as long along X, Y and Z), axes in mm (world frame): the whole motion from one side, and a
+  close-up of the target and obstacles from the other side (lines and spheres clipped to its box).
+  Target and obstacles are translucent ellipsoid surfaces (target orange, obstacles grey); the arm's
+  links (shoulder – elbow – wrist – hand, thick, joints as dots; each finger hand – knuckle – distal –
+  tip, thinner) at τ = 0, ¼, ½, ¾, 1 coloured by τ (viridis); the 21 body spheres, translucent, and the
+  links dashed, at one instant: the dense check's closest approach; the hand path H(τ) and H at the
+  grid points τ_i where Pb's rows are imposed; and, when the dense check finds a collision, the path
+  in red while some sphere is inside some object and the worst sphere at its worst instant in red
+  with a ×. One legend below both views.
+- `joints_figure`: θ1…θ7 (arm) and θ9…θ11 (fingers; θ8, the spread, only when it is not 0) in degrees
+  over τ, t_b and any collision interval marked.
 - `speed_figure`: |dH/dt| in mm/s with T = 1 s over τ (central differences of H(τ)), the direct
-  movement alone (θb = θ0, the bell-shaped profile of the paper's eq. 1) dashed for comparison, the
-  grid points and any collision interval marked.
+  movement alone (θb = θ0: every joint on the minimum-jerk profile of eq. 1, whose hand speed is
+  bell-shaped when the hand path is nearly straight — P1/P2 — and two-peaked when the hand turns over
+  for an above grip — P3/P4) dashed for comparison, the grid points and any collision interval marked.
 
 Each figure is saved as PNG (150 dpi) and PDF; the functions return the paths written. The backend is
 forced to Agg: these figures are files, never windows.
@@ -246,10 +251,12 @@ def snapshots(body: Posture, count: int) -> list[Snapshot]:
 def _draw_arm(
     ax, shot: Snapshot, colour, width: float = 4.0, zorder: int = 5, clip: dict | None = None
 ) -> None:
-    """Thick links shoulder – elbow – wrist – hand (joints as dots), thinner fingers."""
+    """Thick links shoulder – elbow – wrist – hand (joints as dots, except in a clipped close-up,
+    where a dot would outlive its clipped links), thinner fingers."""
     clip = clip or {}
     ax.plot(*shot.chain, color=colour, lw=width, solid_capstyle="round", zorder=zorder, **clip)
-    ax.scatter(*shot.chain[:, :3], color=colour, s=22, depthshade=False, zorder=zorder + 1, **clip)
+    if not clip.get("axlim_clip"):
+        ax.scatter(*shot.chain[:, :3], color=colour, s=22, depthshade=False, zorder=zorder + 1)
     for finger in shot.fingers:
         ax.plot(*finger, color=colour, lw=width * 0.5, solid_capstyle="round", zorder=zorder, **clip)
 
@@ -310,13 +317,24 @@ def scene_figure(
         for finger in worst.fingers:
             ax.plot(*finger, color=sphere_colour, lw=1.0, ls="--", zorder=6, **clip)
         ax.plot(*data.hand, color=PATH_COLOUR, lw=1.4, zorder=7, **clip)
-        ax.scatter(*data.grid_hand, color=PATH_COLOUR, s=9, depthshade=False, zorder=8, **clip)
+        dots = 9.0 if instance.grid.n_steps <= 20 else 4.0
+        ax.scatter(*data.grid_hand, color=PATH_COLOUR, s=dots, depthshade=False, zorder=8, **clip)
         if collides:
             red = np.where(data.clash, data.hand, np.nan)
             ax.plot(*red, color=COLLISION_COLOUR, lw=3.0, zorder=9, **clip)
             centre, radius = worst.spheres[int(data.dense.where["sphere"]) - 1]
             _sphere_surface(ax, centre, radius, COLLISION_COLOUR, 0.55, clip)
-            ax.scatter(*centre[:, None], color=COLLISION_COLOUR, marker="x", s=70, lw=2.2, zorder=10, **clip)
+            ax.scatter(
+                *centre[:, None],
+                color=COLLISION_COLOUR,
+                marker="X",
+                s=130,
+                edgecolors="white",
+                linewidths=1.0,
+                depthshade=False,
+                zorder=10,
+                **clip,
+            )
         low, high = boxes[close]
         ax.set_xlim(low[0], high[0])
         ax.set_ylim(low[1], high[1])
@@ -364,9 +382,9 @@ def scene_figure(
                 [],
                 color=COLLISION_COLOUR,
                 ls="",
-                marker="x",
-                ms=8,
-                mew=2,
+                marker="X",
+                ms=10,
+                mec="white",
                 label="worst sphere at its worst τ",
             ),
         ]

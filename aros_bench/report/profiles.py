@@ -44,6 +44,7 @@ OBJECTIVE_FLOOR = 1e-12
 Instance = tuple[str, float | None]  # (problem, Δ); Δ None for Pa
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "*", "p")
 LINESTYLES = ("-", "--", "-.", ":")
+EXTRA_COLOURS = ("#000000", "#8c8c00")
 
 
 # ------------------------------------------------------------------------------------- the numbers
@@ -157,11 +158,11 @@ def relative_objectives(
 
 def solver_style(solver: str, solvers: list[str]) -> dict:
     """Colour, marker and line style of a solver, by its place among `solvers` in the tables' row
-    order (so the two figures of a report draw each solver the same way): tab10 for up to ten
-    solvers, tab20 beyond."""
+    order (so the two figures of a report draw each solver the same way): tab10, then black and
+    olive for an eleventh and twelfth (tab20 would put two near-identical hues side by side)."""
     order = solver_order([*solvers, solver])
     k = order.index(solver)
-    colours = plt.cm.tab10.colors if len(order) <= 10 else plt.cm.tab20.colors
+    colours = (*plt.cm.tab10.colors, *EXTRA_COLOURS)
     return {
         "color": colours[k % len(colours)],
         "marker": MARKERS[k % len(MARKERS)],
