@@ -1,9 +1,11 @@
 """Time model build, compile and solve of P4b at Δ = 0.025 for each available solver, in one run.
 
-    .venv/bin/python bench/p4b_solvers.py [--solver NAME ...] [--repeats 3]
+    .venv/bin/python bench/p4b_solvers.py [--solver NAME ...] [--repeats 3] [--time-limit 30]
 
-Prints absolute CPU seconds (median of the repeats) and each figure as a ratio to ipopt's solve,
-since the machine is shared and only ratios measured side by side mean much.
+Prints CPU seconds (median of the repeats) and each figure as a ratio to ipopt's solve, row by
+row as they finish: the machine is shared, so only ratios measured side by side mean much.
+Solves run in this process, so a solver that overruns its own time limit (SCIP does, in its
+multistart heuristic) is not cut short here as it is in a sweep.
 """
 
 from __future__ import annotations
@@ -19,13 +21,18 @@ from aros_bench.runner import Prepared, solve_one
 from aros_bench.solvers import registry
 
 
+def row(label: str, cpu: float, reference: float | None, status: str = "", objective: str = "") -> None:
+    ratio = f"{cpu / reference:8.2f}" if reference else "       -"
+    print(f"{label:32} {cpu:9.3f} {ratio}  {status:19} {objective}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problem", default="P4b")
     parser.add_argument("--dt", type=float, default=0.025)
     parser.add_argument("--solver", action="append", default=None)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--time-limit", type=float, default=120.0)
+    parser.add_argument("--time-limit", type=float, default=30.0)
     args = parser.parse_args()
 
     scene, part = resolve_scene(args.problem, None, None)
@@ -40,24 +47,34 @@ def main() -> None:
         compiles.append(time.process_time() - built)
     prepared = Prepared(instance, problem, nlp, builds[-1] + compiles[-1])
     names = args.solver or [n for n in registry.names() if registry.get(n).available()[0]]
-    rows = [
-        ("build (Pyomo model)", statistics.median(builds), "", ""),
-        ("compile (presolve + casadi)", statistics.median(compiles), "", ""),
+    if "ipopt" in names:  # the reference for the ratios goes first
+        names.remove("ipopt")
+        names.insert(0, "ipopt")
+    print(
+        f"{args.problem} dt={args.dt:g}  M={problem.M}  rows to solver={nlp.m}  repeats={args.repeats}  "
+        f"time limit {args.time_limit:g} s"
+    )
+    print(f"{'step':32} {'CPU s':>9} {'÷ ipopt':>8}  {'status':19} objective")
+    reference = None
+    pending = [
+        ("build (Pyomo model)", statistics.median(builds)),
+        ("compile (presolve + casadi)", statistics.median(compiles)),
     ]
     for name in names:
         records = [
             solve_one(prepared, name, {}, args.time_limit, "bench", repeat=r) for r in range(args.repeats)
         ]
         cpu = statistics.median(r.cpu_s for r in records if r.cpu_s is not None)
+        if name == "ipopt":
+            reference = cpu
+            for label, value in pending:
+                row(label, value, reference)
+            pending = []
         last = records[-1]
         objective = f"{last.objective:.6f}" if last.objective is not None else "-"
-        rows.append((f"solve: {name}", cpu, last.status, objective))
-    reference = next((cpu for label, cpu, *_ in rows if label == "solve: ipopt"), None)
-    print(f"{args.problem} dt={args.dt:g}  M={problem.M}  rows to solver={nlp.m}  repeats={args.repeats}")
-    print(f"{'step':32} {'CPU s':>9} {'÷ ipopt':>8}  {'status':18} objective")
-    for label, cpu, status, objective in rows:
-        ratio = f"{cpu / reference:8.2f}" if reference else "       -"
-        print(f"{label:32} {cpu:9.3f} {ratio}  {status:18} {objective}")
+        row(f"solve: {name}", cpu, reference, last.status, objective)
+    for label, value in pending:
+        row(label, value, reference)
 
 
 if __name__ == "__main__":

@@ -122,7 +122,12 @@ def scene_text(draw):
     return "\n".join(lines) + "\n"
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=30,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(text=scene_text(), part=st.sampled_from(["a", "b"]))
 def test_random_scenes(tmp_path, capsys, text, part):
     folder = Path(tempfile.mkdtemp(dir=tmp_path))

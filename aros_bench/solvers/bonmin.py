@@ -5,6 +5,7 @@
 | algorithm | Bonmin's own (B-BB) | B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP |
 | time_limit | the run's time limit | Bonmin's wall limit, checked between nodes; the smaller one wins |
 | node_limit, allowable_gap | Bonmin's own | |
+| num_resolve_at_root | Bonmin's own (0) | extra root solves from random starts (5 gets P1a solved) |
 | max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
 
 The run's time limit goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time. Status map
@@ -38,7 +39,9 @@ from .base import (
     solver_output_to,
 )
 
-EXTRA = frozenset({"algorithm", "time_limit", "node_limit", "max_iter", "tol", "allowable_gap"})
+EXTRA = frozenset(
+    {"algorithm", "time_limit", "node_limit", "max_iter", "tol", "allowable_gap", "num_resolve_at_root"}
+)
 WITH_POINT = ("SUCCESS", "LIMIT_EXCEEDED")  # otherwise casadi hands back zeros, not a point
 STATUS = {"SUCCESS": CONVERGED, "INFEASIBLE": INFEASIBLE, "LIMIT_EXCEEDED": ITERATION_LIMIT}
 

@@ -1,0 +1,67 @@
+"""Bad input on every command: one line on stderr, exit status 2, nothing written."""
+
+import contextlib
+import io
+from pathlib import Path
+
+import pytest
+
+from aros_bench.cli import main
+
+NOWHERE = "/nonexistent/aros-bench-test"
+
+
+def write_inputs(tmp):
+    (tmp / "bad.toml").write_text('problems = ["P1a"]\nsolvers = ["nosuch"]\n')
+    (tmp / "scene.toml").write_text(
+        'name = "S"\n[target]\nposition = [nan, 0.0, 0.0]\n'
+        'half_size = [1.0, 1.0, 1.0]\n[grip]\ntype = "side"\nclosure = "full"\n'
+    )
+
+
+def cases(tmp):
+    bad_config = tmp / "bad.toml"
+    bad_scene = tmp / "scene.toml"
+    out = str(tmp / "out")
+    return [
+        ["run", "--problem", "P1x", "--out", out],
+        ["run", "--problem", "P1a", "--solver", "nosuch", "--out", out],
+        ["run", "--problem", "P1a", "--option", "ipopt.max_iter", "--out", out],
+        ["run", "--problem", "P1a", "--option", "ipopt.bogus=3", "--out", out],
+        ["run", "--problem", "P1b", "--dt", "-0.1", "--out", out],
+        ["run", "--problem", "P1b", "--dt", "0.03", "--out", out],
+        ["run", "--scene", str(bad_scene), "--part", "a", "--out", out],
+        ["run", "--scene", str(tmp / "missing.toml"), "--part", "a", "--out", out],
+        ["run", "--scene", str(bad_scene), "--out", out],
+        ["run", "--problem", "P1a", "--time-limit", "0", "--out", out],
+        ["bench", "--config", str(bad_config), "--out", out],
+        ["bench", "--config", str(tmp / "missing.toml"), "--out", out],
+        ["bench", "--config", "configs/ci.toml", "--resume", "--out", out],
+        ["bench", "--config", "configs/ci.toml", "-j", "0", "--out", out],
+        ["table", NOWHERE],
+        ["table", str(tmp)],
+        ["verify", NOWHERE],
+        ["report", NOWHERE],
+        ["plot", "--problem", "P1b", "--dt", "0.1", "--run", NOWHERE, "--out", out],
+        ["plot", "--problem", "P1a", "--out", out],
+        ["regress", "--baseline", str(tmp / "missing.csv"), "--out", out],
+        ["export", "--problem", "P1b", "--format", "nl", "--out", str(tmp / "x.nl")],
+        ["export", "--problem", "P1a", "--format", "lp", "--out", str(tmp / "x.lp")],
+        ["list", "things"],
+        ["nosuchcommand"],
+    ]
+
+
+@pytest.mark.parametrize("index", range(len(cases(Path("unused")))))
+def test_bad_input(tmp_path, index):
+    write_inputs(tmp_path)
+    args = cases(tmp_path)[index]
+    before = set(tmp_path.rglob("*"))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(args)
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2, (args, err.getvalue())
+    assert len(lines) == 1, (args, lines)
+    assert "Traceback" not in err.getvalue()
+    assert set(tmp_path.rglob("*")) == before, args
