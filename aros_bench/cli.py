@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -297,6 +298,7 @@ def verify_command(run_dir) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input is one line on stderr and exit status 2, never a traceback."""
+    previous = signal.signal(signal.SIGTERM, _terminate)  # stop workers as Ctrl-C does
     try:
         cli.main(args=argv, prog_name="aros-bench", standalone_mode=False)
     except UserError as exc:
@@ -313,7 +315,17 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else 1
+    except OSError as exc:  # the environment, not our code: an unwritable folder, a full disk
+        where = f" ({exc.filename})" if exc.filename else ""
+        click.echo(f"aros-bench: error: {exc.strerror or exc}{where}", err=True)
+        return 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from .records import read_records
 from .verify import verify_point
 
 NEEDS_FEASIBLE = {"optimal", "feasible"}
-NEEDS_INFEASIBLE = {"infeasible_point", "iteration_limit"}
+NEEDS_INFEASIBLE = {"infeasible_point", "iteration_limit", "failed"}  # feasible would be `feasible`
 
 
 def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 1e-12) -> bool:
@@ -36,6 +36,8 @@ def recheck_record(record: dict) -> list[str]:
         return [f"{label}: scene file {path} is gone"]
     if hashlib.sha256(path.read_bytes()).hexdigest() != record["scene_sha256"]:
         return [f"{label}: scene file {path} has changed since the run"]
+    if record["part"] == "a" and any(record[k] is not None for k in ("collision_free", "dense_min_margin")):
+        return [f"{label}: a Pa record carries dense-check fields"]
     if record["x"] is None:
         return []
     scene, _ = resolve_scene(None, path, record["part"])

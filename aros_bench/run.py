@@ -1,4 +1,5 @@
-"""`aros-bench run`: one problem, one or more solvers and starts, records into an out dir."""
+"""`aros-bench run`: one problem, one or more solvers and starts, records into an out dir.
+Each solve runs in a worker process, as in a sweep, so `run` and `bench` give the same statuses."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ from .models.instance import bounce_posture_instance
 from .motion import time_grid
 from .records import Record, append_record
 from .reference import reference_final_posture
-from .runner import base_record, new_run_id, prepare, solve_one, start_points
+from .runner import base_record, new_run_id, prepare
 from .solvers import registry
+from .sweep import Task, WorkerContext, solve_isolated
 
 
 @dataclass
@@ -93,19 +95,9 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> Path:
                 keep(record)
             return out_dir
     prepared = prepare(instance)
-    starts = start_points(prepared, request.starts)
+    context = WorkerContext({"instance": prepared}, run_id, 1, out_dir)
     for name in names:
-        for k, x0 in enumerate(starts):
-            keep(
-                solve_one(
-                    prepared,
-                    name,
-                    request.options.get(name, {}),
-                    request.time_limit_s,
-                    run_id,
-                    start=k,
-                    start_free=x0,
-                    log_dir=out_dir / "logs",
-                )
-            )
+        for k in range(request.starts):
+            task = Task((), "instance", name, request.options.get(name, {}), k, 0, request.time_limit_s)
+            keep(solve_isolated(context, task))
     return out_dir

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import resource
+import signal
+import threading
 import time
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -37,6 +41,7 @@ def prepare(instance: Instance) -> Prepared:
     began = time.process_time()
     problem = build_model(instance)
     nlp = compile_model(problem.model, instance.name)
+    nlp.build_functions()
     return Prepared(instance, problem, nlp, time.process_time() - began)
 
 
@@ -177,15 +182,44 @@ def solve_one(
             log_dir / f"{prepared.instance.name}{dt}_{solver_name.replace(':', '_')}_s{start}_r{repeat}.log"
         )
     nlp = dataclasses.replace(prepared.nlp, x0=np.asarray(start_free, dtype=float).copy())
-    cpu0, wall0 = _cpu(), time.perf_counter()
+    limits = Limits(time_s=time_limit_s, log_path=log_path)
     try:
-        result = solver.solve(nlp, options, Limits(time_s=time_limit_s, log_path=log_path))
+        with interrupts_reraised():
+            setup0 = _cpu()
+            solver.setup(nlp, options, limits)
+            record.build_s = prepared.build_s + (_cpu() - setup0)
+            cpu0, wall0 = _cpu(), time.perf_counter()
+            try:
+                result = solver.solve(nlp, options, limits)
+            finally:
+                record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
     except Exception as exc:  # a solver's failure is a result, not a crash of the harness
-        record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
         record.status, record.message = "error", f"{type(exc).__name__}: {exc}"
         return record
-    record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
     return judge(prepared, record, result)
+
+
+@contextlib.contextmanager
+def interrupts_reraised() -> Iterator[None]:
+    """Ctrl-C during a solve stops the harness, even when the solver catches it and returns a
+    status of its own (casadi's IPOPT reports NonIpopt_Exception_Thrown): no record is kept."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    interrupted = False
+
+    def on_interrupt(signum, frame):
+        nonlocal interrupted
+        interrupted = True
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if interrupted:
+        raise KeyboardInterrupt
 
 
 def judge(prepared: Prepared, record: Record, result) -> Record:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from .robot.data import N_JOINTS, Robot, load_robot, robot_file
 from .tomlcheck import Table, load_toml
 
 GRIP_TYPES = ("side", "above")
+SCENE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")  # it names problems, files and columns
 CLOSURES = ("full", "precision")
 
 
@@ -96,8 +98,8 @@ def load_scene(path: Path | str) -> Scene:
     raw = path.read_bytes() if path.is_file() else None
     top = Table(load_toml(path), path)
     name = top.string("name")
-    if not name.strip():
-        raise top.fail("name", "must not be empty")
+    if not SCENE_NAME.match(name):
+        raise top.fail("name", f"must be letters, digits, '_', '-' or '.', got {name!r}")
     description = top.string("description", "")
     robot_name = top.string("robot", "aros")
     target = _object(top.table("target"), "target")

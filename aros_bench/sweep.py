@@ -12,6 +12,7 @@ import contextlib
 import faulthandler
 import json
 import os
+import resource
 import select
 import signal
 import sys
@@ -32,6 +33,24 @@ from .runner import Prepared, base_record, new_run_id, prepare, solve_one, start
 from .solvers import registry
 
 KILL_GRACE_S = 5.0  # beyond the solver's own limit before the worker is killed
+MIN_WORKER_MEMORY = 4 << 30
+
+
+def worker_memory_cap(jobs: int) -> int:
+    """Address space a worker may take (bytes): the machine's memory shared by the workers and the
+    parent, so that one solver's growth (SCIP passes 13 GB on a Pb) cannot exhaust the machine."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return max(MIN_WORKER_MEMORY, total // (jobs + 1))
+
+
+@dataclass
+class WorkerContext:
+    """What a worker needs of its sweep: the prepared instances, the run id, -j and the out dir."""
+
+    prepared: dict[tuple, Prepared]
+    run_id: str
+    jobs: int
+    out_dir: Path
 
 
 @dataclass(frozen=True)
@@ -180,7 +199,7 @@ class Sweep:
 class _Worker:
     """One solve in a forked child; the record comes back through a pipe as a JSON line."""
 
-    def __init__(self, sweep: Sweep, task: Task, pid: int, pipe: int):
+    def __init__(self, sweep: Sweep | WorkerContext, task: Task, pid: int, pipe: int):
         self.sweep, self.task, self.pid, self.pipe = sweep, task, pid, pipe
         self.began = time.monotonic()
         self.deadline = self.began + task.time_limit_s + max(KILL_GRACE_S, 0.1 * task.time_limit_s)
@@ -190,7 +209,7 @@ class _Worker:
         self.label = f"{prepared.instance.name} {task.solver} s{task.start} r{task.repeat}"
 
     @classmethod
-    def start(cls, sweep: Sweep, task: Task) -> _Worker:
+    def start(cls, sweep: Sweep | WorkerContext, task: Task) -> _Worker:
         prepared = sweep.prepared[task.prepared_key]
         starts = start_points(prepared, task.start + 1)
         read_end, write_end = os.pipe()
@@ -200,6 +219,8 @@ class _Worker:
         if pid == 0:  # the worker
             os.close(read_end)
             os.setpgid(0, 0)  # its own process group, so a kill reaches any solver subprocess too
+            cap = worker_memory_cap(sweep.jobs)
+            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
             faulthandler.disable()  # a crashing solver is a result here, not a traceback to print
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             code = 0
@@ -265,7 +286,10 @@ class _Worker:
             self.record = Record(**data)
         elif os.WIFSIGNALED(status):
             name = signal.Signals(os.WTERMSIG(status)).name
-            self.record = self._fallback("error", f"worker killed by signal {name}", cpu)
+            cap = worker_memory_cap(self.sweep.jobs) / (1 << 30)
+            self.record = self._fallback(
+                "error", f"worker killed by signal {name} (its memory cap is {cap:.1f} GiB)", cpu
+            )
         else:
             code = os.WEXITSTATUS(status)
             self.record = self._fallback("error", f"worker exited with status {code} and no record", cpu)
@@ -300,3 +324,19 @@ def _wait_any(workers: list[_Worker], timeout: float) -> list[_Worker]:
             worker.reap(status, usage)
             ended.append(worker)
     return ended
+
+
+def solve_isolated(context: WorkerContext, task: Task) -> Record:
+    """One solve in a worker process, as a sweep runs it: killed at its wall-clock limit, a crash
+    recorded as error, Ctrl-C stops it and leaves no record."""
+    worker = _Worker.start(context, task)
+    try:
+        while True:
+            if _wait_any([worker], timeout=0.2):
+                return worker.record
+            if time.monotonic() > worker.deadline:
+                worker.kill()
+                return worker.record
+    except KeyboardInterrupt:
+        worker.kill(keep=False)
+        raise

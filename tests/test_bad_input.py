@@ -48,6 +48,10 @@ def cases(tmp):
         ["export", "--problem", "P1b", "--format", "nl", "--out", str(tmp / "x.nl")],
         ["export", "--problem", "P1a", "--format", "lp", "--out", str(tmp / "x.lp")],
         ["list", "things"],
+        ["run", "--problem", "P1a", "--option", "ipopt.max_iter=abc", "--out", out],
+        ["run", "--problem", "P1a", "--out", "/proc/aros-bench-cannot-write"],
+        ["bench", "--config", "configs/ci.toml", "--out", "/proc/aros-bench-cannot-write"],
+        ["export", "--problem", "P1a", "--format", "nl", "--out", "/proc/x.nl"],
         ["nosuchcommand"],
     ]
 

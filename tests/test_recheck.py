@@ -34,3 +34,14 @@ def test_verify_flags_a_tampered_record(tmp_path):
 def test_verify_missing_run_directory(tmp_path, capsys):
     assert main(["verify", str(tmp_path / "none")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_verify_flags_a_status_the_point_does_not_support(tmp_path):
+    out = _run(tmp_path)
+    path = out / "records.jsonl"
+    record = json.loads(path.read_text())
+    record["status"] = "failed"  # the point is feasible, so the harness would have said feasible or better
+    path.write_text(json.dumps(record) + "\n")
+    result = CliRunner().invoke(cli, ["verify", str(out)])
+    assert result.exit_code == 1
+    assert "status failed but the point is feasible now" in result.output

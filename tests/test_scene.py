@@ -66,6 +66,7 @@ BAD = [
     ("grip word", MINIMAL.replace('"side"', '"sideways"'), "grip.type: must be one of side, above"),
     ("closure word", MINIMAL.replace('"full"', '"loose"'), "grip.closure"),
     ("unknown key", MINIMAL + "colour = 3\n", "colour: unknown key"),
+    ("name with a slash", MINIMAL.replace('name = "S"', 'name = "my/scene"'), "name: must be letters"),
     (
         "typo in table",
         MINIMAL.replace("half_size", "rpyy = [0.0, 0.0, 0.0]\nhalf_size"),

@@ -85,6 +85,11 @@ class CompiledNLP:
             self._functions[key] = fn
         return self._functions[key]
 
+    def build_functions(self) -> None:
+        """Generate every numeric callback now (else the first solver to ask pays for it)."""
+        for key in ("f", "grad", "g", "jac", "hess"):
+            self._fn(key)
+
     def f(self, x: np.ndarray) -> float:
         return float(self._fn("f")(x))
 

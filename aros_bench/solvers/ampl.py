@@ -35,6 +35,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -148,6 +149,30 @@ def claim_of(solve_result_num: int, message: str) -> str:
     return FAILED
 
 
+class StagedNL:
+    """For solvers that read the reduced problem from a file: setup() writes problem.nl (with its
+    .row/.col) into a scratch folder, so the writing is not booked as solver time."""
+
+    def setup(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> None:
+        folder = tempfile.TemporaryDirectory(prefix="aros-nl-")
+        nlp.write_nl(Path(folder.name) / "problem.nl")
+        self._staged = (nlp, folder)
+
+    @contextlib.contextmanager
+    def staged_nl(self, nlp: CompiledNLP) -> Iterator[Path]:
+        """The folder holding problem.nl for this nlp (written now if setup() was not called)."""
+        staged, self._staged = getattr(self, "_staged", None), None
+        if staged is not None and staged[0] is nlp:
+            folder = staged[1]
+        else:
+            folder = tempfile.TemporaryDirectory(prefix="aros-nl-")
+            nlp.write_nl(Path(folder.name) / "problem.nl")
+        try:
+            yield Path(folder.name)
+        finally:
+            folder.cleanup()
+
+
 def to_nlp_order(nlp: CompiledNLP, values: dict[str, float]) -> np.ndarray:
     """Values keyed by Pyomo name → an x in nlp.var_names order; a name missing from `values`
     (not in the .nl) keeps its start, clipped into its bounds."""
@@ -176,7 +201,7 @@ def _kill_group(process: subprocess.Popen) -> None:
     process.wait()
 
 
-class AmplSolver(Solver):
+class AmplSolver(StagedNL, Solver):
     family = "ampl"
 
     def __init__(self, executable: str, name: str | None = None):
@@ -225,9 +250,7 @@ class AmplSolver(Solver):
             given = settings.get(time_option)
             settings[time_option] = min(float(given), timeout) if given is not None else timeout
             timeout += GRACE_S
-        with tempfile.TemporaryDirectory(prefix="aros-ampl-") as folder:
-            work = Path(folder)
-            nlp.write_nl(work / "problem.nl")
+        with self.staged_nl(nlp) as work:
             command = [path, "problem.nl", "-AMPL", *(_argument(k, v) for k, v in settings.items())]
             with (
                 open(limits.log_path, "ab") if limits.log_path is not None else open(os.devnull, "wb")

@@ -68,7 +68,22 @@ class OptionSpec:
                 raise UserError(
                     f"unknown option {solver}.{key}; {solver} accepts: {', '.join(sorted(known)) or 'none'}"
                 )
+        for key, value in overrides.items():
+            if key in self.defaults and not _same_kind(self.defaults[key], value):
+                expected = type(self.defaults[key]).__name__
+                raise UserError(f"option {solver}.{key} takes a {expected}, got {value!r}")
         return {**self.defaults, **overrides}
+
+
+def _same_kind(default: Any, value: Any) -> bool:
+    """An override must be of its default's kind (an int where an int is, a number where a float is)."""
+    if isinstance(default, bool) or isinstance(value, bool):
+        return isinstance(default, bool) and isinstance(value, bool)
+    if isinstance(default, int):
+        return isinstance(value, int)
+    if isinstance(default, float):
+        return isinstance(value, int | float)
+    return isinstance(value, type(default))
 
 
 class Solver(ABC):
@@ -82,6 +97,11 @@ class Solver(ABC):
 
     @abstractmethod
     def version(self) -> str | None: ...
+
+    def setup(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> None:
+        """Work that is not solving (generating derivative code, writing the .nl), done before the
+        timed solve of the same nlp; the harness books it under build_s, not cpu_s."""
+        return None
 
     @abstractmethod
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:

@@ -68,15 +68,28 @@ class Bonmin(Solver):
     def version(self) -> str | None:
         return bonmin_version()
 
-    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
-        budget = float(min(options.get("time_limit", np.inf), limits.time_s))
+    def _build(self, nlp: CompiledNLP, options: dict[str, Any], budget: float, limits: Limits) -> ca.Function:
         settings = {f"bonmin.{key}": value for key, value in options.items()}
         if np.isfinite(budget):
             settings["bonmin.time_limit"] = settings["bonmin.max_cpu_time"] = budget
         settings["print_time"] = False
+        with solver_output_to(limits.log_path):
+            return ca.nlpsol("bonmin", "bonmin", nlp.symbolic, settings)
+
+    def setup(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> None:
+        """casadi generates the derivative code when the solver object is built."""
+        budget = float(min(options.get("time_limit", np.inf), limits.time_s))
+        self._built = (nlp.symbolic["f"], self._build(nlp, options, budget, limits))
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        budget = float(min(options.get("time_limit", np.inf), limits.time_s))
+        built = getattr(self, "_built", None)
+        if built and built[0] is nlp.symbolic["f"]:
+            solver = built[1]
+        else:
+            solver = self._build(nlp, options, budget, limits)
         wall, cpu = time.perf_counter(), time.process_time()
         with solver_output_to(limits.log_path):
-            solver = ca.nlpsol("bonmin", "bonmin", nlp.symbolic, settings)
             solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         elapsed = max(time.perf_counter() - wall, time.process_time() - cpu)
         stats = solver.stats()

@@ -81,7 +81,7 @@ class Ipopt(Solver):
     def version(self) -> str | None:
         return ipopt_version()
 
-    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+    def _build(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> ca.Function:
         settings = {f"ipopt.{k}": v for k, v in options.items()}
         settings.setdefault("ipopt.print_level", 5)
         settings["ipopt.max_wall_time"] = float(limits.time_s)
@@ -89,7 +89,16 @@ class Ipopt(Solver):
             settings["ipopt.hessian_approximation"] = "limited-memory"
         settings["print_time"] = False
         with solver_output_to(limits.log_path):
-            solver = ca.nlpsol("ipopt", "ipopt", nlp.symbolic, settings)
+            return ca.nlpsol("ipopt", "ipopt", nlp.symbolic, settings)
+
+    def setup(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> None:
+        """casadi generates IPOPT's derivative code when the solver object is built."""
+        self._built = (nlp.symbolic["f"], self._build(nlp, options, limits))
+
+    def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        built = getattr(self, "_built", None)
+        solver = built[1] if built and built[0] is nlp.symbolic["f"] else self._build(nlp, options, limits)
+        with solver_output_to(limits.log_path):
             solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = solver.stats()
         status = stats.get("return_status", "unknown")

@@ -172,7 +172,7 @@ class NloptSolver(Solver):
         if message:
             claim = FAILED
         return SolveResult(
-            x=np.clip(x, nlp.lbx, nlp.ubx),
+            x=x,  # as nlopt returned it: the harness judges the solver's own point
             claim=claim,
             solver_status=status,
             message=message,

@@ -24,12 +24,10 @@ Without a solution, x is None.
 from __future__ import annotations
 
 import math
-import tempfile
-from pathlib import Path
 from typing import Any
 
 from ..nlp.compiled import CompiledNLP
-from .ampl import to_nlp_order
+from .ampl import StagedNL, to_nlp_order
 from .base import (
     CONVERGED,
     FAILED,
@@ -62,7 +60,7 @@ def finite_or_none(value: float) -> float | None:
     return value if math.isfinite(value) and abs(value) < INFINITY else None
 
 
-class Scip(Solver):
+class Scip(StagedNL, Solver):
     name = "scip"
     family = "scip"
     options = OptionSpec({"gap": 1e-4}, frozenset({"feastol", "node_limit"}))
@@ -84,8 +82,8 @@ class Scip(Solver):
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         import pyscipopt
 
-        with tempfile.TemporaryDirectory(prefix="aros-scip-") as folder:
-            path = nlp.write_nl(Path(folder) / "problem.nl")
+        with self.staged_nl(nlp) as folder:
+            path = folder / "problem.nl"
             model = pyscipopt.Model()
             with solver_output_to(limits.log_path):  # anything SCIP prints past its message handler
                 if limits.log_path is not None:

@@ -15,7 +15,8 @@ the wall time passes limits.time_s (SLSQP then reports status 99). Evaluations: 
 scipy counts them, g and jac counted here. Status map:
 SLSQP 0 → converged, 9 → iteration_limit, stopped by the time callback → time_limit, anything else
 (4, inequality constraints incompatible, included: scipy proves no infeasibility) → failed;
-trust-constr 1 (gtol), 2 (xtol) → converged, 0 → iteration_limit, 3 (the time callback) →
+trust-constr 1 (gtol) → converged, 2 (xtol: the trust region collapsed, no KKT test passed) →
+acceptable, 0 → iteration_limit, 3 (the time callback) →
 time_limit, anything else (4, constraint violation exceeds gtol) → failed. With the default gtol
 trust-constr stops on HS071 at f = 17.014034 (barrier parameter still 6e-6); gtol 1e-12, xtol 1e-16,
 barrier_tol 1e-12 reach f* = 17.0140173.
@@ -32,6 +33,7 @@ from scipy import sparse
 
 from ..nlp.compiled import CompiledNLP
 from .base import (
+    ACCEPTABLE,
     CONVERGED,
     FAILED,
     ITERATION_LIMIT,
@@ -58,7 +60,7 @@ METHODS = {
     ),
 }
 SLSQP_STATUS = {0: CONVERGED, 9: ITERATION_LIMIT}
-TRUST_CONSTR_STATUS = {1: CONVERGED, 2: CONVERGED, 0: ITERATION_LIMIT, 3: TIME_LIMIT}
+TRUST_CONSTR_STATUS = {1: CONVERGED, 2: ACCEPTABLE, 0: ITERATION_LIMIT, 3: TIME_LIMIT}
 
 
 def symmetric(lower: sparse.spmatrix) -> sparse.csr_matrix:

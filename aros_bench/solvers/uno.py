@@ -8,8 +8,8 @@ Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L 
 | max_iterations, primal_tolerance, dual_tolerance | Uno's own (preset filtersqp) | |
 | time_limit | the run's time limit | seconds; the smaller one wins |
 
-Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT or
-FEASIBLE_FJ_POINT → converged; SUCCESS with FEASIBLE_SMALL_STEP → acceptable;
+Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT →
+converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT) or FEASIBLE_SMALL_STEP → acceptable;
 INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP → infeasible; ITERATION_LIMIT →
 iteration_limit; TIME_LIMIT → time_limit; anything else → failed.
 """
@@ -54,9 +54,9 @@ def claim_of(optimization: str, solution: str) -> str:
     if solution in ("INFEASIBLE_STATIONARY_POINT", "INFEASIBLE_SMALL_STEP"):
         return INFEASIBLE
     if optimization == "SUCCESS":
-        if solution in ("FEASIBLE_KKT_POINT", "FEASIBLE_FJ_POINT"):
+        if solution == "FEASIBLE_KKT_POINT":
             return CONVERGED
-        return ACCEPTABLE if solution == "FEASIBLE_SMALL_STEP" else FAILED
+        return ACCEPTABLE if solution in ("FEASIBLE_FJ_POINT", "FEASIBLE_SMALL_STEP") else FAILED
     return {"ITERATION_LIMIT": ITERATION_LIMIT, "TIME_LIMIT": TIME_LIMIT}.get(optimization, FAILED)
 
 
