@@ -94,6 +94,11 @@ def _value(x):
 def compare(baseline: pd.DataFrame, current: pd.DataFrame) -> Comparison:
     result = Comparison()
     now = {_key(row): row for _, row in current.iterrows()}
+    if len(now) < len(current):
+        result.warnings.append(
+            "several rows share a (problem, N_T, solver) key — scene files with the same "
+            "name? — and only the last of each is compared"
+        )
     for _, ref in baseline.iterrows():
         key = _key(ref)
         label = f"{key[0]} N_T={key[1] if key[1] is not None else '-'} {key[2]}"

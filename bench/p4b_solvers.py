@@ -4,21 +4,23 @@
 
 Prints CPU seconds (median of the repeats) and each figure as a ratio to ipopt's solve, row by
 row as they finish: the machine is shared, so only ratios measured side by side mean much.
-Solves run in this process, so a solver that overruns its own time limit (SCIP does, in its
-multistart heuristic) is not cut short here as it is in a sweep.
+Each solve runs in a worker process as in a sweep (killed at its wall-clock limit, memory capped).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.compiled import compile_model
-from aros_bench.runner import Prepared, solve_one
+from aros_bench.runner import Prepared
 from aros_bench.solvers import registry
+from aros_bench.sweep import Task, WorkerContext, solve_isolated
 
 
 def row(label: str, cpu: float, reference: float | None, status: str = "", objective: str = "") -> None:
@@ -45,7 +47,9 @@ def main() -> None:
         nlp = compile_model(problem.model, instance.name)
         builds.append(built - began)
         compiles.append(time.process_time() - built)
+    nlp.build_functions()
     prepared = Prepared(instance, problem, nlp, builds[-1] + compiles[-1])
+    context = WorkerContext({"p": prepared}, "bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
     names = args.solver or [n for n in registry.names() if registry.get(n).available()[0]]
     if "ipopt" in names:  # the reference for the ratios goes first
         names.remove("ipopt")
@@ -62,7 +66,8 @@ def main() -> None:
     ]
     for name in names:
         records = [
-            solve_one(prepared, name, {}, args.time_limit, "bench", repeat=r) for r in range(args.repeats)
+            solve_isolated(context, Task((), "p", name, {}, 0, r, args.time_limit))
+            for r in range(args.repeats)
         ]
         cpu = statistics.median(r.cpu_s for r in records if r.cpu_s is not None)
         if name == "ipopt":

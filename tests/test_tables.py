@@ -402,3 +402,28 @@ def test_no_records_and_bad_arguments():
     for kwargs in ({"table": 3}, {"fmt": "html"}, {"starts": "all"}):
         with pytest.raises(ValueError):
             render([record()], **kwargs)
+
+
+def test_scenes_sharing_a_problem_name_stay_apart():
+    packaged = record(
+        part="a",
+        problem="P1a",
+        dt=None,
+        N_T=None,
+        scene_sha256="a" * 64,
+        scene_file="/x/problems/P1.toml",
+        objective=1.0,
+    )
+    variant = record(
+        part="a",
+        problem="P1a",
+        dt=None,
+        N_T=None,
+        scene_sha256="b" * 64,
+        scene_file="/y/variant.toml",
+        objective=5.0,
+    )
+    text = render([packaged, variant], table=1)
+    assert "P1a (P1.toml aaaaaaaa)" in text
+    assert "P1a (variant.toml bbbbbbbb)" in text
+    assert "1.000000" in text and "5.000000" in text

@@ -49,6 +49,7 @@ import statistics
 from collections import Counter, defaultdict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 import pandas as pd
 
@@ -271,9 +272,30 @@ def _check(table: int | str | None, fmt: str, starts: str) -> int | None:
 # ------------------------------------------------------------------------------------------ building
 
 
+def distinguish_scenes(records: list[dict]) -> list[dict]:
+    """Records whose problem name is shared by different scene files (e.g. a packaged P1 and a
+    variant of it that keeps the name) get the file's name in their problem label, so they are
+    never merged into one column."""
+    files: dict[str, set] = defaultdict(set)
+    for record in records:
+        files[str(record.get("problem"))].add(record.get("scene_sha256"))
+    shared = {name for name, digests in files.items() if len(digests) > 1}
+    if not shared:
+        return records
+    relabelled = []
+    for record in records:
+        if record.get("problem") in shared:
+            stem = Path(str(record.get("scene_file"))).name
+            digest = str(record.get("scene_sha256"))[:8]
+            record = {**record, "problem": f"{record['problem']} ({stem} {digest})"}
+        relabelled.append(record)
+    return relabelled
+
+
 def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:
     """Tables 1 and 2 as cells (see the module docstring for the rules)."""
     _check(None, "markdown", starts)
+    records = distinguish_scenes(records)
     parts = {1: "a", 2: "b"}
     tables = {}
     for number, part in parts.items():
