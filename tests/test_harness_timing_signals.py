@@ -7,26 +7,19 @@ import time
 from pathlib import Path
 
 import pytest
+from fake_solvers import FakeSolver
 
 from aros_bench.models.instance import final_posture_instance
 from aros_bench.records import read_records
 from aros_bench.runner import prepare, solve_one
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, OptionSpec, Solver, SolveResult
+from aros_bench.solvers.base import CONVERGED, SolveResult
 
 
-class SlowSetup(Solver):
+class SlowSetup(FakeSolver):
     """Test plugin: 0.3 s of CPU in setup (as casadi generating derivative code), a quick solve."""
 
     name = "test-slow-setup"
-    family = "test"
-    options = OptionSpec()
-
-    def available(self):
-        return True, ""
-
-    def version(self):
-        return "0"
 
     def setup(self, nlp, options, limits):
         began = time.process_time()

@@ -6,27 +6,20 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from fake_solvers import FakeSolver
 
 from aros_bench.config import load_config
 from aros_bench.errors import UserError
 from aros_bench.records import RECORD_KEYS, read_records
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, OptionSpec, Solver, SolveResult
+from aros_bench.solvers.base import CONVERGED, SolveResult
 from aros_bench.sweep import Sweep
 
 
-class Aborts(Solver):
+class Aborts(FakeSolver):
     """Test plugin: takes the whole process down, as a crashing C solver would."""
 
     name = "test-abort"
-    family = "test"
-    options = OptionSpec()
-
-    def available(self):
-        return True, ""
-
-    def version(self):
-        return "0"
 
     def solve(self, nlp, options, limits):
         os.kill(os.getpid(), signal.SIGABRT)

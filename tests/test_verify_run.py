@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from fake_solvers import FakeSolver
 
 from aros_bench.cli import cli, main
 from aros_bench.models.catalog import resolve_instance
@@ -18,24 +19,16 @@ from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.runner import prepare, solve_one, start_points
 from aros_bench.scene import SceneObject
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, OptionSpec, Solver, SolveResult
+from aros_bench.solvers.base import CONVERGED, SolveResult
 from aros_bench.verify import classify, dense_check, posture_at_many, verify_point
 
 BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # MODEL.md §8
 
 
-class ClaimsSuccessAtStart(Solver):
+class ClaimsSuccessAtStart(FakeSolver):
     """A dishonest test plugin: says 'converged' and returns the start unchanged."""
 
     name = "liar"
-    family = "test"
-    options = OptionSpec()
-
-    def available(self):
-        return True, ""
-
-    def version(self):
-        return "0"
 
     def solve(self, nlp, options, limits):
         return SolveResult(x=nlp.x0.copy(), claim=CONVERGED, solver_status="I am done")

@@ -34,6 +34,7 @@ from .base import (
     Solver,
     SolveResult,
     finite_bounds,
+    importable,
     solver_output_to,
 )
 from .ipopt import EXTRA
@@ -102,11 +103,7 @@ class Cyipopt(Solver):
     options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA)
 
     def available(self) -> tuple[bool, str]:
-        try:
-            import cyipopt  # noqa: F401
-        except Exception as error:
-            return False, f"cyipopt is not importable: {error}; run `make cyipopt`"
-        return True, ""
+        return importable("cyipopt", "; run `make cyipopt`")
 
     def version(self) -> str | None:
         import cyipopt

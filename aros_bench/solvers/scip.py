@@ -38,6 +38,7 @@ from .base import (
     OptionSpec,
     Solver,
     SolveResult,
+    importable,
     solver_output_to,
 )
 
@@ -66,11 +67,7 @@ class Scip(StagedNL, Solver):
     options = OptionSpec({"gap": 1e-4}, frozenset({"feastol", "node_limit"}))
 
     def available(self) -> tuple[bool, str]:
-        try:
-            import pyscipopt  # noqa: F401
-        except Exception as error:
-            return False, f"pyscipopt is not importable: {error}"
-        return True, ""
+        return importable("pyscipopt")
 
     def version(self) -> str | None:
         import pyscipopt

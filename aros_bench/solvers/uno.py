@@ -34,6 +34,7 @@ from .base import (
     OptionSpec,
     Solver,
     SolveResult,
+    importable,
     solver_output_to,
 )
 
@@ -69,11 +70,7 @@ class Uno(Solver):
         self.preset = preset
 
     def available(self) -> tuple[bool, str]:
-        try:
-            import unopy  # noqa: F401
-        except Exception as error:
-            return False, f"unopy is not importable: {error}"
-        return True, ""
+        return importable("unopy")
 
     def version(self) -> str | None:
         from importlib.metadata import version
