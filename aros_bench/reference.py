@@ -62,6 +62,14 @@ def reference_final_posture(
     return ReferenceSolve(np.array(best.x), obtained, "", records)
 
 
+def reference_theta_f(scene: Scene, run_id: str, time_limit_s: float = 60.0) -> tuple[np.ndarray | None, str]:
+    """Pb's θf for a scene: its [reference], else the reference Pa solve; (None, why) if that fails."""
+    if scene.reference is not None:
+        return scene.reference.theta_f_rad, ""
+    solve = reference_final_posture(scene, f"--scene {scene.file} --part a", time_limit_s, run_id)
+    return solve.theta_f_rad, solve.reason
+
+
 def reference_table(theta_f_rad: np.ndarray, obtained: str) -> str:
     degrees = ", ".join(f"{math.degrees(v):.15g}" for v in theta_f_rad)
     quoted = obtained.replace("\\", "\\\\").replace('"', '\\"')

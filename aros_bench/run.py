@@ -13,8 +13,8 @@ from .models.catalog import resolve_instance, resolve_scene
 from .models.instance import bounce_posture_instance
 from .motion import time_grid
 from .records import Record, append_record
-from .reference import reference_final_posture
-from .runner import base_record, new_run_id, prepare
+from .reference import reference_theta_f
+from .runner import new_run_id, prepare, skipped_records
 from .solvers import registry
 from .sweep import Task, WorkerContext, solve_isolated
 
@@ -71,7 +71,7 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> Path:
     if needs_reference:
         if request.dt is None:
             raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
-        time_grid(request.dt)
+        grid = time_grid(request.dt)
     else:
         instance = resolve_instance(scene, part, request.dt, request.theta_f_deg)
     run_id = new_run_id()
@@ -83,17 +83,12 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> Path:
         emit(record)
 
     if needs_reference:
-        flag = f"--scene {scene.file} --part a"
-        solve = reference_final_posture(scene, flag, request.time_limit_s, run_id)
-        theta_f = solve.theta_f_rad if solve.theta_f_rad is not None else scene.robot.theta_home_rad
-        instance = bounce_posture_instance(scene, time_grid(request.dt), theta_f)
-        if solve.theta_f_rad is None:
-            prepared = prepare(instance)
-            for name in names:
-                record = base_record(prepared, name, run_id, message=solve.reason)
-                record.theta_f = None
+        theta_f, reason = reference_theta_f(scene, run_id, request.time_limit_s)
+        if theta_f is None:
+            for record in skipped_records(scene, grid, names, run_id, reason):
                 keep(record)
             return out_dir
+        instance = bounce_posture_instance(scene, grid, theta_f)
     prepared = prepare(instance)
     context = WorkerContext({"instance": prepared}, run_id, 1, out_dir)
     for name in names:

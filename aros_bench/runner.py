@@ -18,10 +18,12 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
-from .models.instance import Instance
+from .models.instance import Instance, bounce_posture_instance
 from .models.pyomo_model import ProblemModel, build_model
+from .motion import TimeGrid
 from .nlp.compiled import CompiledNLP, compile_model
 from .records import Record, provenance
+from .scene import Scene
 from .solvers import registry
 from .solvers.base import Limits
 from .verify import FEAS_TOL, classify, verify_point
@@ -140,6 +142,20 @@ def base_record(
         jobs=jobs,
         provenance=provenance(),
     )
+
+
+def skipped_records(
+    scene: Scene, grid: TimeGrid, solvers: list[str], run_id: str, reason: str, jobs: int = 1
+) -> list[Record]:
+    """One `skipped` record per solver for a Pb that has no θf (its reference Pa solve failed).
+    M and n_vars do not depend on θf, so they are counted on a model that moves to θ0."""
+    prepared = prepare(bounce_posture_instance(scene, grid, scene.robot.theta_home_rad))
+    records = []
+    for solver in solvers:
+        record = base_record(prepared, solver, run_id, message=reason, jobs=jobs)
+        record.theta_f = None
+        records.append(record)
+    return records
 
 
 def solve_one(

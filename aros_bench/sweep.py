@@ -26,10 +26,11 @@ from typing import Any
 from .config import ProblemSpec, SweepConfig
 from .models.catalog import resolve_instance, resolve_scene
 from .models.instance import Instance, bounce_posture_instance
-from .motion import time_grid
+from .motion import TimeGrid, time_grid
 from .records import Record, append_record, read_records
-from .reference import reference_final_posture
-from .runner import Prepared, base_record, new_run_id, prepare, solve_one, start_points
+from .reference import reference_theta_f
+from .runner import Prepared, base_record, new_run_id, prepare, skipped_records, solve_one, start_points
+from .scene import Scene
 from .solvers import registry
 
 KILL_GRACE_S = 5.0  # beyond the solver's own limit before the worker is killed
@@ -83,24 +84,18 @@ def record_key(record: dict) -> tuple:
 
 
 def _instances(
-    spec: ProblemSpec, dts: tuple[float, ...], run_id: str, emit_skipped: Callable[[Prepared, str], None]
+    spec: ProblemSpec, dts: tuple[float, ...], run_id: str, skip: Callable[[Scene, TimeGrid, str], None]
 ) -> Iterator[Instance]:
     scene, part = resolve_scene(spec.problem, spec.scene_file, None if spec.problem else spec.part)
     if part == "a":
         yield resolve_instance(scene, "a", None)
         return
-    theta_f = scene.reference.theta_f_rad if scene.reference is not None else None
-    reason = ""
-    if theta_f is None:
-        solve = reference_final_posture(scene, f"--scene {scene.file} --part a", run_id=run_id)
-        theta_f, reason = solve.theta_f_rad, solve.reason
+    theta_f, reason = reference_theta_f(scene, run_id)
     for dt in dts:
         if theta_f is None:
-            emit_skipped(
-                prepare(bounce_posture_instance(scene, time_grid(dt), scene.robot.theta_home_rad)), reason
-            )
-            continue
-        yield bounce_posture_instance(scene, time_grid(dt), theta_f)
+            skip(scene, time_grid(dt), reason)
+        else:
+            yield bounce_posture_instance(scene, time_grid(dt), theta_f)
 
 
 class Sweep:
@@ -128,10 +123,8 @@ class Sweep:
         self.done_keys.add(record_key(json.loads(record.to_json())))
         self.counts[record.status] += 1
 
-    def _skipped(self, prepared: Prepared, reason: str) -> None:
-        for solver in self.config.solvers:
-            record = base_record(prepared, solver, self.run_id, message=reason, jobs=self.jobs)
-            record.theta_f = None
+    def _skipped(self, scene: Scene, grid: TimeGrid, reason: str) -> None:
+        for record in skipped_records(scene, grid, list(self.config.solvers), self.run_id, reason, self.jobs):
             if record_key(json.loads(record.to_json())) not in self.done_keys:
                 self._keep(record)
 

@@ -2,6 +2,7 @@ import contextlib
 import dataclasses
 import io
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -205,3 +206,55 @@ def test_run_bad_input_one_line_exit_2_nothing_written(tmp_path, args):
     assert code == 2
     assert len(err.getvalue().strip().splitlines()) == 1
     assert not out.exists()
+
+
+def _scene_without_reference(tmp_path, enclosed: bool):
+    text = (Path(__file__).parents[1] / "problems" / "P3.toml").read_text()
+    text = text[: text.index("[reference]")]
+    if enclosed:  # a box around the wheel: no final posture exists
+        text += (
+            '\n[[obstacles]]\nname = "box"\nposition = [-560.0, 420.0, 1020.0]\n'
+            "half_size = [150.0, 150.0, 150.0]\n"
+        )
+    path = tmp_path / ("enclosed.toml" if enclosed else "free.toml")
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("command", ["run", "bench"])
+def test_pb_of_a_scene_without_reference(tmp_path, command):
+    free, enclosed = _scene_without_reference(tmp_path, False), _scene_without_reference(tmp_path, True)
+    for scene, expect_skipped in ((free, False), (enclosed, True)):
+        out = tmp_path / f"{command}-{scene.stem}"
+        if command == "run":
+            args = [
+                "run",
+                "--scene",
+                str(scene),
+                "--part",
+                "b",
+                "--dt",
+                "0.25",
+                "--solver",
+                "ipopt",
+                "--solver",
+                "uno-filtersqp",
+                "--out",
+                str(out),
+            ]
+        else:
+            config = tmp_path / f"{scene.stem}.toml.sweep"
+            config.write_text(
+                f'problems = ["{scene}:b"]\ndts = [0.5, 0.25]\nsolvers = ["ipopt", "uno-filtersqp"]\n'
+            )
+            args = ["bench", "--config", str(config), "--out", str(out)]
+        result = CliRunner().invoke(cli, args)
+        assert result.exit_code == 0, result.output
+        records = read_records(out)
+        assert len(records) == (2 if command == "run" else 4)
+        if expect_skipped:
+            assert {r["status"] for r in records} == {"skipped"}
+            assert all("reference Pa solve" in r["message"] and r["theta_f"] is None for r in records)
+        else:
+            assert all(r["status"] != "skipped" and len(r["theta_f"]) == 11 for r in records)
+            assert all(r["M"] == 21 + (r["N_T"] - 1) * (20 + 21 * 2) for r in records)
