@@ -218,14 +218,10 @@ def bench_command(config_file, out, jobs, resume, repeats) -> None:
 )
 def table_command(run_dir, which, fmt, starts) -> None:
     """Tables 1–2 of the paper from a run directory's records."""
-    from .records import read_records
+    from .records import read_run_records
     from .report.tables import render
 
-    if not run_dir.is_dir():
-        raise UserError(f"no run directory {run_dir}")
-    records = read_records(run_dir)
-    if not records:
-        raise UserError(f"{run_dir} holds no records (records.jsonl)")
+    records = read_run_records(run_dir)
     click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
 
 

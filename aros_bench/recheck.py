@@ -8,11 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
 from .models.catalog import resolve_scene
 from .models.instance import bounce_posture_instance, final_posture_instance
 from .motion import time_grid
-from .records import read_records
+from .records import read_run_records
 from .verify import verify_point
 
 NEEDS_FEASIBLE = {"optimal", "feasible"}
@@ -66,10 +65,6 @@ def recheck_record(record: dict) -> list[str]:
 
 def recheck_run(out_dir: Path) -> tuple[int, list[str]]:
     """(records checked, disagreements)."""
-    if not Path(out_dir).is_dir():
-        raise UserError(f"no run directory {out_dir}")
-    records = read_records(Path(out_dir))
-    if not records:
-        raise UserError(f"{out_dir} holds no records (records.jsonl)")
+    records = read_run_records(Path(out_dir))
     disagreements = [line for record in records for line in recheck_record(record)]
     return len(records), disagreements

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .atomic import append_line_atomic, write_text_atomic
+from .errors import UserError
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
@@ -155,6 +156,17 @@ def read_records(out_dir: Path) -> list[dict]:
             records.append(json.loads(line))
         except json.JSONDecodeError:
             continue  # a line cut short by a crash is not a record
+    return records
+
+
+def read_run_records(run_dir: Path) -> list[dict]:
+    """The records of a run directory named on the command line; UserError if there are none."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise UserError(f"no run directory {run_dir}")
+    records = read_records(run_dir)
+    if not records:
+        raise UserError(f"{run_dir} holds no records ({RECORDS_JSONL})")
     return records
 
 

@@ -25,7 +25,7 @@ from .nlp.compiled import CompiledNLP, compile_model
 from .records import Record, provenance
 from .scene import Scene
 from .solvers import registry
-from .solvers.base import Limits
+from .solvers.base import CONVERGED, Limits
 from .verify import FEAS_TOL, classify, verify_point
 
 
@@ -247,7 +247,7 @@ def judge(prepared: Prepared, record: Record, result) -> Record:
     record.primal_bound, record.dual_bound, record.gap = result.primal_bound, result.dual_bound, result.gap
     x = result.x
     if x is None or len(x) != prepared.nlp.n or not np.all(np.isfinite(x)):
-        record.status = classify(result.claim, False) if result.claim != "converged" else "failed"
+        record.status = classify(result.claim, False) if result.claim != CONVERGED else "failed"
         record.message = record.message or "the solver returned no usable point"
         return record
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))

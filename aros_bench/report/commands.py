@@ -103,13 +103,11 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
 
     if run_dir is not None:
-        from ..records import read_records
+        from ..records import read_run_records
 
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
-        records = read_records(run_dir)
-        if not records:
-            raise UserError(f"{run_dir} holds no records (records.jsonl)")
+        records = read_run_records(run_dir)
         record = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
         if record.get("x") is None or record.get("theta_f") is None:
             raise UserError(

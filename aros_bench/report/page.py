@@ -28,7 +28,7 @@ from ..atomic import write_text_atomic
 from ..errors import UserError
 from ..models.catalog import resolve_instance
 from ..models.instance import Instance
-from ..records import read_records
+from ..records import read_run_records
 from ..scene import Scene, load_scene, packaged_scene_file
 from . import figures, profiles
 from .tables import TIE_ABS, TIE_REL, render, solver_order
@@ -175,11 +175,7 @@ def _motion_text(record: dict) -> str:
 def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int | None = None) -> list[Path]:
     """Write the report page of a run directory; returns every file written (page, HTML, figures)."""
     run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise UserError(f"no run directory {run_dir}")
-    records = read_records(run_dir)
-    if not records:
-        raise UserError(f"{run_dir} holds no records (records.jsonl)")
+    records = read_run_records(run_dir)
     page = Path(out_file) if out_file is not None else run_dir / "report.md"
     if page.is_dir():
         raise UserError(f"--out {page} is a directory; give the page's file name")
