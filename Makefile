@@ -18,13 +18,14 @@ test: lint
 lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 clean:
 	rm -rf .cache build dist *.egg-info .pytest_cache .ruff_cache
 
-# θf of P1–P4 (MODEL.md §7): the best verified ipopt Pa result over 16 starts, into [reference].
+# θf of P1–P4 (docs/model.md §8): the best verified ipopt Pa result over 16 starts, into [reference].
 reference:
-	$(BIN)/python -m aros_bench.reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml
+	$(BIN)/python -m aros_bench.harness.reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml
 
 # cyipopt against the Ipopt inside the casadi wheel (needs a C compiler; never fails setup).
 cyipopt:

@@ -15,12 +15,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from aros_bench.harness.config import solver_options
+from aros_bench.harness.prepare import Prepared
+from aros_bench.harness.sweep import Job, RunContext, solve_isolated
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.compiled import compile_model
-from aros_bench.runner import Prepared
 from aros_bench.solvers import registry
-from aros_bench.sweep import Task, WorkerContext, solve_isolated
 
 
 def row(label: str, cpu: float, reference: float | None, status: str = "", objective: str = "") -> None:
@@ -49,7 +50,7 @@ def main() -> None:
         compiles.append(time.process_time() - built)
     nlp.build_functions()
     prepared = Prepared(instance, problem, nlp, builds[-1] + compiles[-1])
-    context = WorkerContext({"p": prepared}, "bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
+    context = RunContext("bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
     names = args.solver or [n for n in registry.names() if registry.get(n).available()[0]]
     if "ipopt" in names:  # the reference for the ratios goes first
         names.remove("ipopt")
@@ -65,8 +66,9 @@ def main() -> None:
         ("compile (presolve + casadi)", statistics.median(compiles)),
     ]
     for name in names:
+        options = solver_options(name, {})
         records = [
-            solve_isolated(context, Task((), "p", name, {}, 0, r, args.time_limit))
+            solve_isolated(Job(prepared, name, options, 0, r, args.time_limit), context)
             for r in range(args.repeats)
         ]
         cpu = statistics.median(r.cpu_s for r in records if r.cpu_s is not None)

@@ -50,7 +50,7 @@ def finger(robot, hand, theta, k):
 
 
 def spheres(robot, theta):
-    """The 21 sphere centres of MODEL.md §2, spelled out."""
+    """The 21 sphere centres of docs/model.md §3, spelled out."""
     T = arm(robot, theta)
     S, E, W, H = T[1][:3, 3], T[3][:3, 3], T[5][:3, 3], T[7][:3, 3]
     centres = [(S + E) / 2, E, (E + W) / 2, W, W + 0.45 * (H - W), W + 0.75 * (H - W)]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from aros_bench.cli import main
+from aros_bench.cli.app import main
 
 NOWHERE = "/nonexistent/aros-bench-test"
 

@@ -3,7 +3,7 @@ import json
 from click.testing import CliRunner
 from test_models import PAPER_M
 
-from aros_bench.cli import cli
+from aros_bench.cli.app import cli
 
 THETA_F_DEG = "0,0,0,0,0,0,0,0,70.945236464,70.945236464,70.945236464"
 

@@ -7,8 +7,8 @@ from pyomo.core.expr.calculus.derivatives import Modes, differentiate
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.models.pyomo_model import build_model
-from aros_bench.motion import time_grid
 from aros_bench.nlp.compiled import compile_model
+from aros_bench.problem.motion import time_grid
 
 TOL = 1e-9
 
@@ -90,7 +90,7 @@ def test_presolve_turns_single_variable_rows_into_bounds(scenes):
 def test_pb_bounds_are_the_tightest_over_time(scenes):
     inst = resolve_instance(scenes["P1"], "b", 0.1)
     nlp = compile_model(build_model(inst).model)
-    from aros_bench.motion import bounce_profile, direct_profile
+    from aros_bench.problem.motion import bounce_profile, direct_profile
 
     robot = scenes["P1"].robot
     j = 2  # θ2, 0-based 1

@@ -14,13 +14,13 @@ matplotlib.use("Agg")
 
 import matplotlib.image as mpimg
 
-from aros_bench.cli import cli
+from aros_bench.cli.app import cli
+from aros_bench.cli.report import find_record, plot_command, report_command
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
-from aros_bench.records import read_records
 from aros_bench.report import figures, profiles
-from aros_bench.report.commands import find_record, plot_command, report_command
 from aros_bench.report.page import best_motion_records, markdown_to_html, write_report
+from aros_bench.store.records import read_records
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -63,9 +63,6 @@ def test_performance_profile_hand_worked():
     assert fractions["A"].tolist() == [0.25, 0.75, 0.75]
     assert fractions["B"].tolist() == [0.25, 0.50, 0.50]
     assert fractions["C"].tolist() == [0.25, 0.25, 0.50]
-    # the step function between and beyond the breakpoints
-    assert profiles.profile_value(taus, fractions["A"], 1.999) == 0.25
-    assert profiles.profile_value(taus, fractions["C"], 100.0) == 0.50
 
 
 def test_performance_profile_edges():
@@ -284,6 +281,6 @@ def test_markdown_to_html_subset():
         "# T\n\n| a | b |\n| - | -: |\n| **1** | 2\\|3 |\n\n\\# note `x<y`\n\n![alt](f.png)\n"
     )
     assert "<h1>T</h1>" in html
-    assert '<td><b>1</b></td><td class="r">2|3</td>' in html
+    assert '<td><strong>1</strong></td>\n<td style="text-align:right">2|3</td>' in html
     assert "<p># note <code>x&lt;y</code></p>" in html
-    assert '<img src="f.png" alt="alt">' in html
+    assert '<img src="f.png" alt="alt" />' in html

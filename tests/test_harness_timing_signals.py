@@ -9,11 +9,12 @@ from pathlib import Path
 import pytest
 from fake_solvers import FakeSolver
 
-from aros_bench.models.instance import final_posture_instance
-from aros_bench.records import read_records
-from aros_bench.runner import prepare, solve_one
+from aros_bench.harness.prepare import prepare
+from aros_bench.harness.solve import solve_one
+from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, SolveResult
+from aros_bench.solvers.base import Claim, SolveResult
+from aros_bench.store.records import read_records
 
 
 class SlowSetup(FakeSolver):
@@ -27,7 +28,7 @@ class SlowSetup(FakeSolver):
             pass
 
     def solve(self, nlp, options, limits):
-        return SolveResult(x=nlp.x0.copy(), claim=CONVERGED, solver_status="done")
+        return SolveResult(x=nlp.x0.copy(), claim=Claim.CONVERGED, solver_status="done")
 
 
 @pytest.fixture
@@ -39,7 +40,7 @@ def slow_setup():
 
 def test_setup_is_booked_under_build_s_not_cpu_s(scenes, slow_setup):
     prepared = prepare(final_posture_instance(scenes["P1"]))
-    record = solve_one(prepared, slow_setup, {}, 10.0, "t")
+    record = solve_one(prepared, slow_setup, None, 10.0, "t")
     assert record.cpu_s < 0.1
     assert record.build_s >= prepared.build_s + 0.29
 
@@ -70,7 +71,7 @@ def test_interrupt_stops_the_worker_and_writes_nothing_partial(tmp_path, command
     out = tmp_path / "out"
     args = [a if a != "CONFIG" else str(config) for a in command]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "aros_bench.cli", *args, "--out", str(out)],
+        [sys.executable, "-m", "aros_bench", *args, "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -7,10 +7,10 @@ from conftest import random_postures
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aros_bench.grip import grip_geometry
+from aros_bench.models.geometry import ellipsoid_margin
+from aros_bench.problem.grip import grip_geometry
+from aros_bench.problem.scene import SceneObject, rotation_rpy
 from aros_bench.robot.kinematics import finger_aperture_mm, posture
-from aros_bench.scene import SceneObject, rotation_rpy
-from aros_bench.task import ellipsoid_margin
 
 
 def test_home_posture_hand_matches_model_check_values(robot):

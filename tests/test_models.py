@@ -4,10 +4,10 @@ import pytest
 from conftest import random_postures
 
 from aros_bench.models.catalog import PAPER_DTS
-from aros_bench.models.instance import bounce_posture_instance, final_posture_instance
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.models.rows import model_rows
-from aros_bench.motion import time_grid
+from aros_bench.problem.instance import bounce_posture_instance, final_posture_instance
+from aros_bench.problem.motion import time_grid
 from aros_bench.robot.kinematics import NUMPY
 
 PAPER_M = {  # Tables 1 and 2 of the paper
@@ -134,7 +134,7 @@ def test_fixed_joints(scenes):
 
 
 def test_trajectory_ends(scenes):
-    from aros_bench.motion import posture_at
+    from aros_bench.problem.motion import posture_at
 
     scene = scenes["P1"]
     theta0 = scene.robot.theta_home_rad

@@ -6,8 +6,10 @@ there are given here and the default behaviour is pinned too, so a change either
 
 import pytest
 
-from aros_bench.models.instance import final_posture_instance
-from aros_bench.runner import prepare, solve_one
+from aros_bench.harness.config import solver_options
+from aros_bench.harness.prepare import prepare
+from aros_bench.harness.solve import solve_one
+from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
 
 AT_DEFAULTS = {  # solver: the statuses it reaches from θ0 at its own defaults
@@ -36,17 +38,17 @@ def p1a(scenes):
 def test_p1a_at_defaults(p1a, solver):
     if not registry.get(solver).available()[0]:
         pytest.skip(registry.get(solver).available()[1])
-    record = solve_one(p1a, solver, {}, 60.0, "test")
+    record = solve_one(p1a, solver, None, 60.0, "test")
     assert record.status in AT_DEFAULTS[solver], (record.status, record.solver_status, record.message)
     if record.status in ("optimal", "feasible"):
         assert record.max_violation <= 1e-6
-        assert record.objective >= 1.025085 - 1e-6  # nothing beats the best known P1a (MODEL.md)
+        assert record.objective >= 1.025085 - 1e-6  # nothing beats the best known P1a (docs/model.md)
 
 
 @pytest.mark.parametrize("solver", sorted(TUNED))
 def test_p1a_with_tuned_options(p1a, solver):
     if not registry.get(solver).available()[0]:
         pytest.skip(registry.get(solver).available()[1])
-    record = solve_one(p1a, solver, TUNED[solver], 60.0, "test")
+    record = solve_one(p1a, solver, solver_options(solver, TUNED[solver]), 60.0, "test")
     assert record.status == "optimal", (record.solver_status, record.message)
     assert record.max_violation <= 1e-6

@@ -2,7 +2,7 @@ import json
 
 from click.testing import CliRunner
 
-from aros_bench.cli import cli, main
+from aros_bench.cli.app import cli, main
 
 
 def _run(tmp_path):

@@ -2,8 +2,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from aros_bench.cli import cli
-from aros_bench.regress import compare, read_baseline
+from aros_bench.cli.app import cli
+from aros_bench.report.regress import compare, read_baseline
 
 
 @pytest.fixture(scope="module")

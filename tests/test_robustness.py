@@ -1,4 +1,4 @@
-"""Determinism, Ctrl-C during a sweep, and random scenes (HARNESS.md, issue on robustness)."""
+"""Determinism, Ctrl-C during a sweep, and random scenes (docs/harness.md, issue on robustness)."""
 
 import json
 import math
@@ -14,11 +14,11 @@ import reference_fk
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from aros_bench.cli import main
-from aros_bench.config import load_config
-from aros_bench.records import read_records
-from aros_bench.sweep import Sweep
-from aros_bench.verify import STATUSES
+from aros_bench.cli.app import main
+from aros_bench.harness.config import load_config
+from aros_bench.harness.status import STATUSES
+from aros_bench.harness.sweep import Sweep
+from aros_bench.store.records import read_records
 
 DETERMINISTIC = ["ipopt", "ipopt-lbfgs", "uno-filtersqp", "scipy-slsqp", "nlopt-slsqp", "snopt", "bonmin"]
 
@@ -56,7 +56,7 @@ def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
     command = [
         sys.executable,
         "-m",
-        "aros_bench.cli",
+        "aros_bench",
         "bench",
         "--config",
         str(config_file),
@@ -168,8 +168,8 @@ def test_random_scenes(tmp_path, capsys, text, part):
 
 def _assert_final_posture_rows_hold(scene_file, record):
     """Re-check an `optimal` Pa with the test-only 4×4 kinematics: palm on target, clear of obstacles."""
-    from aros_bench.grip import grip_geometry
-    from aros_bench.scene import load_scene
+    from aros_bench.problem.grip import grip_geometry
+    from aros_bench.problem.scene import load_scene
 
     scene = load_scene(scene_file)
     theta = np.array(record["x"])

@@ -8,8 +8,8 @@ import pytest
 from aros_bench import problems_dir
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
-from aros_bench.motion import time_grid
-from aros_bench.scene import load_scene
+from aros_bench.problem.motion import time_grid
+from aros_bench.problem.scene import load_scene
 
 MINIMAL = """
 name = "S"
@@ -105,7 +105,7 @@ def test_cli_bad_scene_exit_2_one_line_no_traceback(tmp_path):
         [
             sys.executable,
             "-m",
-            "aros_bench.cli",
+            "aros_bench",
             "export",
             "--scene",
             str(path),

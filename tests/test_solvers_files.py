@@ -15,7 +15,7 @@ from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import ampl, scip
 from aros_bench.solvers.ampl import AmplSolver, ampl_solver, read_sol
-from aros_bench.solvers.base import CLAIMS, CONVERGED, FAILED, TIME_LIMIT, Limits
+from aros_bench.solvers.base import Claim, Limits
 
 TOL = 1e-6
 X_STAR = np.array([1.0, 4.7429994, 3.8211503, 1.3794082])
@@ -95,7 +95,7 @@ def test_scip_hs071(nlp, tmp_path):
     solver = usable(scip.Scip())
     assert "pyscipopt" in solver.version()
     result = solve(solver, nlp, tmp_path)
-    assert result.claim == CONVERGED, result.solver_status
+    assert result.claim == Claim.CONVERGED, result.solver_status
     assert abs(nlp.f(result.x) - F_STAR) <= 1e-6 * F_STAR
     assert feasible(nlp, result.x)
     assert result.primal_bound is not None and result.dual_bound is not None and result.gap is not None
@@ -110,7 +110,7 @@ def test_ripopt_hs071(nlp, tmp_path):
     solver = usable(AmplSolver("ripopt"))
     assert solver.version().startswith("ripopt")
     result = solve(solver, nlp, tmp_path, tol=1e-8)
-    assert result.claim == CONVERGED, result.solver_status
+    assert result.claim == Claim.CONVERGED, result.solver_status
     assert "solve_result_num 0" in result.solver_status
     assert abs(nlp.f(result.x) - F_STAR) <= 1e-6 * F_STAR
     assert feasible(nlp, result.x)
@@ -142,7 +142,7 @@ def test_timeout_kills_the_process(nlp, tmp_path, monkeypatch):
     start = time.perf_counter()
     result = solver.solve(nlp, solver.options.merge(solver.name, {}), Limits(time_s=0.5))
     assert time.perf_counter() - start < 5.0
-    assert result.claim == TIME_LIMIT and result.x is None
+    assert result.claim == Claim.TIME_LIMIT and result.x is None
     pids = [int((tmp_path / f"{which}.pid").read_text()) for which in ("sh", "sleep")]
     deadline = time.monotonic() + 3.0
     while not all(gone(pid) for pid in pids) and time.monotonic() < deadline:
@@ -157,7 +157,7 @@ def test_no_sol_file_is_a_failure(nlp, tmp_path, monkeypatch, with_log):
     solver = AmplSolver(name)
     log = tmp_path / "crash.log" if with_log else None
     result = solver.solve(nlp, {}, Limits(time_s=10.0, log_path=log))
-    assert result.claim == FAILED and result.x is None
+    assert result.claim == Claim.FAILED and result.x is None
     assert "exit code 3" in result.message
     if with_log:
         assert "fake: cannot read the problem" in result.message
@@ -171,10 +171,10 @@ def test_read_sol(tmp_path):
     )
     parsed = read_sol(sol)
     assert parsed.primals == [1.0, 2.0, 3.0] and parsed.solve_result_num == 401
-    assert ampl.claim_of(401, parsed.message) == TIME_LIMIT
+    assert ampl.claim_of(401, parsed.message) == Claim.TIME_LIMIT
     assert ampl.claim_of(400, "Maximum Iterations Exceeded") == "iteration_limit"
     assert [ampl.claim_of(n, "") for n in (0, 100, 200, 300, 500)] == [
-        CONVERGED, "acceptable", "infeasible", FAILED, FAILED,
+        Claim.CONVERGED, "acceptable", "infeasible", Claim.FAILED, Claim.FAILED,
     ]  # fmt: skip
 
 
@@ -185,7 +185,7 @@ def test_scip_p1a(p1a, tmp_path):
     start = time.perf_counter()
     result = solve(solver, p1a, tmp_path, time_s=10.0)
     elapsed = time.perf_counter() - start
-    assert result.claim in CLAIMS
+    assert result.claim in tuple(Claim)
     assert result.x is None or len(result.x) == p1a.n
     print(
         f"scip P1a: claim {result.claim} ({result.solver_status}), "

@@ -10,7 +10,7 @@ from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import bonmin, cyipopt_solver, snopt, uno
-from aros_bench.solvers.base import CLAIMS, CONVERGED, Limits
+from aros_bench.solvers.base import Claim, Limits
 from aros_bench.solvers.uno import nonzero_order
 
 FACTORIES = {}
@@ -59,7 +59,7 @@ def test_registered_names():
 def test_hs071(plugin, tmp_path):
     nlp = compile_model(hs071())
     result = solve(plugin, nlp, tmp_path)
-    assert result.claim == CONVERGED, result.solver_status
+    assert result.claim == Claim.CONVERGED, result.solver_status
     assert abs(nlp.f(result.x) - F_STAR) <= TOL * F_STAR
     assert feasible(nlp, result.x)
     assert plugin.version()
@@ -68,8 +68,8 @@ def test_hs071(plugin, tmp_path):
 
 def test_p1a(plugin, p1a, tmp_path):
     result = solve(plugin, p1a, tmp_path)
-    assert result.claim in CLAIMS
-    if result.claim == CONVERGED:
+    assert result.claim in tuple(Claim)
+    if result.claim == Claim.CONVERGED:
         assert feasible(p1a, result.x)
 
 
@@ -78,7 +78,7 @@ def test_infeasible_hs071_is_not_converged(plugin, tmp_path):
     model.sphere.set_value(sum(model.x[i] ** 2 for i in model.x) == 200.0)
     nlp = compile_model(model)
     result = solve(plugin, nlp, tmp_path)
-    assert not (result.claim == CONVERGED and feasible(nlp, result.x))
+    assert not (result.claim == Claim.CONVERGED and feasible(nlp, result.x))
 
 
 @pytest.mark.parametrize("name", sorted(FACTORIES))

@@ -8,7 +8,7 @@ from hs071 import F_STAR, hs071
 from aros_bench.errors import UserError
 from aros_bench.nlp.compiled import CompiledNLP, compile_model
 from aros_bench.solvers import nlopt_solvers, scipy_solvers
-from aros_bench.solvers.base import CLAIMS, CONVERGED, TIME_LIMIT, Limits, Solver
+from aros_bench.solvers.base import Claim, Limits, Solver
 
 PLUGINS: dict = {}
 nlopt_solvers.register_all(PLUGINS.__setitem__)
@@ -53,7 +53,7 @@ def test_all_registered() -> None:
 def test_hs071_optimum(name: str, nlp: CompiledNLP) -> None:
     solver = plugin(name)
     result = solver.solve(nlp, solver.options.merge(name, TIGHT.get(name, {})), Limits(time_s=30))
-    assert result.claim == CONVERGED, result.solver_status
+    assert result.claim == Claim.CONVERGED, result.solver_status
     assert nlp.f(result.x) == pytest.approx(F_STAR, rel=1e-6)
     assert np.all(result.x >= nlp.lbx) and np.all(result.x <= nlp.ubx)
     assert violation(nlp, result.x) <= 1e-6
@@ -73,15 +73,15 @@ def test_infeasible_never_claims_a_feasible_optimum(name: str, infeasible: Compi
     solver = plugin(name)
     fewer = {"scipy-trust-constr": {"maxiter": 300}}.get(name, {})  # its 3000 iterations take 9 s
     result = solver.solve(infeasible, solver.options.merge(name, fewer), Limits(time_s=30))
-    assert result.claim in CLAIMS
-    if result.claim == CONVERGED:
+    assert result.claim in tuple(Claim)
+    if result.claim == Claim.CONVERGED:
         assert result.x is not None and violation(infeasible, result.x) > 1e-6
 
 
 def test_tiny_time_limit(nlp: CompiledNLP) -> None:
     solver = plugin("scipy-trust-constr")
     result = solver.solve(nlp, solver.options.merge(solver.name, {}), Limits(time_s=1e-9))
-    assert result.claim in (TIME_LIMIT, CONVERGED)
+    assert result.claim in (Claim.TIME_LIMIT, Claim.CONVERGED)
 
 
 def test_defaults_recorded() -> None:

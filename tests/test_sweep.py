@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 from fake_solvers import FakeSolver
 
-from aros_bench.config import load_config
 from aros_bench.errors import UserError
-from aros_bench.records import RECORD_KEYS, read_records
+from aros_bench.harness.config import load_config
+from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, SolveResult
-from aros_bench.sweep import Sweep
+from aros_bench.solvers.base import Claim, SolveResult
+from aros_bench.store.records import RECORD_KEYS, read_records
 
 
 class Aborts(FakeSolver):
@@ -23,7 +23,7 @@ class Aborts(FakeSolver):
 
     def solve(self, nlp, options, limits):
         os.kill(os.getpid(), signal.SIGABRT)
-        return SolveResult(x=None, claim=CONVERGED, solver_status="unreachable")
+        return SolveResult(x=None, claim=Claim.CONVERGED, solver_status="unreachable")
 
 
 class Hangs(Aborts):

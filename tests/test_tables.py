@@ -8,9 +8,10 @@ import random
 import pandas as pd
 import pytest
 
-from aros_bench.records import RECORD_KEYS
-from aros_bench.report.tables import CSV_COLUMNS, SOLVER_ORDER, render, table_frames
-from aros_bench.verify import STATUSES
+from aros_bench.harness.status import STATUSES
+from aros_bench.report.cells import CSV_COLUMNS, SOLVER_ORDER
+from aros_bench.report.tables import render
+from aros_bench.store.records import RECORD_KEYS
 
 SCENE_M = {"P1": (45, {0.1: 579, 0.05: 1199, 0.025: 2439}), "P2": (66, {0.1: 768, 0.05: 1598, 0.025: 3258})}
 
@@ -381,18 +382,6 @@ def test_jobs_footnote_only_when_a_record_ran_in_parallel():
     text = render([record(), record(solver="snopt", jobs=2)], table=2)
     assert "timings under -j N > 1 are not comparable" in text
     assert "not comparable" in render([record(jobs=2)], fmt="latex")
-
-
-def test_table_frames_for_the_report_page():
-    records = [record(part="a"), record(part="a", solver="snopt", objective=3.0), record(status="skipped")]
-    frames = table_frames(records)
-    t1, t2 = frames["table1"], frames["table2"]
-    assert list(t1.index) == ["ipopt", "snopt"]
-    assert list(t1.columns) == [(P1A, "Obj."), (P1A, "CPU(sec.)")]
-    assert t1.loc["ipopt", (P1A, "Obj.")] == "1.000000"  # plain text, no markup
-    assert bool(t1.attrs["bold"].loc["ipopt", (P1A, "Obj.")])
-    assert not bool(t1.attrs["bold"].loc["snopt", (P1A, "Obj.")])
-    assert t2.loc["ipopt", P1B] == "‡"
 
 
 def test_no_records_and_bad_arguments():

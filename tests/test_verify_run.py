@@ -9,21 +9,23 @@ import pytest
 from click.testing import CliRunner
 from fake_solvers import FakeSolver
 
-from aros_bench.cli import cli, main
+from aros_bench.cli.app import cli, main
+from aros_bench.harness.prepare import prepare, start_points
+from aros_bench.harness.reference import reference_final_posture
+from aros_bench.harness.solve import solve_one
+from aros_bench.harness.status import classify
+from aros_bench.harness.verify import dense_check, posture_at_many, verify_point
 from aros_bench.models.catalog import resolve_instance
-from aros_bench.models.instance import bounce_posture_instance, final_posture_instance
 from aros_bench.models.rows import model_rows
-from aros_bench.motion import time_grid
-from aros_bench.records import RECORD_KEYS, read_records
-from aros_bench.reference import reference_final_posture
+from aros_bench.problem.instance import bounce_posture_instance, final_posture_instance
+from aros_bench.problem.motion import time_grid
+from aros_bench.problem.scene import SceneObject
 from aros_bench.robot.kinematics import NUMPY, posture
-from aros_bench.runner import prepare, solve_one, start_points
-from aros_bench.scene import SceneObject
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import CONVERGED, SolveResult
-from aros_bench.verify import classify, dense_check, posture_at_many, verify_point
+from aros_bench.solvers.base import Claim, SolveResult
+from aros_bench.store.records import RECORD_KEYS, read_records
 
-BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # MODEL.md §8
+BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # docs/model.md §12
 
 
 class ClaimsSuccessAtStart(FakeSolver):
@@ -32,7 +34,7 @@ class ClaimsSuccessAtStart(FakeSolver):
     name = "liar"
 
     def solve(self, nlp, options, limits):
-        return SolveResult(x=nlp.x0.copy(), claim=CONVERGED, solver_status="I am done")
+        return SolveResult(x=nlp.x0.copy(), claim=Claim.CONVERGED, solver_status="I am done")
 
 
 @pytest.fixture
@@ -44,7 +46,7 @@ def liar():
 
 def test_wrong_success_claim_is_infeasible_point(scenes, liar):
     prepared = prepare(final_posture_instance(scenes["P1"]))
-    record = solve_one(prepared, liar, {}, 10.0, "t")
+    record = solve_one(prepared, liar, None, 10.0, "t")
     assert record.solver_status == "I am done"
     assert record.status == "infeasible_point"  # θ0 does not grasp the column
     assert record.max_violation > 1e-6
@@ -55,7 +57,7 @@ def test_target_enclosed_by_obstacle_is_never_optimal(scenes):
     box = SceneObject("box", scene.target.position_mm, (0.0, 0.0, 0.0), (150.0, 150.0, 150.0))
     enclosed = dataclasses.replace(scene, obstacles=(box,))
     prepared = prepare(final_posture_instance(enclosed))
-    record = solve_one(prepared, "ipopt", {}, 30.0, "t")
+    record = solve_one(prepared, "ipopt", None, 30.0, "t")
     assert record.status != "optimal"
     assert record.status in (
         "local_infeasibility",
@@ -109,16 +111,16 @@ def test_dense_check_catches_a_pass_between_grid_points(scenes):
 
 
 def test_footnote_4_with_the_best_known_final_posture(scenes):
-    """MODEL.md §8: at Δ = 0.1 ipopt's P1b trajectory passes through the column between grid points
+    """docs/model.md §12: at Δ = 0.1 ipopt's P1b trajectory passes through the column between grid points
     (margin ≈ 0.06 at τ ≈ 0.92, a finger sphere); at Δ = 0.025 it is collision-free."""
-    coarse = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.1)), "ipopt", {}, 60.0, "t")
+    coarse = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.1)), "ipopt", None, 60.0, "t")
     assert coarse.status == "optimal"
     assert coarse.collision_free is False
     assert coarse.dense_where["object"] == "column"
     assert coarse.dense_where["sphere"] > 6  # a finger sphere
     assert coarse.dense_min_margin == pytest.approx(0.06, abs=0.01)
     assert coarse.dense_where["tau"] == pytest.approx(0.92, abs=0.01)
-    fine = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.025)), "ipopt", {}, 60.0, "t")
+    fine = solve_one(prepare(resolve_instance(scenes["P1"], "b", 0.025)), "ipopt", None, 60.0, "t")
     assert fine.status == "optimal"
     assert fine.collision_free is True
 

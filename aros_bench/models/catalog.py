@@ -10,21 +10,20 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..motion import time_grid
-from ..robot.kinematics import NUMPY
-from ..scene import Scene, load_scene, packaged_scene_file
-from .instance import (
+from ..problem.instance import (
     FINGER_JOINTS,
     SPREAD_JOINT,
     Instance,
     bounce_posture_instance,
     final_posture_instance,
 )
-from .rows import final_posture_rows, violation
+from ..problem.motion import time_grid
+from ..problem.scene import Scene, load_scene, packaged_scene_file
+from .feasibility import FEAS_TOL, row_violations
+from .pyomo_model import build_model
 
 PAPER_SCENES = ("P1", "P2", "P3", "P4")
 PAPER_DTS = (0.1, 0.05, 0.025)
-FEAS_TOL = 1e-6
 PROBLEM_NAME = re.compile(r"^(?P<scene>P\d+)(?P<part>[ab])$")
 
 
@@ -56,13 +55,9 @@ def check_final_posture(scene: Scene, theta_f_rad: np.ndarray, what: str) -> np.
                 f"{what}: θf{j} must equal the grip's θ* = {math.degrees(star):.9g}°, "
                 f"got {math.degrees(theta_f[j - 1]):.9g}°"
             )
-    for row in final_posture_rows(instance, list(theta_f), NUMPY):
-        excess = violation(float(row.body), row.lower, row.upper)
-        if excess > FEAS_TOL:
-            raise UserError(
-                f"{what}: not a feasible final posture: row {row.block}{list(row.index)} "
-                f"is violated by {excess:.3g}"
-            )
+    worst, row = row_violations(instance, theta_f)
+    if worst > FEAS_TOL:
+        raise UserError(f"{what}: not a feasible final posture: row {row} is violated by {worst:.3g}")
     return theta_f
 
 
@@ -76,7 +71,7 @@ def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str 
     else:
         if part not in ("a", "b"):
             raise UserError("--scene needs --part a or --part b")
-        path = Path(scene_file)
+        path = Path(str(scene_file))
     scene = load_scene(path)
     if scene.reference is not None:
         check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.file}: reference.theta_f_deg")
@@ -109,9 +104,32 @@ def resolve_instance(
 
 def paper_instances() -> list[tuple[Scene, str, float | None]]:
     """(scene, part, Δ) of the paper's Tables 1–2: Pa once, Pb at each of the three Δ."""
-    listing = []
+    listing: list[tuple[Scene, str, float | None]] = []
     for name in PAPER_SCENES:
         scene, _ = resolve_scene(f"{name}a", None, None)
         listing.append((scene, "a", None))
         listing.extend((scene, "b", dt) for dt in PAPER_DTS)
     return listing
+
+
+def problem_listing() -> list[dict]:
+    rows = []
+    for scene, part, dt in paper_instances():
+        if part == "b" and dt is not None and scene.reference is None:
+            # M and n_vars do not depend on θf; until the scene has its [reference],
+            # count them on a model that moves to the home posture.
+            instance = bounce_posture_instance(scene, time_grid(dt), scene.robot.theta_home_rad)
+        else:
+            instance = resolve_instance(scene, part, dt)
+        problem = build_model(instance)
+        rows.append(
+            {
+                "problem": instance.name,
+                "part": part,
+                "scene": scene.name,
+                "dt": dt,
+                "n_vars": problem.n_vars,
+                "M": problem.M,
+            }
+        )
+    return rows

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import pyomo.environ as pyo
 
+from ..problem.instance import JOINTS, Instance
 from ..robot.frames import Scalar, is_number
-from .instance import JOINTS, Instance
 from .rows import Row, model_rows
 
 KEPT = {"frame": "frame", "sphere": "sphere_center", "theta": "theta"}
@@ -49,7 +49,7 @@ class ProblemModel:
 
     @property
     def M(self) -> int:
-        """Constraint rows, as MODEL.md counts them."""
+        """Constraint rows, as docs/model.md counts them."""
         return sum(1 for _ in self.model.component_data_objects(pyo.Constraint, active=True))
 
     @property
@@ -85,7 +85,7 @@ def _add_rows(model: pyo.ConcreteModel, rows: list[Row]) -> None:
 
 
 def build_model(instance: Instance) -> ProblemModel:
-    """The ConcreteModel of an instance, rows in MODEL.md's order."""
+    """The ConcreteModel of an instance, rows in docs/model.md's order."""
     model = pyo.ConcreteModel(name=instance.name)
     var_name = "theta_f" if instance.part == "a" else "theta_b"
     start = instance.start_rad

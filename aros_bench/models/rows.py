@@ -1,4 +1,4 @@
-"""The rows of Pa and Pb, in MODEL.md's order, over any number type.
+"""The rows of Pa and Pb, in docs/model.md's order, over any number type.
 
 The Pyomo builders turn these rows into Constraint components; verification evaluates the
 same rows with numpy floats. Each row is `lower ≤ body ≤ upper` (None: no bound).
@@ -9,11 +9,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..motion import joint_at
+from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.motion import joint_at
 from ..robot.frames import MathOps, Scalar
 from ..robot.kinematics import posture
-from ..task import ORIENTATION_TOLERANCE, ellipsoid_margin, orientation_error, palm_residual
-from .instance import LIMITED_JOINTS, Instance
+from .geometry import ORIENTATION_TOLERANCE, ellipsoid_margin, orientation_error, palm_residual
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ def _joint_limit_rows(instance: Instance, theta: Sequence[Scalar], block: str) -
 
 
 def final_posture_rows(instance: Instance, theta_f: Sequence[Scalar], ops: MathOps) -> list[Row]:
-    """Pa: position x, y, z; orientation; obstacles × spheres; joint limits (MODEL.md §6)."""
+    """Pa: position x, y, z; orientation; obstacles × spheres; joint limits (docs/model.md §7)."""
     scene = instance.scene
     body = posture(scene.robot, theta_f, ops)
     rows = [
@@ -80,7 +80,7 @@ def trajectory_point(instance: Instance, tau: Scalar, theta_b: Sequence[Scalar],
         ops.keep(
             "theta",
             (j,),
-            joint_at(tau, float(theta0[j - 1]), float(instance.theta_f_rad[j - 1]), theta_b[j - 1]),
+            joint_at(tau, float(theta0[j - 1]), float(instance.final_posture_rad[j - 1]), theta_b[j - 1]),
         )
         for j in range(1, 12)
     ]
@@ -105,12 +105,12 @@ def bounce_point_rows(
 
 def bounce_posture_rows(instance: Instance, theta_b: Sequence[Scalar], ops: MathOps) -> list[Row]:
     """Pb: joint limits (t, joint); obstacles and target (t, object, sphere); θb9 − θb10 = 0;
-    bounds of θb (MODEL.md §7). Time runs outermost within each block."""
+    bounds of θb (docs/model.md §8). Time runs outermost within each block."""
     limits: list[Row] = []
     clear: list[Row] = []
-    for t in instance.grid.interior:
+    for t in instance.bounce_grid.interior:
         at = ops.at((t,))
-        tau = instance.grid.tau(t)
+        tau = instance.bounce_grid.tau(t)
         theta = trajectory_point(instance, tau, theta_b, at)
         point_limits, point_clear = bounce_point_rows(instance, tau, theta, at)
         limits.extend(Row(r.block, (t, *r.index), r.body, r.lower, r.upper) for r in point_limits)
@@ -123,13 +123,3 @@ def model_rows(instance: Instance, x: Sequence[Scalar], ops: MathOps) -> list[Ro
     if instance.part == "a":
         return final_posture_rows(instance, x, ops)
     return bounce_posture_rows(instance, x, ops)
-
-
-def violation(value: float, lower: float | None, upper: float | None) -> float:
-    """Excess of a row over its bound, divided by max(1, |bound|) (HARNESS.md)."""
-    worst = 0.0
-    if lower is not None and value < lower:
-        worst = max(worst, (lower - value) / max(1.0, abs(lower)))
-    if upper is not None and value > upper:
-        worst = max(worst, (value - upper) / max(1.0, abs(upper)))
-    return worst

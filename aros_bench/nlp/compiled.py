@@ -19,7 +19,7 @@ import pyomo.environ as pyo
 from scipy import sparse
 
 from .presolve import RawRow, presolve
-from .to_casadi import Translator
+from .to_casadi import Translator, deep_recursion
 
 # .nl files exactly as the model is (no presolve by the writer, constant rows kept)
 NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
@@ -47,7 +47,12 @@ class CompiledNLP:
         """Write the reduced problem (rows = m, bounds = lbx/ubx, start = x0) with .row/.col names."""
         if self.source is None:
             raise ValueError("this NLP was not compiled from a Pyomo model")
-        clone = self.source.clone()
+        with deep_recursion():
+            self._write_reduced_nl(self.source, Path(path))
+        return Path(path)
+
+    def _write_reduced_nl(self, source: pyo.ConcreteModel, path: Path) -> None:
+        clone = source.clone()
         kept = set(self.row_names)
         for con in clone.component_data_objects(pyo.Constraint, active=True):
             if con.name not in kept:
@@ -58,9 +63,7 @@ class CompiledNLP:
             var.setlb(None if math.isinf(self.lbx[j]) else float(self.lbx[j]))
             var.setub(None if math.isinf(self.ubx[j]) else float(self.ubx[j]))
             var.set_value(float(self.x0[j]), skip_validation=True)
-        path = Path(path)
         clone.write(str(path), format="nl", io_options=NL_OPTIONS)
-        return path
 
     # --- numeric callbacks (casadi Functions, compiled lazily, shared) -------------------------
     def _fn(self, key: str) -> ca.Function:
@@ -135,6 +138,11 @@ def _to_scipy(dm: ca.DM) -> sparse.csc_matrix:
 
 def compile_model(model: pyo.ConcreteModel, name: str | None = None) -> CompiledNLP:
     """Translate a Pyomo model with one objective into a CompiledNLP, after presolve."""
+    with deep_recursion():
+        return _compile(model, name)
+
+
+def _compile(model: pyo.ConcreteModel, name: str | None) -> CompiledNLP:
     objectives = list(model.component_data_objects(pyo.Objective, active=True))
     if len(objectives) != 1:
         raise ValueError("the model needs exactly one active objective")

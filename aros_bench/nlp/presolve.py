@@ -1,4 +1,4 @@
-"""What AMPL's presolve would leave (HARNESS.md "rows to the solver"): constant rows are checked
+"""What AMPL's presolve would leave (docs/model.md §10): constant rows are checked
 and dropped, rows linear in one variable become that variable's bounds (the tightest wins).
 
 Works on the translated (casadi) rows: dependence and linearity are read off the expression
@@ -30,8 +30,6 @@ class Presolved:
     rows: list[RawRow]  # passed to the solver, in the model's order
     lbx: np.ndarray
     ubx: np.ndarray
-    dropped: int  # constant rows
-    to_bounds: int  # single-variable linear rows
 
 
 def _holds(value: float, lower: float, upper: float) -> bool:
@@ -45,14 +43,14 @@ def presolve(
 ) -> Presolved:
     lbx, ubx = lbx.astype(float).copy(), ubx.astype(float).copy()
     if not rows:
-        return Presolved([], lbx, ubx, 0, 0)
+        return Presolved([], lbx, ubx)
     g = ca.vertcat(*[r.body for r in rows])
     pattern = ca.jacobian_sparsity(g, x)
-    depends = [[] for _ in rows]
+    depends: list[list[int]] = [[] for _ in rows]
     for r, c in zip(*pattern.get_triplet(), strict=True):
         depends[r].append(c)
     zero = np.zeros(x.numel())
-    kept, dropped, to_bounds = [], 0, 0
+    kept = []
     for row, columns in zip(rows, depends, strict=True):
         if not columns:
             value = float(ca.evalf(ca.substitute(row.body, x, ca.DM(zero))))
@@ -61,7 +59,6 @@ def presolve(
                     f"row {row.name} involves only fixed variables and does not hold "
                     f"(value {value:.6g}): the problem is infeasible as posed"
                 )
-            dropped += 1
             continue
         if len(columns) == 1 and ca.is_linear(row.body, x):
             (j,) = columns
@@ -76,7 +73,6 @@ def presolve(
                         lbx[j] = max(lbx[j], limit)
                     else:
                         ubx[j] = min(ubx[j], limit)
-                to_bounds += 1
                 continue
         kept.append(row)
     for j, name in enumerate(var_names):
@@ -85,4 +81,4 @@ def presolve(
                 f"the bounds that presolve derives for {name} are empty "
                 f"([{lbx[j]:.6g}, {ubx[j]:.6g}]): the problem is infeasible as posed"
             )
-    return Presolved(kept, lbx, ubx, dropped, to_bounds)
+    return Presolved(kept, lbx, ubx)

@@ -2,16 +2,28 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import casadi as ca
 import pyomo.environ as pyo
 from pyomo.core.expr import numeric_expr as nx
 from pyomo.core.expr.numvalue import native_numeric_types
 
-# Kinematic chains nest named Expressions a few hundred levels deep.
-sys.setrecursionlimit(max(sys.getrecursionlimit(), 20000))
+DEEP_RECURSION = 20000  # kinematic chains nest named Expressions a few hundred levels deep
+
+
+@contextlib.contextmanager
+def deep_recursion() -> Iterator[None]:
+    """Room for walking (or deep-copying) the nested Expressions of a model, for this block only."""
+    previous = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(previous, DEEP_RECURSION))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(previous)
+
 
 UNARY: dict[str, Callable] = {
     "sin": ca.sin,
@@ -38,7 +50,7 @@ class Translator:
 
     def __init__(self, symbols: dict[int, ca.SX]):
         self.symbols = symbols
-        self.named: dict[int, ca.SX] = {}
+        self.named: dict[int, ca.SX | float] = {}
 
     def __call__(self, node) -> ca.SX | float:
         if type(node) in native_numeric_types:

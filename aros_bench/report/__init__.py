@@ -1,1 +1,1 @@
-"""report"""
+"""From records to what a reader sees: table cells, tables, figures, profiles, the page, regression."""

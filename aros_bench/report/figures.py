@@ -1,9 +1,6 @@
 """Figures of one Pb motion θ(τ): the scene in 3-D, the joint angles and the hand's speed.
 
-Everything is computed here with the numpy kinematics (never the compiled NLP): θ(τ) from the motion
-law of MODEL.md §5 with the instance's θ0 and θf and the given θb, the hand path H(τ) and the body
-spheres from `posture`, the collision marks from the dense check of MODEL.md §9 (τ = j/1000 plus the
-grid points, clearance 0, the target included).
+The numbers come from report/motion.py (numpy kinematics and the dense check, never the compiled NLP).
 
 - `scene_figure`: one figure, two 3-D views of the same scene, orthographic, equal aspect ratio (one mm
   is as long along X, Y and Z), axes in mm (world frame): the whole motion from one side, and a
@@ -22,32 +19,28 @@ grid points, clearance 0, the target included).
   bell-shaped when the hand path is nearly straight — P1/P2 — and two-peaked when the hand turns over
   for an above grip — P3/P4) dashed for comparison, the grid points and any collision interval marked.
 
-Each figure is saved as PNG (150 dpi) and PDF; the functions return the paths written. The backend is
-forced to Agg: these figures are files, never windows.
+Each figure is saved as PNG (150 dpi) and PDF; the functions return the paths written. Figures are
+matplotlib `Figure` objects, never pyplot's: files, never windows, and no global backend switch.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from ..models.instance import Instance
-from ..motion import BOUNCE_TIME, DURATION_S
-from ..robot.kinematics import NUMPY, Posture, posture
-from ..scene import SceneObject
-from ..task import ellipsoid_margin
-from ..verify import COLLISION_TOL, DenseCheck, dense_check, dense_taus, posture_at_many
+from ..problem.instance import Instance
+from ..problem.motion import BOUNCE_TIME, DURATION_S
+from ..problem.scene import SceneObject
+from ..robot.kinematics import Posture
+from .motion import Motion, check_instance, dense_summary, intervals, motion, postures, title
 
 DPI = 150
 INSTANTS = (0.0, 0.25, 0.5, 0.75, 1.0)  # postures drawn in the scene
@@ -61,127 +54,18 @@ TARGET_COLOUR = "#f28e2b"
 OBSTACLE_COLOUR = "#7f7f7f"
 COLLISION_COLOUR = "#d62728"
 PATH_COLOUR = "black"
-SPEED_STEP = 1e-5  # τ step of the central differences
 ARM_JOINTS = range(7)
 HAND_JOINTS = range(7, 11)
 HAND_NAMES = {7: "θ8 spread", 8: "θ9 finger 1", 9: "θ10 finger 2", 10: "θ11 finger 3"}
 
 
-# ------------------------------------------------------------------------------------------- numbers
-
-
-@dataclass(frozen=True)
-class Motion:
-    """One Pb motion sampled on the dense grid (τ = 0, j/1000, the grid points, 1)."""
-
-    taus: np.ndarray  # K
-    theta: np.ndarray  # 11 × K, rad
-    hand: np.ndarray  # 3 × K, mm
-    speed: np.ndarray  # K, mm/s (T = 1 s)
-    direct_speed: np.ndarray  # K, mm/s of the direct movement alone (θb = θ0)
-    grid_taus: np.ndarray  # the interior grid points τ_i, i = 1 … N_T − 1
-    grid_hand: np.ndarray  # 3 × (N_T − 1)
-    clash: np.ndarray  # K booleans: some sphere inside some object (clearance 0)
-    dense: DenseCheck
-
-
-def _check_instance(instance: Instance, theta_b: np.ndarray) -> np.ndarray:
-    if instance.part != "b" or instance.theta_f_rad is None or instance.grid is None:
-        raise ValueError(f"{instance.name}: motion figures need a Pb instance (θf and a time grid)")
-    theta_b = np.asarray(theta_b, dtype=float)
-    if theta_b.shape != (11,):
-        raise ValueError(f"θb must hold 11 joint angles, got shape {theta_b.shape}")
-    return theta_b
-
-
-def postures(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> tuple[np.ndarray, Posture]:
-    """θ(τ) (11 × K) and the posture at every τ at once (numpy kinematics)."""
-    theta = np.array(posture_at_many(instance, np.asarray(taus, dtype=float), theta_b))
-    return theta, posture(instance.scene.robot, list(theta), NUMPY)
-
-
-def hand_points(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
-    """H(τ), 3 × K mm."""
-    _, body = postures(instance, taus, theta_b)
-    return np.array([np.broadcast_to(v, np.shape(taus)) for v in body.hand.p], dtype=float)
-
-
-def hand_speed(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
-    """|dH/dt| in mm/s (T = 1 s): central differences in τ, one-sided at τ = 0 and 1."""
-    taus = np.asarray(taus, dtype=float)
-    low = np.clip(taus - SPEED_STEP, 0.0, 1.0)
-    high = np.clip(taus + SPEED_STEP, 0.0, 1.0)
-    step = hand_points(instance, high, theta_b) - hand_points(instance, low, theta_b)
-    return np.linalg.norm(step, axis=0) / (high - low) / DURATION_S
-
-
-def clash_mask(instance: Instance, body: Posture, count: int) -> np.ndarray:
-    """At each sampled τ: is some body sphere inside some object (margin < 1, clearance 0)?"""
-    clash = np.zeros(count, dtype=bool)
-    for obj in (*instance.scene.obstacles, instance.scene.target):
-        for centre, radius in body.spheres:
-            margin = np.broadcast_to(ellipsoid_margin(centre, radius, obj, 0.0), (count,))
-            clash |= margin < 1.0 - COLLISION_TOL
-    return clash
-
-
-def motion(instance: Instance, theta_b: np.ndarray) -> Motion:
-    theta_b = _check_instance(instance, theta_b)
-    taus = np.unique(np.concatenate([[0.0], dense_taus(instance), [1.0]]))
-    theta, body = postures(instance, taus, theta_b)
-    hand = np.array([np.broadcast_to(v, taus.shape) for v in body.hand.p], dtype=float)
-    grid_taus = np.array([instance.grid.tau(i) for i in instance.grid.interior])
-    return Motion(
-        taus=taus,
-        theta=theta,
-        hand=hand,
-        speed=hand_speed(instance, taus, theta_b),
-        direct_speed=hand_speed(instance, taus, instance.scene.robot.theta_home_rad),
-        grid_taus=grid_taus,
-        grid_hand=hand_points(instance, grid_taus, theta_b),
-        clash=clash_mask(instance, body, taus.size),
-        dense=dense_check(instance, theta_b),
-    )
-
-
-def _intervals(taus: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Maximal runs of True in mask as (τ_first, τ_last)."""
-    runs, start = [], None
-    for k, flag in enumerate(mask):
-        if flag and start is None:
-            start = k
-        if not flag and start is not None:
-            runs.append((float(taus[start]), float(taus[k - 1])))
-            start = None
-    if start is not None:
-        runs.append((float(taus[start]), float(taus[-1])))
-    return runs
-
-
-# ---------------------------------------------------------------------------------------- captions
-
-
-def title(instance: Instance, label: str) -> str:
-    grid = instance.grid
-    return f"{instance.name}, Δ = {grid.dt:g} (N_T = {grid.n_steps}) — {label}"
-
-
-def dense_summary(dense: DenseCheck) -> str:
-    where = dense.where or {}
-    spot = f"τ = {where.get('tau', math.nan):.3f}, sphere {where.get('sphere')} vs {where.get('object')}"
-    if dense.collision_free:
-        return f"collision-free on the dense check (smallest margin {dense.min_margin:.3f} at {spot})"
-    return f"COLLIDES between grid points: smallest margin {dense.min_margin:.3f} at {spot}"
-
-
-def save(fig, stem: Path) -> list[Path]:
-    """stem.png and stem.pdf; the figure is closed."""
+def save(fig: Figure, stem: Path) -> list[Path]:
+    """stem.png and stem.pdf."""
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     paths = [stem.with_name(stem.name + ".png"), stem.with_name(stem.name + ".pdf")]
     fig.savefig(paths[0], dpi=DPI)
     fig.savefig(paths[1])
-    plt.close(fig)
     return paths
 
 
@@ -274,14 +158,14 @@ def scene_figure(
     instance: Instance, theta_b: np.ndarray, label: str, stem: Path, data: Motion | None = None
 ) -> list[Path]:
     """The scene from two viewpoints (see the module docstring); returns [png, pdf]."""
-    theta_b = _check_instance(instance, theta_b)
+    theta_b = check_instance(instance, theta_b)
     data = data or motion(instance, theta_b)
     scene = instance.scene
     instants = np.array(INSTANTS)
     shots = snapshots(postures(instance, instants, theta_b)[1], instants.size)
     worst_tau = float((data.dense.where or {}).get("tau", BOUNCE_TIME))
     worst = snapshots(postures(instance, np.array([worst_tau]), theta_b)[1], 1)[0]
-    colours = plt.cm.viridis(np.linspace(0.0, 0.85, instants.size))
+    colours = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, instants.size))
     collides = bool(data.clash.any()) or not data.dense.collision_free
 
     # what must be in view: the objects, every drawn posture, the path; the close-up: the objects
@@ -300,7 +184,7 @@ def scene_figure(
         True: _limits(np.concatenate(objects, axis=1), CLOSE_UP_PAD_MM),
     }
 
-    fig = plt.figure(figsize=(13.0, 7.4))
+    fig = Figure(figsize=(13.0, 7.4))
     sphere_colour = COLLISION_COLOUR if collides else "#4e79a7"
     for v, (view, elevation, azimuth, close) in enumerate(VIEWS):
         ax = fig.add_subplot(1, 2, v + 1, projection="3d", computed_zorder=False)
@@ -317,7 +201,7 @@ def scene_figure(
         for finger in worst.fingers:
             ax.plot(*finger, color=sphere_colour, lw=1.0, ls="--", zorder=6, **clip)
         ax.plot(*data.hand, color=PATH_COLOUR, lw=1.4, zorder=7, **clip)
-        dots = 9.0 if instance.grid.n_steps <= 20 else 4.0
+        dots = 9.0 if instance.bounce_grid.n_steps <= 20 else 4.0
         ax.scatter(*data.grid_hand, color=PATH_COLOUR, s=dots, depthshade=False, zorder=8, **clip)
         if collides:
             red = np.where(data.clash, data.hand, np.nan)
@@ -349,11 +233,12 @@ def scene_figure(
             axis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
         ax.set_title(view, fontsize=10)
 
-    handles = [
+    lines = [
         Line2D([], [], color=c, lw=4, label=f"arm and fingers at τ = {t:g}")
         for t, c in zip(instants, colours, strict=True)
     ]
     obstacle_names = ", ".join(o.name for o in scene.obstacles)
+    handles: list[Artist] = [*lines]
     handles += [
         Patch(color=TARGET_COLOUR, alpha=0.55, label=f"target ({scene.target.name})"),
         Patch(color=OBSTACLE_COLOUR, alpha=0.35, label=f"obstacles ({obstacle_names})"),
@@ -371,7 +256,7 @@ def scene_figure(
             ls="",
             marker="o",
             ms=3.5,
-            label=f"H at the grid points τ_i (N_T = {instance.grid.n_steps})",
+            label=f"H at the grid points τ_i (N_T = {instance.bounce_grid.n_steps})",
         ),
     ]
     if collides:
@@ -399,7 +284,7 @@ def scene_figure(
 
 def _mark_time(ax, data: Motion) -> None:
     ax.axvline(BOUNCE_TIME, color="0.55", ls=":", lw=1.0)
-    for first, last in _intervals(data.taus, data.clash):
+    for first, last in intervals(data.taus, data.clash):
         ax.axvspan(first, last, color=COLLISION_COLOUR, alpha=0.15, lw=0)
 
 
@@ -407,11 +292,12 @@ def joints_figure(
     instance: Instance, theta_b: np.ndarray, label: str, stem: Path, data: Motion | None = None
 ) -> list[Path]:
     """θ1…θ7 and θ8…θ11 (deg) over τ; returns [png, pdf]."""
-    theta_b = _check_instance(instance, theta_b)
+    theta_b = check_instance(instance, theta_b)
     data = data or motion(instance, theta_b)
     degrees = np.degrees(data.theta)
-    fig, (arm, hand) = plt.subplots(2, 1, figsize=(9.0, 7.0), sharex=True, height_ratios=(1.6, 1.0))
-    colours = plt.cm.tab10(np.arange(10))
+    fig = Figure(figsize=(9.0, 7.0))
+    arm, hand = fig.subplots(2, 1, sharex=True, height_ratios=(1.6, 1.0))
+    colours = matplotlib.colormaps["tab10"](np.arange(10))
     for j in ARM_JOINTS:
         arm.plot(data.taus, degrees[j], color=colours[j], lw=1.6, label=f"θ{j + 1}")
     spread_moves = bool(np.any(np.abs(degrees[7]) > 1e-9))
@@ -446,9 +332,10 @@ def speed_figure(
     instance: Instance, theta_b: np.ndarray, label: str, stem: Path, data: Motion | None = None
 ) -> list[Path]:
     """|dH/dt| (mm/s, T = 1 s) over τ; returns [png, pdf]."""
-    theta_b = _check_instance(instance, theta_b)
+    theta_b = check_instance(instance, theta_b)
     data = data or motion(instance, theta_b)
-    fig, ax = plt.subplots(figsize=(9.0, 4.8))
+    fig = Figure(figsize=(9.0, 4.8))
+    ax = fig.subplots()
     _mark_time(ax, data)
     ax.plot(
         data.taus, data.direct_speed, color="0.45", ls="--", lw=1.3, label="direct movement only (θb = θ0)"
@@ -478,7 +365,7 @@ def speed_figure(
 def figure_stem(instance: Instance, label: str) -> str:
     """File-name stem of an instance's figures, e.g. P1b_dt0.05_ipopt."""
     safe = "".join(ch if ch.isalnum() or ch in "-." else "_" for ch in label)
-    return f"{instance.name}_dt{instance.grid.dt:g}_{safe}"
+    return f"{instance.name}_dt{instance.bounce_grid.dt:g}_{safe}"
 
 
 def motion_figures(

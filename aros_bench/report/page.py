@@ -9,8 +9,8 @@ optimal record are listed as such.
 
 Files: the page `out_file` (default RUN/report.md), `out_file` with suffix .html, and the figures as PNG
 and PDF in `<stem>-figures/` beside the page; the page links them by relative paths, so the page and
-its folder can be moved together. The HTML is written by hand here (no markdown package): headings,
-paragraphs, the tables as HTML tables, figures as <img>. Both pages are written atomically.
+its folder can be moved together. The HTML is markdown-it-py's rendering of the page. Both pages
+are written atomically.
 About 1.5 s of plotting per Pb instance; `max_motions` limits how many are drawn.
 """
 
@@ -19,19 +19,21 @@ from __future__ import annotations
 import contextlib
 import html
 import os
-import re
 from pathlib import Path
 
 import numpy as np
+from markdown_it import MarkdownIt
 
-from ..atomic import write_text_atomic
 from ..errors import UserError
+from ..harness.status import Status
 from ..models.catalog import resolve_instance
-from ..models.instance import Instance
-from ..records import read_run_records
-from ..scene import Scene, load_scene, packaged_scene_file
+from ..problem.instance import Instance
+from ..problem.scene import Scene, load_scene, packaged_scene_file
+from ..store.files import write_text_atomic
+from ..store.records import read_run_records
 from . import figures, profiles
-from .tables import TIE_ABS, TIE_REL, render, solver_order
+from .cells import TIE_ABS, TIE_REL, highest_jobs, solver_order
+from .tables import render
 
 # --------------------------------------------------------------------------------- records → motion
 
@@ -77,33 +79,35 @@ def _collision_free(record: dict) -> bool:
     return record.get("collision_free") is True
 
 
-def best_motion_records(records: list[dict]) -> dict[tuple[str, float], dict | None]:
+def best_motion_records(records: list[dict]) -> dict[tuple[str, float | None], dict | None]:
     """Per Pb instance (problem, Δ): its best optimal record with a point, or None. Best = collision-
     free first, then the lowest objective; objectives within the tables' tie tolerance (1e-6 +
     1e-6·|f|) count as the same solution, and among those the tables' solver order, then the lowest
     start, decides (so ties do not go to whichever solver was a rounding error lower)."""
     rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver", "")) for r in records))}
-    groups: dict[tuple[str, float], list[dict]] = {}
+    groups: dict[tuple[str, float | None], list[dict]] = {}
     for record in records:
         if record.get("part") != "b" or record.get("dt") is None:
             continue
         key = (str(record.get("problem")), round(float(record["dt"]), 12))
         group = groups.setdefault(key, [])
         if (
-            record.get("status") == "optimal"
+            record.get("status") == Status.OPTIMAL
             and record.get("x") is not None
             and record.get("objective") is not None
         ):
             group.append(record)
-    chosen: dict[tuple[str, float], dict | None] = {}
-    for key, group in groups.items():
+    chosen: dict[tuple[str, float | None], dict | None] = {}
+    for instance_key, group in groups.items():
         pool = [r for r in group if _collision_free(r)] or group
         if not pool:
-            chosen[key] = None
+            chosen[instance_key] = None
             continue
         low = min(float(r["objective"]) for r in pool)
         ties = [r for r in pool if float(r["objective"]) <= low + TIE_ABS + TIE_REL * abs(low)]
-        chosen[key] = min(ties, key=lambda r: (rank.get(str(r.get("solver")), 99), r.get("start", 0)))
+        chosen[instance_key] = min(
+            ties, key=lambda r: (rank.get(str(r.get("solver")), 99), r.get("start", 0))
+        )
     return chosen
 
 
@@ -122,8 +126,8 @@ def _image(paths: list[Path], page: Path, alt: str) -> str:
 def _run_summary(run_dir: Path, records: list[dict]) -> list[str]:
     run_ids = sorted({str(r.get("run_id")) for r in records if r.get("run_id")})
     stamps = sorted(str(r.get("timestamp")) for r in records if r.get("timestamp"))
-    jobs = max((r.get("jobs") for r in records if isinstance(r.get("jobs"), int)), default=1)
-    prov = next((r.get("provenance") for r in reversed(records) if r.get("provenance")), {}) or {}
+    jobs = highest_jobs(records)
+    prov: dict = next((r["provenance"] for r in reversed(records) if r.get("provenance")), {})
     packages = prov.get("packages") or {}
     versions = ", ".join(f"{k} {v}" for k, v in packages.items() if v)
     solvers = {}
@@ -247,83 +251,24 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
 
 # --------------------------------------------------------------------------------------------- HTML
 
-_IMAGE = re.compile(r"!\[([^\]]*)\]\(([^)]+)\)")
-_LINK = re.compile(r"\[([^\]]+)\]\(([^)]+)\)")
-_BOLD = re.compile(r"\*\*(.+?)\*\*")
-_CODE = re.compile(r"`([^`]+)`")
-_ESCAPED = re.compile(r"\\([\\`*_{}\[\]()#+\-.!|])")
 _STYLE = """body{font-family:sans-serif;max-width:72rem;margin:2rem auto;padding:0 1rem;line-height:1.4}
 table{border-collapse:collapse;margin:1rem 0;font-size:0.85rem}
 td,th{border:1px solid #ccc;padding:0.2rem 0.5rem}
-td.r,th.r{text-align:right}
 img{max-width:100%;height:auto;border:1px solid #eee}
 code{background:#f4f4f4;padding:0 0.2rem}"""
-
-
-def _inline(text: str) -> str:
-    """The inline markdown this page uses: images, links, **bold**, `code`, backslash escapes."""
-    slots: list[str] = []
-
-    def keep(fragment: str) -> str:
-        slots.append(fragment)
-        return f"\x00{len(slots) - 1}\x00"
-
-    text = _ESCAPED.sub(lambda m: keep(html.escape(m[1])), text)
-    text = _CODE.sub(lambda m: keep(f"<code>{html.escape(m[1])}</code>"), text)
-    text = _IMAGE.sub(
-        lambda m: keep(f'<img src="{html.escape(m[2], quote=True)}" alt="{html.escape(m[1], quote=True)}">'),
-        text,
-    )
-    text = _LINK.sub(
-        lambda m: keep(f'<a href="{html.escape(m[2], quote=True)}">{html.escape(m[1])}</a>'), text
-    )
-    text = html.escape(text, quote=False)
-    text = _BOLD.sub(r"<b>\1</b>", text)
-    return re.sub("\x00(\\d+)\x00", lambda m: slots[int(m[1])], text)
-
-
-def _cells(line: str) -> list[str]:
-    body = line.strip()
-    body = body[1:] if body.startswith("|") else body
-    body = body[:-1] if body.endswith("|") and not body.endswith("\\|") else body
-    return [c.strip() for c in re.split(r"(?<!\\)\|", body)]
-
-
-def _table(lines: list[str]) -> list[str]:
-    header, rule, *rows = lines
-    right = [c.endswith(":") for c in _cells(rule)]
-
-    def row(cells: list[str], tag: str) -> str:
-        parts = []
-        for i, cell in enumerate(cells):
-            cls = ' class="r"' if i < len(right) and right[i] else ""
-            parts.append(f"<{tag}{cls}>{_inline(cell)}</{tag}>")
-        return "<tr>" + "".join(parts) + "</tr>"
-
-    return ["<table>", row(_cells(header), "th"), *(row(_cells(r), "td") for r in rows), "</table>"]
+_MARKDOWN = MarkdownIt("commonmark", {"html": False}).enable("table")
 
 
 def markdown_to_html(text: str, title: str = "aros-bench report") -> str:
-    """HTML for the subset of markdown this page writes (headings, lists, pipe tables, paragraphs)."""
-    out = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{html.escape(title)}</title>",
-        f"<style>{_STYLE}</style></head><body>",
-    ]
-    blocks = re.split(r"\n\s*\n", text.strip())
-    for block in blocks:
-        lines = block.splitlines()
-        if all(line.lstrip().startswith("|") for line in lines) and len(lines) >= 2:
-            out += _table(lines)
-        elif lines[0].startswith("#"):
-            level = len(lines[0]) - len(lines[0].lstrip("#"))
-            out.append(f"<h{level}>{_inline(lines[0][level:].strip())}</h{level}>")
-        elif all(line.startswith("- ") for line in lines):
-            out += ["<ul>", *(f"<li>{_inline(line[2:])}</li>" for line in lines), "</ul>"]
-        elif len(lines) == 1 and _IMAGE.fullmatch(lines[0].strip()):
-            out.append(f"<p>{_inline(lines[0].strip())}</p>")
-        else:
-            out.append(f"<p>{_inline(' '.join(lines))}</p>")
-    out.append("</body></html>")
-    return "\n".join(out) + "\n"
+    """A standalone HTML page of the Markdown (CommonMark with pipe tables, by markdown-it-py)."""
+    return "\n".join(
+        [
+            "<!DOCTYPE html>",
+            '<html lang="en"><head><meta charset="utf-8">',
+            f"<title>{html.escape(title)}</title>",
+            f"<style>{_STYLE}</style></head><body>",
+            _MARKDOWN.render(text).rstrip(),
+            "</body></html>",
+            "",
+        ]
+    )

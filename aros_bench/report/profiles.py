@@ -25,23 +25,23 @@ Decisions, from records (`performance_times`, `relative_objectives`):
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..harness.status import Status
+from ..store.records import number_or_none
+from .cells import cells, highest_jobs, solver_order
 from .figures import save
-from .tables import cells, solver_order
 
 TIME_FLOOR_S = 1e-6
 OBJECTIVE_FLOOR = 1e-12
-Instance = tuple[str, float | None]  # (problem, Δ); Δ None for Pa
+InstanceKey = tuple[str, float | None]  # (problem, Δ); Δ None for Pa
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "*", "p")
 LINESTYLES = ("-", "--", "-.", ":")
 EXTRA_COLOURS = ("#000000", "#8c8c00")
@@ -51,7 +51,7 @@ EXTRA_COLOURS = ("#000000", "#8c8c00")
 
 
 def performance_profile(
-    times: Mapping[str, Mapping[Hashable, float]],
+    times: Mapping[str, Mapping[Any, float | None]],
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Dolan–Moré profiles. `times[solver][instance]` = CPU time, ∞ (or None, NaN, a negative or a
     missing entry) when the solver did not solve the instance. Returns (taus, {solver: fractions}):
@@ -83,34 +83,23 @@ def performance_profile(
     return taus, fractions
 
 
-def profile_value(taus: np.ndarray, fractions: np.ndarray, tau: float) -> float:
-    """ρ_s(τ) of the step function (taus, fractions) at any τ ≥ 1."""
-    k = int(np.searchsorted(taus, tau, side="right")) - 1
-    return float(fractions[k]) if k >= 0 else 0.0
-
-
-def _instances(frame) -> list[Instance]:
+def _instances(frame) -> list[InstanceKey]:
     keys = []
     for _, row in frame.iterrows():
-        dt = (
-            None
-            if (row["dt"] is None or (isinstance(row["dt"], float) and math.isnan(row["dt"])))
-            else row["dt"]
-        )
-        keys.append((str(row["problem"]), None if dt is None else float(dt)))
+        keys.append((str(row["problem"]), number_or_none(row["dt"])))
     return keys
 
 
 def _solved(row, count_colliding: bool) -> bool:
-    if row["status"] != "optimal" or row["objective"] is None or math.isnan(row["objective"]):
+    if row["status"] != Status.OPTIMAL or number_or_none(row["objective"]) is None:
         return False
     return count_colliding or row["mark"] != "°"
 
 
-def instance_order(instances) -> list[Instance]:
+def instance_order(instances) -> list[InstanceKey]:
     """Pa first, then Pb; problems in natural order; Δ descending (the tables' order)."""
 
-    def key(p: Instance):
+    def key(p: InstanceKey):
         problem, dt = p
         digits = "".join(ch for ch in problem if ch.isdigit())
         return (dt is not None, problem[-1], int(digits or 0), problem, -(dt or 0.0))
@@ -118,25 +107,27 @@ def instance_order(instances) -> list[Instance]:
     return sorted(set(instances), key=key)
 
 
-def instance_label(p: Instance, sep: str = " ") -> str:
+def instance_label(p: InstanceKey, sep: str = " ") -> str:
     problem, dt = p
     return problem if dt is None else f"{problem}{sep}Δ={dt:g}"
 
 
-def performance_times(records: list[dict], count_colliding: bool = True) -> dict[str, dict[Instance, float]]:
+def performance_times(
+    records: list[dict], count_colliding: bool = True
+) -> dict[str, dict[InstanceKey, float]]:
     """{solver: {(problem, Δ): cpu_s or ∞}} over every instance of the records (start 0)."""
     frame = cells(records)
-    times: dict[str, dict[Instance, float]] = {}
+    times: dict[str, dict[InstanceKey, float]] = {}
     for (_, row), p in zip(frame.iterrows(), _instances(frame), strict=True):
         cpu = row["cpu_s"]
-        ok = _solved(row, count_colliding) and cpu is not None and not math.isnan(cpu)
+        ok = _solved(row, count_colliding) and number_or_none(cpu) is not None
         times.setdefault(str(row["solver"]), {})[p] = float(cpu) if ok else math.inf
     return times
 
 
 def relative_objectives(
     records: list[dict], count_colliding: bool = True
-) -> tuple[dict[Instance, float], dict[str, dict[Instance, tuple[float, bool]]]]:
+) -> tuple[dict[InstanceKey, float], dict[str, dict[InstanceKey, tuple[float, bool]]]]:
     """({instance: f_best}, {solver: {instance: (f / f_best, collides)}}) over the solved cells;
     `collides` = optimal on the grid, not collision-free on the dense check (°)."""
     frame = cells(records)
@@ -144,10 +135,10 @@ def relative_objectives(
     for (_, row), p in zip(frame.iterrows(), _instances(frame), strict=True):
         if _solved(row, count_colliding):
             solved.append((str(row["solver"]), p, float(row["objective"]), row["mark"] == "°"))
-    best: dict[Instance, float] = {}
+    best: dict[InstanceKey, float] = {}
     for _, p, f, _ in solved:
         best[p] = min(f, best.get(p, math.inf))
-    relative: dict[str, dict[Instance, tuple[float, bool]]] = {}
+    relative: dict[str, dict[InstanceKey, tuple[float, bool]]] = {}
     for solver, p, f, collides in solved:
         relative.setdefault(solver, {})[p] = (f / max(best[p], OBJECTIVE_FLOOR), collides)
     return best, relative
@@ -162,17 +153,12 @@ def solver_style(solver: str, solvers: list[str]) -> dict:
     olive for an eleventh and twelfth (tab20 would put two near-identical hues side by side)."""
     order = solver_order([*solvers, solver])
     k = order.index(solver)
-    colours = (*plt.cm.tab10.colors, *EXTRA_COLOURS)
+    colours = (*matplotlib.colormaps["tab10"](range(10)), *EXTRA_COLOURS)
     return {
         "color": colours[k % len(colours)],
         "marker": MARKERS[k % len(MARKERS)],
         "linestyle": LINESTYLES[k % len(LINESTYLES)],
     }
-
-
-def _jobs(records: list[dict]) -> int:
-    values = [r.get("jobs") for r in records if isinstance(r.get("jobs"), int)]
-    return max(values, default=1)
 
 
 def colliding_rule(count_colliding: bool) -> str:
@@ -193,7 +179,7 @@ def profile_caption(records: list[dict], count_colliding: bool = True) -> str:
         "at all. Solved = status optimal (verified); any other status counts as ∞; "
         f"{colliding_rule(count_colliding)}."
     )
-    jobs = _jobs(records)
+    jobs = highest_jobs(records)
     if jobs > 1:
         text += f" Timings under -j N > 1 are not comparable (these records: -j {jobs})."
     return text
@@ -221,7 +207,8 @@ def profile_figure(records: list[dict], stem: Path, count_colliding: bool = True
     n = len({p for per in times.values() for p in per})
     top = float(taus[-1]) if taus[-1] > 1.0 else 2.0
     right = top * 1.6
-    fig, ax = plt.subplots(figsize=(10.0, 5.6))
+    fig = Figure(figsize=(10.0, 5.6))
+    ax = fig.subplots()
     for solver in solvers:
         style = solver_style(solver, solvers)
         x = np.concatenate([taus, [right]])
@@ -245,7 +232,7 @@ def profile_figure(records: list[dict], stem: Path, count_colliding: bool = True
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8.5, frameon=False)
     rule = "° runs count as solved" if count_colliding else "° runs count as not solved"
     ax.set_title(f"Performance profiles of CPU time — {n} instances, start 0 ({rule})", fontsize=11)
-    jobs = _jobs(records)
+    jobs = highest_jobs(records)
     if jobs > 1:
         ax.text(
             0.0,
@@ -266,7 +253,8 @@ def objective_figure(records: list[dict], stem: Path, count_colliding: bool = Tr
     instances = instance_order(_instances(frame))
     solvers = solver_order(frame["solver"].astype(str))
     width = 0.8 / max(len(solvers), 1)
-    fig, ax = plt.subplots(figsize=(max(9.0, 0.72 * len(instances) + 3.5), 5.8))
+    fig = Figure(figsize=(max(9.0, 0.72 * len(instances) + 3.5), 5.8))
+    ax = fig.subplots()
     lowest, highest = 1.0, 1.0
     for k, solver in enumerate(solvers):
         style = solver_style(solver, solvers)

@@ -1,102 +1,32 @@
-"""The paper's Tables 1 and 2 (Costa e Silva et al. 2011) from a run's records.
-
-Table 1 is Pa (part "a"): one row per solver, for each Pa problem (natural order: P1a, P2a, …) two
-columns, Obj. and CPU(sec.), under a header carrying M ("P1a (M=45)"). Table 2 is Pb: one column per
-(problem, Δ), problems in natural order and Δ descending (0.1, 0.05, 0.025), header
-"P1b Δ=0.1 (M=579)", cells "Obj./CPU".
+"""The paper's Tables 1 and 2 (Costa e Silva et al. 2011) as Markdown, LaTeX or CSV, from the
+cells of report/cells.py.
 
 Layout decisions:
+- Headers carry M ("P1a (M=45)", "P1b Δ=0.1 (M=579)"); Table 1 has two columns per problem, Obj.
+  and CPU(sec.); Table 2 cells read "Obj./CPU". Objective with 6 decimals, CPU with 3.
 - Table 2 is split into halves of two problems each, as the paper does (P1b/P2b, then P3b/P4b; with
   other problems present, consecutive pairs of the problems present). In markdown each half is its own
   table (the solver rows repeated); in LaTeX the halves are stacked in one tabular, each under its own
-  header rows, separated by a \\midrule, as in the paper. CSV has no halves (see below).
-- Cells follow HARNESS.md: objective with 6 decimals, CPU = median of `cpu_s` over the repeats
-  (3 decimals). optimal → "Obj./CPU"; a Pb optimal on its grid whose dense check is not collision-free
-  (or missing) → "Obj./CPU°"; feasible, or time_limit with a feasible point (max_violation ≤ feas_tol,
-  objective not null) → "Obj./CPU*"; local_infeasibility → "Obj./CPU#" (just "#" without an objective);
-  every other failed status → "†"; absent (not_installed, skipped) or no record → "‡". In Table 1 the
-  mark follows the Obj. value, and †, ‡ and a bare # sit in the Obj. column with CPU empty. A missing
-  CPU next to an objective prints as ‡ (the paper's "CPU not reported").
-- Repeats: the cell takes the status and objective of the first repeat (by `repeat`) with the best
-  cell kind (optimal, optimal-but-colliding, feasible, #, †, ‡ — best first) and the median CPU over
-  all repeats that report one.
-- Bold: per column, the lowest objective among optimal cells (Pb: also collision-free); every cell
-  within 1e-6 + 1e-6·|f| of it is bold too (the paper calls 4.579811 and 4.579814 "the same solution").
-- starts="first" uses start 0 only. starts="best" shows each solver's best verified start per
-  instance — best cell kind first, then lowest objective, then lowest start index — followed by
-  "(k/n)": k of the solver's n starts (each start judged as above) are optimal (Pb: collision-free)
-  within 1e-6 + 1e-6·|f*| of the best known f*, the lowest objective of any optimal (Pb: also
-  collision-free) record of that instance, over all solvers, starts and repeats. In Table 1 the count
-  follows the Obj. value. ‡ cells carry no count.
+  header rows, separated by a \\midrule, as in the paper. CSV has no halves: it is `cells()`.
+- Marks: in Table 1 the mark follows the Obj. value, and †, ‡ and a bare # sit in the Obj. column with
+  CPU empty; in Table 2 the mark follows the CPU, as in the paper. A missing CPU next to an objective
+  prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after the value.
 - Footnotes (markdown, LaTeX) explain the marks as the paper does; Table 1's leaves out °, which
   cannot occur for Pa. A line warns when any record behind the table ran under -j > 1.
 - LaTeX is written here (booktabs \\toprule/\\midrule/\\bottomrule, one table float with one tabular
   per table; needs \\usepackage{booktabs}) rather than by pandas' Styler.to_latex, which needs jinja2:
   one code path, the same output everywhere, and the multi-row headers and halves the paper uses.
-- CSV is for machines: one tidy line per (table, solver, problem, dt) cell with the columns
-  CSV_COLUMNS — the shown objective at full precision, the median CPU, the mark, whether it is bold,
-  the start shown, the repeats behind it and (starts="best") the start counts.
-
-`cells()` gives that tidy frame and `table_frames()` the two tables as wide frames of plain cell text
-(bold mask in `frame.attrs["bold"]`), for the report page.
 """
 
 from __future__ import annotations
 
-import math
-import re
-import statistics
-from collections import Counter, defaultdict
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
-import pandas as pd
+from .cells import ABSENT, TABLES, Cell, Column, Table, build_tables, cells, check_request
 
-from ..verify import CLASS_OF, FEAS_TOL
-
-SOLVER_ORDER = (
-    "ipopt-lbfgs",
-    "ipopt",
-    "cyipopt",
-    "snopt",
-    "bonmin",
-    "couenne",
-    "uno-filtersqp",
-    "nlopt-slsqp",
-    "nlopt-auglag",
-    "scipy-slsqp",
-    "scipy-trust-constr",
-    "scip",
-)
 FORMATS = ("markdown", "csv", "latex")
-STARTS = ("first", "best")
-TABLES = (1, 2)
-CSV_COLUMNS = (
-    "table",
-    "solver",
-    "problem",
-    "dt",
-    "M",
-    "status",
-    "objective",
-    "cpu_s",
-    "mark",
-    "best",
-    "start",
-    "repeats",
-    "starts_run",
-    "starts_at_best",
-)
-TIE_ABS = 1e-6
-TIE_REL = 1e-6
 PER_HALF = 2  # Table 2: problems per half, as in the paper
-
-# Cell kinds, best first.
-OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE, FAILED, ABSENT = range(6)
-MARKS = {OPTIMAL: "", COLLIDES: "°", FEASIBLE: "*", LOCAL_INFEASIBLE: "#", FAILED: "†", ABSENT: "‡"}
-WITH_NUMBER = (OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE)
-
 MARK_NOTES = (
     ("#", "converged to a point of local infeasibility"),
     ("*", "feasible, not converged"),
@@ -108,263 +38,6 @@ DEFINITIONS = (
     "M - number of constraints; Obj. - objective function value; CPU - CPU time in seconds "
     "(median over repeats; solvers driven through Python callbacks include evaluation overhead)"
 )
-
-
-# --------------------------------------------------------------------------------------------- model
-
-
-@dataclass(frozen=True)
-class Column:
-    table: int
-    problem: str
-    dt: float | None
-    M: int | None
-
-    def header(self, delta: str = "Δ") -> str:
-        parts = [self.problem]
-        if self.dt is not None:
-            parts.append(f"{delta}={self.dt:g}")
-        if self.M is not None:
-            parts.append(f"(M={self.M})")
-        return " ".join(parts)
-
-
-@dataclass
-class Cell:
-    solver: str
-    column: Column
-    kind: int
-    status: str | None  # of the repeat shown; None when there is no record
-    objective: float | None  # the objective shown (None for †, ‡ and a bare #)
-    cpu_s: float | None  # median over repeats
-    start: int | None
-    repeats: int
-    starts_run: int | None = None
-    starts_at_best: int | None = None
-    best: bool = False
-
-    @property
-    def mark(self) -> str:
-        return MARKS[self.kind]
-
-    @property
-    def has_number(self) -> bool:
-        return self.kind in WITH_NUMBER and self.objective is not None
-
-    @property
-    def eligible(self) -> bool:
-        """May be bold: optimal (Pb: collision-free) with an objective."""
-        return self.kind == OPTIMAL and self.objective is not None
-
-
-@dataclass
-class Table:
-    number: int
-    starts: str
-    solvers: list[str]
-    columns: list[Column]
-    cells: dict[tuple[str, Column], Cell]
-    jobs: int  # the largest `jobs` among the records behind the table
-
-    def cell(self, solver: str, column: Column) -> Cell:
-        return self.cells[(solver, column)]
-
-
-# ------------------------------------------------------------------------------------------- helpers
-
-
-def _number(value) -> float | None:
-    if isinstance(value, bool) or value is None:
-        return None
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        return None
-    return value if math.isfinite(value) else None
-
-
-def _int(value, default: int = 0) -> int:
-    try:
-        return int(value)
-    except (TypeError, ValueError):
-        return default
-
-
-def _tolerance(f: float) -> float:
-    return TIE_ABS + TIE_REL * abs(f)
-
-
-def _natural(text: str) -> list:
-    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", text)]
-
-
-def solver_order(solvers: Iterable[str]) -> list[str]:
-    """The paper's row order for the solvers we know, then the others alphabetically."""
-    rank = {name: i for i, name in enumerate(SOLVER_ORDER)}
-    return sorted(set(solvers), key=lambda s: (rank.get(s, len(rank)), s))
-
-
-def _instance(record: dict) -> tuple[str, str, float | None]:
-    part = record.get("part")
-    dt = _number(record.get("dt")) if part == "b" else None
-    return part, str(record.get("problem")), None if dt is None else round(dt, 12)
-
-
-def _feasible_point(record: dict) -> bool:
-    violation = _number(record.get("max_violation"))
-    tol = _number(record.get("feas_tol"))
-    return (
-        _number(record.get("objective")) is not None
-        and violation is not None
-        and violation <= (FEAS_TOL if tol is None else tol)
-    )
-
-
-def record_kind(record: dict) -> int:
-    """The cell kind one record makes (HARNESS.md "Table cells")."""
-    status = record.get("status")
-    has_objective = _number(record.get("objective")) is not None
-    if status == "optimal" and has_objective:
-        if record.get("part") != "b" or record.get("collision_free") is True:
-            return OPTIMAL
-        return COLLIDES
-    if (status == "feasible" and has_objective) or (status == "time_limit" and _feasible_point(record)):
-        return FEASIBLE
-    if status == "local_infeasibility":
-        return LOCAL_INFEASIBLE
-    if CLASS_OF.get(status) == "absent":
-        return ABSENT
-    return FAILED
-
-
-def _aggregate(solver: str, column: Column, repeats: list[dict]) -> Cell:
-    """One start's repeats → one cell: the first repeat of the best kind, the median CPU."""
-    chosen = min(repeats, key=lambda r: (record_kind(r), _int(r.get("repeat"))))  # min is stable
-    kind = record_kind(chosen)
-    cpus = [c for c in (_number(r.get("cpu_s")) for r in repeats) if c is not None]
-    return Cell(
-        solver=solver,
-        column=column,
-        kind=kind,
-        status=chosen.get("status"),
-        objective=_number(chosen.get("objective")) if kind in WITH_NUMBER else None,
-        cpu_s=statistics.median(cpus) if cpus else None,
-        start=_int(chosen.get("start")),
-        repeats=len(repeats),
-    )
-
-
-def _check(table: int | str | None, fmt: str, starts: str) -> int | None:
-    if table is not None:
-        try:
-            table = int(table)
-        except (TypeError, ValueError):
-            table = 0
-        if table not in TABLES:
-            raise ValueError("table must be 1, 2 or None (both)")
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
-    if starts not in STARTS:
-        raise ValueError(f"unknown starts {starts!r}: use first or best")
-    return table
-
-
-# ------------------------------------------------------------------------------------------ building
-
-
-def distinguish_scenes(records: list[dict]) -> list[dict]:
-    """Records whose problem name is shared by different scene files (e.g. a packaged P1 and a
-    variant of it that keeps the name) get the file's name in their problem label, so they are
-    never merged into one column."""
-    files: dict[str, set] = defaultdict(set)
-    for record in records:
-        files[str(record.get("problem"))].add(record.get("scene_sha256"))
-    shared = {name for name, digests in files.items() if len(digests) > 1}
-    if not shared:
-        return records
-    relabelled = []
-    for record in records:
-        if record.get("problem") in shared:
-            stem = Path(str(record.get("scene_file"))).name
-            digest = str(record.get("scene_sha256"))[:8]
-            record = {**record, "problem": f"{record['problem']} ({stem} {digest})"}
-        relabelled.append(record)
-    return relabelled
-
-
-def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:
-    """Tables 1 and 2 as cells (see the module docstring for the rules)."""
-    _check(None, "markdown", starts)
-    records = distinguish_scenes(records)
-    parts = {1: "a", 2: "b"}
-    tables = {}
-    for number, part in parts.items():
-        chosen = [r for r in records if r.get("part") == part]
-        if starts == "first":
-            chosen = [r for r in chosen if _int(r.get("start")) == 0]
-        tables[number] = _build(number, chosen, starts)
-    return tables
-
-
-def _build(number: int, records: list[dict], starts: str) -> Table:
-    groups: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
-    ms: dict[tuple, Counter] = defaultdict(Counter)
-    best_known: dict[tuple, float] = {}
-    for record in records:
-        instance = _instance(record)
-        groups[(str(record.get("solver")), instance)][_int(record.get("start"))].append(record)
-        m = record.get("M")
-        if isinstance(m, int) and not isinstance(m, bool):
-            ms[instance][m] += 1
-        else:
-            ms[instance].update(())
-        if record_kind(record) == OPTIMAL:
-            f = _number(record.get("objective"))
-            best_known[instance] = min(f, best_known.get(instance, math.inf))
-
-    def column_order(instance: tuple) -> tuple:
-        _, problem, dt = instance
-        return (_natural(problem), -(math.inf if dt is None else dt))
-
-    instances = sorted(ms, key=column_order)
-    columns = {
-        inst: Column(number, inst[1], inst[2], ms[inst].most_common(1)[0][0] if ms[inst] else None)
-        for inst in instances
-    }
-    solvers = solver_order(solver for solver, _ in groups)
-
-    cells = {}
-    for solver in solvers:
-        for instance in instances:
-            column = columns[instance]
-            by_start = groups.get((solver, instance))
-            if not by_start:
-                cells[(solver, column)] = Cell(solver, column, ABSENT, None, None, None, None, 0)
-                continue
-            per_start = [_aggregate(solver, column, by_start[s]) for s in sorted(by_start)]
-            cell = min(
-                per_start,
-                key=lambda c: (c.kind, math.inf if c.objective is None else c.objective, c.start),
-            )
-            if starts == "best":
-                f_star = best_known.get(instance)
-                cell.starts_run = len(per_start)
-                cell.starts_at_best = sum(
-                    c.eligible and f_star is not None and c.objective <= f_star + _tolerance(f_star)
-                    for c in per_start
-                )
-            cells[(solver, column)] = cell
-
-    for column in columns.values():
-        values = [c.objective for (_, col), c in cells.items() if col == column and c.eligible]
-        if values:
-            low = min(values)
-            for (_, col), c in cells.items():
-                if col == column and c.eligible and c.objective <= low + _tolerance(low):
-                    c.best = True
-
-    jobs = max((_int(r.get("jobs"), 1) for r in records), default=1)
-    return Table(number, starts, solvers, list(columns.values()), cells, jobs)
 
 
 # ---------------------------------------------------------------------------------------- cell text
@@ -611,75 +284,13 @@ def _latex(table: Table) -> str:
     return "\n".join(out) + "\n"
 
 
-# ----------------------------------------------------------------------------------------- the API
-
-
-def cells(records: list[dict], starts: str = "first", table: int | None = None) -> pd.DataFrame:
-    """The tidy form: one row per (table, solver, problem, dt) cell, columns CSV_COLUMNS."""
-    table = _check(table, "csv", starts)
-    rows = []
-    for number, built in build_tables(records, starts).items():
-        if table is not None and number != table:
-            continue
-        for solver in built.solvers:
-            for column in built.columns:
-                cell = built.cell(solver, column)
-                rows.append(
-                    {
-                        "table": number,
-                        "solver": solver,
-                        "problem": column.problem,
-                        "dt": column.dt,
-                        "M": column.M,
-                        "status": cell.status,
-                        "objective": cell.objective,
-                        "cpu_s": cell.cpu_s,
-                        "mark": cell.mark,
-                        "best": cell.best,
-                        "start": cell.start,
-                        "repeats": cell.repeats,
-                        "starts_run": cell.starts_run,
-                        "starts_at_best": cell.starts_at_best,
-                    }
-                )
-    frame = pd.DataFrame(rows, columns=list(CSV_COLUMNS))
-    ints = {k: "Int64" for k in ("table", "M", "start", "repeats", "starts_run", "starts_at_best")}
-    return frame.astype({**ints, "dt": "float64", "objective": "float64", "cpu_s": "float64", "best": bool})
-
-
-def table_frames(records: list[dict], starts: str = "first") -> dict[str, pd.DataFrame]:
-    """{"table1": …, "table2": …}: wide frames of plain cell text (marks, no bold markup), index =
-    solver; Table 1 columns are (header, "Obj."|"CPU(sec.)") pairs, Table 2 columns the headers.
-    `frame.attrs["bold"]` is a boolean frame of the same shape."""
-    frames = {}
-    for number, built in build_tables(records, starts).items():
-        data, bold = {}, {}
-        for column in built.columns:
-            cs = [built.cell(s, column) for s in built.solvers]
-            if number == 1:
-                texts = [table1_texts(c) for c in cs]
-                data[(column.header(), "Obj.")] = [t[0] for t in texts]
-                data[(column.header(), "CPU(sec.)")] = [t[1] for t in texts]
-                bold[(column.header(), "Obj.")] = [c.best for c in cs]
-                bold[(column.header(), "CPU(sec.)")] = [False] * len(cs)
-            else:
-                data[column.header()] = [table2_text(c) for c in cs]
-                bold[column.header()] = [c.best for c in cs]
-        index = pd.Index(built.solvers, name="solver")
-        frame = pd.DataFrame(data, index=index)
-        mask = pd.DataFrame(bold, index=index, dtype=bool)
-        if number == 1 and data:
-            frame.columns = mask.columns = pd.MultiIndex.from_tuples(list(data))
-        frame.attrs["bold"] = mask
-        frames[f"table{number}"] = frame
-    return frames
-
-
 def render(
     records: list[dict], table: int | None = None, fmt: str = "markdown", starts: str = "first"
 ) -> str:
     """Table 1 and/or Table 2 (None = both, Table 1 first) as markdown, csv or latex."""
-    table = _check(table, fmt, starts)
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
+    table = check_request(table, starts)
     if fmt == "csv":
         return cells(records, starts, table).to_csv(index=False, lineterminator="\n")
     built = build_tables(records, starts)

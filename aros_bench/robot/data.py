@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..tomlcheck import Table, load_toml
+from ..problem.tomlcheck import Table, load_toml
 
 N_ARM = 7
 N_JOINTS = 11
@@ -51,10 +51,6 @@ class Robot:
     arm_spheres: tuple[SphereSpec, ...]
     finger_spheres: tuple[SphereSpec, ...]
     source: Path
-
-    @property
-    def n_spheres(self) -> int:
-        return len(self.arm_spheres) + 3 * len(self.finger_spheres)
 
     @property
     def reach_mm(self) -> float:
@@ -100,8 +96,8 @@ def load_robot(path: Path) -> Robot:
     name = top.string("name")
     top.string("description", "")
     base = top.table("base")
-    origin = base.numbers("origin_mm", 3)
-    axes = [base.numbers(k, 3) for k in ("x_axis", "y_axis", "z_axis")]
+    origin = base.vector3("origin_mm")
+    axes = [base.vector3(k) for k in ("x_axis", "y_axis", "z_axis")]
     base.done()
     columns = np.array(axes).T
     if not np.allclose(columns.T @ columns, np.eye(3), atol=1e-9) or np.linalg.det(columns) < 0:
@@ -129,8 +125,8 @@ def load_robot(path: Path) -> Robot:
     phi2 = math.radians(hand.number("phi2_deg"))
     phi3 = math.radians(hand.number("phi3_deg"))
     coupling = hand.number("distal_coupling", positive=True)
-    finger_r = hand.numbers("finger_r", 3)
-    finger_j = hand.numbers("finger_j", 3)
+    finger_r = hand.vector3("finger_r")
+    finger_j = hand.vector3("finger_j")
     hand.done()
 
     spheres = top.table("spheres")
@@ -144,7 +140,7 @@ def load_robot(path: Path) -> Robot:
     return Robot(
         name=name,
         base_origin_mm=origin,
-        base_rotation=tuple(tuple(float(v) for v in row) for row in columns),
+        base_rotation=tuple((float(a), float(b), float(c)) for a, b, c in columns),
         alpha_rad=tuple(math.radians(v) for v in alpha),
         a_mm=a,
         d_mm=d,

@@ -133,9 +133,9 @@ def modified_dh(ops: MathOps, alpha: float, a: float, theta: Scalar, d: float) -
 
 
 def constant_frame(rotation_rows: tuple, origin: tuple) -> Frame:
-    return Frame(
-        tuple(tuple(float(v) for v in row) for row in rotation_rows), tuple(float(v) for v in origin)
-    )
+    rows = tuple((float(a), float(b), float(c)) for a, b, c in rotation_rows)
+    x, y, z = (float(v) for v in origin)
+    return Frame(rows, (x, y, z))
 
 
 def lerp(a: tuple, b: tuple, at: float) -> tuple:

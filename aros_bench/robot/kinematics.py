@@ -102,7 +102,7 @@ def posture(robot: Robot, theta: Sequence[Scalar], ops: MathOps = NUMPY) -> Post
 
 
 def finger_aperture_mm(robot: Robot, flex_rad: float) -> float:
-    """d_FF: aperture of the hand with all fingers flexed by the same angle (MODEL.md §1)."""
+    """d_FF: aperture of the hand with all fingers flexed by the same angle (docs/model.md §2)."""
     a = flex_rad + robot.phi2_rad
     b = (1 + robot.distal_coupling) * flex_rad + robot.phi2_rad + robot.phi3_rad
     return 2 * (
@@ -111,7 +111,7 @@ def finger_aperture_mm(robot: Robot, flex_rad: float) -> float:
 
 
 def fingertip_height_mm(robot: Robot, flex_rad: float) -> float:
-    """d_FH: height of the fingertips above the palm at that flexion (MODEL.md §1)."""
+    """d_FH: height of the fingertips above the palm at that flexion (docs/model.md §2)."""
     a = flex_rad + robot.phi2_rad
     b = (1 + robot.distal_coupling) * flex_rad + robot.phi2_rad + robot.phi3_rad
     return robot.A2_mm * math.sin(a) + robot.A3_mm * math.sin(b) + robot.D3_mm * math.cos(b)

@@ -1,1 +1,1 @@
-"""solvers"""
+"""Solver plugins behind one contract (base.py), found through the registry."""

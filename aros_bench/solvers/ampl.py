@@ -14,7 +14,7 @@ problem.nl/.row/.col (written by `CompiledNLP.write_nl`); stdout and stderr go t
 The run's time limit is the subprocess timeout; when the executable got the limit itself
 (ripopt's max_wall_time) the timeout allows a grace of GRACE_S seconds more, so that it can stop on
 its own and write its point. On the timeout the whole process group is killed: claim time_limit,
-x = None. The answer is read from problem.sol (a small parser of the text format; the primal
+x = None. The answer is read from problem.sol (Pyomo's ASL .sol parser; the primal
 values come in .nl order, which problem.col names) and mapped back to the NLP's variable order.
 A variable the .nl does not contain (it appears in no kept row nor the objective) keeps its start,
 clipped into its bounds.
@@ -41,21 +41,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pyomo.contrib.solver.common.util import SolverError
+from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
 
 from ..errors import UserError
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult
 
 # (python package, folder inside it) where AMPL executables ship
 KNOWN_FOLDERS: tuple[tuple[str, str], ...] = (("pyomo_ripopt", "bin"),)
@@ -107,51 +98,34 @@ class SolFile:
 
 
 def read_sol(path: Path) -> SolFile:
-    """Parse an AMPL .sol file in text format: message, optional Options block, the four counts
-    (n_con, n_dual, n_var, n_primal), duals, primals, then `objno <i> <solve_result_num>`."""
-    lines = path.read_text(errors="replace").splitlines()
-    if "Options" in (line.strip() for line in lines):
-        end = next(i for i, line in enumerate(lines) if line.strip() == "Options")
-        message = [line.strip() for line in lines[:end] if line.strip()]
-        i = end + 1
-        nopts = int(lines[i])
-        i += 1
-        vbtol = nopts > 4
-        if vbtol:
-            nopts -= 2
-        i += nopts + (1 if vbtol else 0)
-    else:  # no Options block: the message ends at the first blank line
-        end = next((i for i, line in enumerate(lines) if not line.strip()), len(lines))
-        message = [line.strip() for line in lines[:end]]
-        i = end + 1
-    _n_con, n_dual, _n_var, n_primal = (int(lines[i + k]) for k in range(4))
-    i += 4 + n_dual
-    primals = [float(value) for value in lines[i : i + n_primal]]
-    i += n_primal
-    solve_result_num = None
-    for line in lines[i:]:
-        words = line.split()
-        if words and words[0] == "objno" and len(words) >= 3:
-            solve_result_num = int(words[2])
-            break
-    return SolFile("; ".join(message), primals, solve_result_num)
+    """An AMPL .sol file in text format, read by Pyomo's ASL .sol parser (message, the Options block,
+    duals, primals, then `objno <i> <solve_result_num>`); ValueError when it is not one."""
+    try:
+        with open(path, errors="replace") as handle:
+            data = parse_asl_sol_file(handle)
+    except (SolverError, AssertionError, IndexError) as error:
+        raise ValueError(str(error) or "not an AMPL .sol file") from None
+    message = "; ".join(line for line in (data.message or "").splitlines() if line.strip())
+    return SolFile(message, list(data.primals or []), data.solve_code)
 
 
-def claim_of(solve_result_num: int, message: str) -> str:
+def claim_of(solve_result_num: int, message: str) -> Claim:
     if 0 <= solve_result_num <= 99:
-        return CONVERGED
+        return Claim.CONVERGED
     if 100 <= solve_result_num <= 199:
-        return ACCEPTABLE
+        return Claim.ACCEPTABLE
     if 200 <= solve_result_num <= 299:
-        return INFEASIBLE
+        return Claim.INFEASIBLE
     if 400 <= solve_result_num <= 499:
-        return TIME_LIMIT if "time" in message.lower() else ITERATION_LIMIT
-    return FAILED
+        return Claim.TIME_LIMIT if "time" in message.lower() else Claim.ITERATION_LIMIT
+    return Claim.FAILED
 
 
 class StagedNL:
     """For solvers that read the reduced problem from a file: setup() writes problem.nl (with its
     .row/.col) into a scratch folder, so the writing is not booked as solver time."""
+
+    _staged: tuple[CompiledNLP, tempfile.TemporaryDirectory[str]] | None = None
 
     def setup(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> None:
         folder = tempfile.TemporaryDirectory(prefix="aros-nl-")
@@ -161,7 +135,7 @@ class StagedNL:
     @contextlib.contextmanager
     def staged_nl(self, nlp: CompiledNLP) -> Iterator[Path]:
         """The folder holding problem.nl for this nlp (written now if setup() was not called)."""
-        staged, self._staged = getattr(self, "_staged", None), None
+        staged, self._staged = self._staged, None
         if staged is not None and staged[0] is nlp:
             folder = staged[1]
         else:
@@ -242,7 +216,7 @@ class AmplSolver(StagedNL, Solver):
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         path = self.path()
         if path is None:
-            return SolveResult(None, FAILED, "not run", message=self.available()[1])
+            return SolveResult(None, Claim.FAILED, "not run", message=self.available()[1])
         settings = dict(options)
         timeout = float(limits.time_s)
         time_option = TIME_OPTION.get(Path(path).name)
@@ -269,7 +243,7 @@ class AmplSolver(StagedNL, Solver):
                     _kill_group(process)
                     return SolveResult(
                         None,
-                        TIME_LIMIT,
+                        Claim.TIME_LIMIT,
                         "killed",
                         message=f"{self.executable} killed at the time limit ({limits.time_s:g} s)",
                     )
@@ -280,16 +254,19 @@ class AmplSolver(StagedNL, Solver):
             if not sol_path.exists():
                 return SolveResult(
                     None,
-                    FAILED,
+                    Claim.FAILED,
                     f"exit code {code}",
                     message=f"{self.executable} wrote no .sol (exit code {code}): "
                     f"{_last_line(limits.log_path) or 'no output'}",
                 )
             try:
                 sol = read_sol(sol_path)
-            except (ValueError, IndexError, StopIteration) as error:
+            except ValueError as error:
                 return SolveResult(
-                    None, FAILED, f"exit code {code}", message=f"unreadable .sol (exit code {code}): {error}"
+                    None,
+                    Claim.FAILED,
+                    f"exit code {code}",
+                    message=f"unreadable .sol (exit code {code}): {error}",
                 )
             columns = (work / "problem.col").read_text().split()
         number = sol.solve_result_num
@@ -301,7 +278,7 @@ class AmplSolver(StagedNL, Solver):
             x = to_nlp_order(nlp, {})
         message = "" if code == 0 else f"exit code {code}"
         if number is None:
-            return SolveResult(x, FAILED, status, message=message or "no solve_result_num in the .sol")
+            return SolveResult(x, Claim.FAILED, status, message=message or "no solve_result_num in the .sol")
         return SolveResult(x, claim_of(number, sol.message), status, message=message)
 
 

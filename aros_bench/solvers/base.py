@@ -1,7 +1,7 @@
 """The solver plugin contract: a small class per solver, everything else is the harness's job.
 
 A plugin maps its solver's own statuses onto a `claim` (what the solver says happened); the
-harness then judges the returned point itself (verify.py) and never takes the claim alone.
+harness then judges the returned point itself (harness/verify.py) and never takes the claim alone.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import sys
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -22,20 +23,22 @@ import numpy as np
 from ..errors import UserError
 from ..nlp.compiled import CompiledNLP
 
-# What a solver may claim. The harness turns a claim plus its own check into a status.
-CONVERGED = "converged"  # the solver says: locally optimal
-ACCEPTABLE = "acceptable"  # stopped short of full convergence but content (IPOPT's acceptable level)
-INFEASIBLE = "infeasible"  # the solver says: (locally) infeasible
-ITERATION_LIMIT = "iteration_limit"
-TIME_LIMIT = "time_limit"
-FAILED = "failed"  # any other failure the solver reported
-CLAIMS = (CONVERGED, ACCEPTABLE, INFEASIBLE, ITERATION_LIMIT, TIME_LIMIT, FAILED)
+
+class Claim(StrEnum):
+    """What a solver may claim. The harness turns a claim plus its own check into a status."""
+
+    CONVERGED = "converged"  # the solver says: locally optimal
+    ACCEPTABLE = "acceptable"  # stopped short of full convergence but content (IPOPT's acceptable level)
+    INFEASIBLE = "infeasible"  # the solver says: (locally) infeasible
+    ITERATION_LIMIT = "iteration_limit"
+    TIME_LIMIT = "time_limit"
+    FAILED = "failed"  # any other failure the solver reported
 
 
 @dataclass
 class SolveResult:
     x: np.ndarray | None  # the free variables, as the NLP orders them
-    claim: str
+    claim: Claim
     solver_status: str  # the solver's own words
     message: str = ""
     iterations: int | None = None
@@ -45,8 +48,7 @@ class SolveResult:
     gap: float | None = None
 
     def __post_init__(self) -> None:
-        if self.claim not in CLAIMS:
-            raise ValueError(f"unknown claim {self.claim!r}")
+        self.claim = Claim(self.claim)  # ValueError for anything that is not a claim
 
 
 @dataclass(frozen=True)

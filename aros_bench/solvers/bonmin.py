@@ -9,7 +9,7 @@
 | max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
 
 The run's time limit goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time. Status map
-(return_status → claim): SUCCESS → converged; INFEASIBLE → infeasible; LIMIT_EXCEEDED →
+(return_status → claim): SUCCESS → converged; Claim.INFEASIBLE → infeasible; LIMIT_EXCEEDED →
 iteration_limit, or time_limit once the time limit has elapsed; anything else → failed, except
 time_limit once the time limit has elapsed (an exhausted inner Ipopt shows up as MINLP_ERROR).
 Bonmin reports no iteration count (casadi says 0), so iterations stay unknown. Only SUCCESS and
@@ -19,6 +19,7 @@ LIMIT_EXCEEDED come with a point; on other statuses casadi returns zeros, so x i
 from __future__ import annotations
 
 import time
+from importlib.metadata import version as dist_version
 from pathlib import Path
 from typing import Any
 
@@ -26,24 +27,13 @@ import casadi as ca
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 EXTRA = frozenset(
     {"algorithm", "time_limit", "node_limit", "max_iter", "tol", "allowable_gap", "num_resolve_at_root"}
 )
 WITH_POINT = ("SUCCESS", "LIMIT_EXCEEDED")  # otherwise casadi hands back zeros, not a point
-STATUS = {"SUCCESS": CONVERGED, "INFEASIBLE": INFEASIBLE, "LIMIT_EXCEEDED": ITERATION_LIMIT}
+STATUS = {"SUCCESS": Claim.CONVERGED, "INFEASIBLE": Claim.INFEASIBLE, "LIMIT_EXCEEDED": Claim.ITERATION_LIMIT}
 
 
 def bonmin_version() -> str:
@@ -54,7 +44,7 @@ def bonmin_version() -> str:
         for line in pc.read_text(errors="replace").splitlines():
             if line.startswith("Version:"):
                 found = line.split(":", 1)[1].strip()
-    return f"{found} (casadi {ca.__version__})"
+    return f"{found} (casadi {dist_version('casadi')})"
 
 
 class Bonmin(Solver):
@@ -94,9 +84,9 @@ class Bonmin(Solver):
         elapsed = max(time.perf_counter() - wall, time.process_time() - cpu)
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
-        claim = STATUS.get(status, FAILED)
-        if claim != CONVERGED and claim != INFEASIBLE and elapsed >= budget:
-            claim = TIME_LIMIT
+        claim = STATUS.get(status, Claim.FAILED)
+        if claim != Claim.CONVERGED and claim != Claim.INFEASIBLE and elapsed >= budget:
+            claim = Claim.TIME_LIMIT
         evaluations = {
             key: int(stats[f"n_call_nlp_{name}"])
             for key, name in (

@@ -22,21 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    finite_bounds,
-    importable,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, finite_bounds, importable, solver_output_to
 from .ipopt import EXTRA
 from .uno import nonzero_order
 
@@ -49,8 +35,10 @@ NAMES = {
     -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
     -102: "Insufficient_Memory", -199: "Internal_Error",
 }  # fmt: skip
-STATUS = {0: CONVERGED, 1: ACCEPTABLE, 6: ACCEPTABLE, 2: INFEASIBLE, -1: ITERATION_LIMIT,
-          -4: TIME_LIMIT, -5: TIME_LIMIT}  # fmt: skip
+STATUS = {
+    0: Claim.CONVERGED, 1: Claim.ACCEPTABLE, 6: Claim.ACCEPTABLE, 2: Claim.INFEASIBLE,
+    -1: Claim.ITERATION_LIMIT, -4: Claim.TIME_LIMIT, -5: Claim.TIME_LIMIT,
+}  # fmt: skip
 
 
 class _Callbacks:
@@ -131,7 +119,7 @@ class Cyipopt(Solver):
         status = int(info["status"])
         return SolveResult(
             x=np.asarray(x, dtype=float).ravel(),
-            claim=STATUS.get(status, FAILED),
+            claim=STATUS.get(status, Claim.FAILED),
             solver_status=NAMES.get(status, f"status {status}"),
             iterations=callbacks.iterations,
             evaluations=callbacks.counts,

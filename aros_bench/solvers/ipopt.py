@@ -16,6 +16,7 @@ Maximum_CpuTime_Exceeded, Maximum_WallTime_Exceeded → time_limit; anything els
 
 from __future__ import annotations
 
+from importlib.metadata import version as dist_version
 from pathlib import Path
 from typing import Any
 
@@ -23,28 +24,16 @@ import casadi as ca
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 STATUS = {
-    "Solve_Succeeded": CONVERGED,
-    "Solved_To_Acceptable_Level": ACCEPTABLE,
-    "Feasible_Point_Found": ACCEPTABLE,
-    "Infeasible_Problem_Detected": INFEASIBLE,
-    "Maximum_Iterations_Exceeded": ITERATION_LIMIT,
-    "Maximum_CpuTime_Exceeded": TIME_LIMIT,
-    "Maximum_WallTime_Exceeded": TIME_LIMIT,
+    "Solve_Succeeded": Claim.CONVERGED,
+    "Solved_To_Acceptable_Level": Claim.ACCEPTABLE,
+    "Feasible_Point_Found": Claim.ACCEPTABLE,
+    "Infeasible_Problem_Detected": Claim.INFEASIBLE,
+    "Maximum_Iterations_Exceeded": Claim.ITERATION_LIMIT,
+    "Maximum_CpuTime_Exceeded": Claim.TIME_LIMIT,
+    "Maximum_WallTime_Exceeded": Claim.TIME_LIMIT,
 }
 EXTRA = frozenset(
     {
@@ -64,7 +53,7 @@ def ipopt_version() -> str:
     """IPOPT's version from the library file the casadi wheel ships (libipopt.so.3.14.19)."""
     libraries = sorted(Path(ca.__file__).parent.glob("libipopt.so.*.*"))
     found = libraries[-1].name.removeprefix("libipopt.so.") if libraries else "unknown"
-    return f"{found} (casadi {ca.__version__})"
+    return f"{found} (casadi {dist_version('casadi')})"
 
 
 class Ipopt(Solver):
@@ -109,7 +98,7 @@ class Ipopt(Solver):
         }
         return SolveResult(
             x=np.asarray(solution["x"], dtype=float).ravel(),
-            claim=STATUS.get(status, FAILED),
+            claim=STATUS.get(status, Claim.FAILED),
             solver_status=status,
             iterations=int(stats.get("iter_count", 0)),
             evaluations=evaluations,

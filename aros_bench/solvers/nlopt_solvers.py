@@ -25,17 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    CONVERGED,
-    FAILED,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 try:
     import nlopt
@@ -51,17 +41,17 @@ FAILURES = (RuntimeError, ValueError, MemoryError) + (
 
 ROW_TOL = 1e-8
 CODES = {
-    1: ("SUCCESS", CONVERGED),
-    2: ("STOPVAL_REACHED", CONVERGED),
-    3: ("FTOL_REACHED", CONVERGED),
-    4: ("XTOL_REACHED", CONVERGED),
-    5: ("MAXEVAL_REACHED", ITERATION_LIMIT),
-    6: ("MAXTIME_REACHED", TIME_LIMIT),
-    -1: ("FAILURE", FAILED),
-    -2: ("INVALID_ARGS", FAILED),
-    -3: ("OUT_OF_MEMORY", FAILED),
-    -4: ("ROUNDOFF_LIMITED", FAILED),
-    -5: ("FORCED_STOP", FAILED),
+    1: ("SUCCESS", Claim.CONVERGED),
+    2: ("STOPVAL_REACHED", Claim.CONVERGED),
+    3: ("FTOL_REACHED", Claim.CONVERGED),
+    4: ("XTOL_REACHED", Claim.CONVERGED),
+    5: ("MAXEVAL_REACHED", Claim.ITERATION_LIMIT),
+    6: ("MAXTIME_REACHED", Claim.TIME_LIMIT),
+    -1: ("FAILURE", Claim.FAILED),
+    -2: ("INVALID_ARGS", Claim.FAILED),
+    -3: ("OUT_OF_MEMORY", Claim.FAILED),
+    -4: ("ROUNDOFF_LIMITED", Claim.FAILED),
+    -5: ("FORCED_STOP", Claim.FAILED),
 }
 
 
@@ -168,9 +158,9 @@ class NloptSolver(Solver):
                 message = f"{type(e).__name__}: {str(e) or opt.get_errmsg() or 'no message'}"
                 x = problem.best[2] if problem.best is not None else x0
         code = int(opt.last_optimize_result())
-        status, claim = CODES.get(code, (f"code {code}", FAILED))
+        status, claim = CODES.get(code, (f"code {code}", Claim.FAILED))
         if message:
-            claim = FAILED
+            claim = Claim.FAILED
         return SolveResult(
             x=x,  # as nlopt returned it: the harness judges the solver's own point
             claim=claim,

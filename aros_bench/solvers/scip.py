@@ -28,28 +28,16 @@ from typing import Any
 
 from ..nlp.compiled import CompiledNLP
 from .ampl import StagedNL, to_nlp_order
-from .base import (
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    importable,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
 
 STATUS = {
-    "optimal": CONVERGED,
-    "gaplimit": CONVERGED,
-    "infeasible": INFEASIBLE,
-    "timelimit": TIME_LIMIT,
-    "nodelimit": ITERATION_LIMIT,
-    "totalnodelimit": ITERATION_LIMIT,
-    "stallnodelimit": ITERATION_LIMIT,
+    "optimal": Claim.CONVERGED,
+    "gaplimit": Claim.CONVERGED,
+    "infeasible": Claim.INFEASIBLE,
+    "timelimit": Claim.TIME_LIMIT,
+    "nodelimit": Claim.ITERATION_LIMIT,
+    "totalnodelimit": Claim.ITERATION_LIMIT,
+    "stallnodelimit": Claim.ITERATION_LIMIT,
 }
 PARAMETERS = {"gap": "limits/gap", "feastol": "numerics/feastol", "node_limit": "limits/nodes"}
 INTEGER = frozenset({"node_limit"})
@@ -99,7 +87,7 @@ class Scip(StagedNL, Solver):
             x = to_nlp_order(nlp, values)
         return SolveResult(
             x=x,
-            claim=STATUS.get(status, FAILED),
+            claim=STATUS.get(status, Claim.FAILED),
             solver_status=status,
             iterations=int(model.getNTotalNodes()),
             primal_bound=finite_or_none(model.getPrimalbound()),

@@ -24,6 +24,7 @@ barrier_tol 1e-12 reach f* = 17.0140173.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from typing import Any
@@ -32,18 +33,7 @@ import numpy as np
 from scipy import sparse
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 try:
     import scipy
@@ -59,8 +49,8 @@ METHODS = {
         OptionSpec({"gtol": 1e-8, "maxiter": 3000}, frozenset({"xtol", "barrier_tol", "initial_tr_radius"})),
     ),
 }
-SLSQP_STATUS = {0: CONVERGED, 9: ITERATION_LIMIT}
-TRUST_CONSTR_STATUS = {1: CONVERGED, 2: ACCEPTABLE, 0: ITERATION_LIMIT, 3: TIME_LIMIT}
+SLSQP_STATUS = {0: Claim.CONVERGED, 9: Claim.ITERATION_LIMIT}
+TRUST_CONSTR_STATUS = {1: Claim.CONVERGED, 2: Claim.ACCEPTABLE, 0: Claim.ITERATION_LIMIT, 3: Claim.TIME_LIMIT}
 
 
 def symmetric(lower: sparse.spmatrix) -> sparse.csr_matrix:
@@ -153,9 +143,9 @@ class ScipySolver(Solver):
             )
         status = int(result.status)
         if trust:
-            claim = TRUST_CONSTR_STATUS.get(status, FAILED)
+            claim = TRUST_CONSTR_STATUS.get(status, Claim.FAILED)
         else:
-            claim = TIME_LIMIT if timed_out else SLSQP_STATUS.get(status, FAILED)
+            claim = Claim.TIME_LIMIT if timed_out else SLSQP_STATUS.get(status, Claim.FAILED)
         evaluations = {
             key: int(result[name])
             for key, name in (("f", "nfev"), ("grad", "njev"), ("hess", "nhev"))
@@ -172,4 +162,4 @@ class ScipySolver(Solver):
 
 def register_all(register: Callable[[str, Callable[[], Solver]], None]) -> None:
     for name in METHODS:
-        register(name, lambda name=name: ScipySolver(name))
+        register(name, functools.partial(ScipySolver, name))

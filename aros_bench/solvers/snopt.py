@@ -30,20 +30,10 @@ from typing import Any
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
+# `type: ignore[arg-type]` below: pydrake's stubs type arrays as ndarray[float64, …], which no numpy
+# array's static type matches.
 NAMES = {
     "major_iterations_limit": "Major iterations limit",
     "major_optimality_tolerance": "Major optimality tolerance",
@@ -91,16 +81,16 @@ INFO_TEXT = {
 }
 
 
-def info_claim(info: int) -> str:
+def info_claim(info: int) -> Claim:
     if info == 1:
-        return CONVERGED
+        return Claim.CONVERGED
     if info in (2, 3):
-        return ACCEPTABLE
+        return Claim.ACCEPTABLE
     if 11 <= info <= 16:
-        return INFEASIBLE
+        return Claim.INFEASIBLE
     if info in (31, 32, 33):
-        return ITERATION_LIMIT
-    return TIME_LIMIT if info == 34 else FAILED
+        return Claim.ITERATION_LIMIT
+    return Claim.TIME_LIMIT if info == 34 else Claim.FAILED
 
 
 def _drake_version() -> str:
@@ -117,7 +107,7 @@ def _solve_program(prog: Any, x0: np.ndarray, settings: dict[str, Any], print_fi
     options.SetOption(CommonSolverOption.kPrintFileName, str(print_file))
     for key, value in settings.items():
         options.SetOption(SnoptSolver.id(), key, value)
-    return SnoptSolver().Solve(prog, x0, options)
+    return SnoptSolver().Solve(prog, x0, options)  # type: ignore[arg-type]
 
 
 @functools.cache
@@ -153,7 +143,7 @@ def _with_gradient(value: Any, jacobian: Any, counts: dict[str, int], key: str) 
             return np.atleast_1d(value(z))
         counts[f"{key}_grad"] += 1
         zv = ExtractValue(z).ravel()
-        return InitializeAutoDiff(np.atleast_1d(value(zv)), jacobian(zv) @ ExtractGradient(z)).ravel()
+        return InitializeAutoDiff(np.atleast_1d(value(zv)), jacobian(zv) @ ExtractGradient(z)).ravel()  # type: ignore[arg-type]
 
     return fn
 
@@ -191,7 +181,7 @@ class Snopt(Solver):
         prog.AddCost(lambda z: cost(z)[0], vars=x)
         if nlp.m:
             constraint = _with_gradient(nlp.g, lambda z: nlp.jac(z).toarray(), counts, "g")
-            binding = prog.AddConstraint(constraint, lb=nlp.lbg, ub=nlp.ubg, vars=x)
+            binding = prog.AddConstraint(constraint, lb=nlp.lbg, ub=nlp.ubg, vars=x)  # type: ignore[arg-type]
             pattern = list(zip(*(index.tolist() for index in nlp.jac_structure), strict=True))
             binding.evaluator().SetGradientSparsityPattern(pattern)
 
@@ -223,10 +213,10 @@ class Snopt(Solver):
         else:
             outcome = result.get_solution_result()
             claim = {
-                SolutionResult.kSolutionFound: CONVERGED,
-                SolutionResult.kInfeasibleConstraints: INFEASIBLE,
-                SolutionResult.kIterationLimit: ITERATION_LIMIT,
-            }.get(outcome, FAILED)
+                SolutionResult.kSolutionFound: Claim.CONVERGED,
+                SolutionResult.kInfeasibleConstraints: Claim.INFEASIBLE,
+                SolutionResult.kIterationLimit: Claim.ITERATION_LIMIT,
+            }.get(outcome, Claim.FAILED)
             status = str(outcome)
         majors = re.search(r"No\. of major iterations\s+(\d+)", text)
         return SolveResult(

@@ -10,8 +10,8 @@ Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L 
 
 Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT →
 converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT) or FEASIBLE_SMALL_STEP → acceptable;
-INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP → infeasible; ITERATION_LIMIT →
-iteration_limit; TIME_LIMIT → time_limit; anything else → failed.
+INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP → infeasible; Claim.ITERATION_LIMIT →
+iteration_limit; Claim.TIME_LIMIT → time_limit; anything else → failed.
 """
 
 from __future__ import annotations
@@ -23,20 +23,7 @@ import numpy as np
 from scipy import sparse
 
 from ..nlp.compiled import CompiledNLP
-from .base import (
-    ACCEPTABLE,
-    CONVERGED,
-    FAILED,
-    INFEASIBLE,
-    ITERATION_LIMIT,
-    TIME_LIMIT,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    importable,
-    solver_output_to,
-)
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
 
 EXTRA = frozenset({"max_iterations", "primal_tolerance", "dual_tolerance", "time_limit"})
 INTEGER = frozenset({"max_iterations"})
@@ -51,14 +38,16 @@ def nonzero_order(matrix: sparse.csc_matrix, rows: np.ndarray, cols: np.ndarray)
     return order
 
 
-def claim_of(optimization: str, solution: str) -> str:
+def claim_of(optimization: str, solution: str) -> Claim:
     if solution in ("INFEASIBLE_STATIONARY_POINT", "INFEASIBLE_SMALL_STEP"):
-        return INFEASIBLE
+        return Claim.INFEASIBLE
     if optimization == "SUCCESS":
         if solution == "FEASIBLE_KKT_POINT":
-            return CONVERGED
-        return ACCEPTABLE if solution in ("FEASIBLE_FJ_POINT", "FEASIBLE_SMALL_STEP") else FAILED
-    return {"ITERATION_LIMIT": ITERATION_LIMIT, "TIME_LIMIT": TIME_LIMIT}.get(optimization, FAILED)
+            return Claim.CONVERGED
+        return Claim.ACCEPTABLE if solution in ("FEASIBLE_FJ_POINT", "FEASIBLE_SMALL_STEP") else Claim.FAILED
+    return {"ITERATION_LIMIT": Claim.ITERATION_LIMIT, "TIME_LIMIT": Claim.TIME_LIMIT}.get(
+        optimization, Claim.FAILED
+    )
 
 
 class Uno(Solver):

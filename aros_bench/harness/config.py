@@ -1,4 +1,4 @@
-"""Sweep configs (configs/*.toml, HARNESS.md "Sweep configs"): load and validate.
+"""Sweep configs (configs/*.toml, docs/harness.md §6): load and validate.
 
 problems = ["P1a", "P1b", "path/to/scene.toml:b"]   # names, or scene files with :a / :b
 dts = [0.1, 0.05, 0.025]                           # for Pb only
@@ -18,11 +18,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import UserError
-from .models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
-from .motion import time_grid
-from .solvers import registry
-from .tomlcheck import Table, load_toml
+from ..errors import UserError
+from ..models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
+from ..problem.motion import time_grid
+from ..problem.tomlcheck import Table, load_toml
+from ..solvers import registry
+
+
+def solver_options(solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The options a solve of `solver` runs with: its plugin's defaults and these overrides, checked
+    (an unknown key or a value of the wrong kind is a UserError). The one place options are judged."""
+    return registry.get(solver).options.merge(solver, overrides)
 
 
 @dataclass(frozen=True)
@@ -30,11 +36,15 @@ class ProblemSpec:
     problem: str | None  # "P1a" … or None for a scene file
     scene_file: Path | None
     part: str
+    theta_f_deg: tuple[float, ...] | None = None  # Pb only: θf instead of the scene's [reference]
 
 
 @dataclass(frozen=True)
 class SweepConfig:
-    file: Path
+    """A sweep: from a config file (`file`) or from `aros-bench run`'s flags (file None). Options are
+    kept as given; `options_for` gives the checked, merged options a solve runs with."""
+
+    file: Path | None
     problems: tuple[ProblemSpec, ...]
     dts: tuple[float, ...]
     solvers: tuple[str, ...]
@@ -43,6 +53,9 @@ class SweepConfig:
     time_limit_s: float = 60.0
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
     limits: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def options_for(self, solver: str) -> dict[str, Any]:
+        return solver_options(solver, self.options.get(solver, {}))
 
     def time_limit(self, solver: str, part: str) -> float:
         mine = self.limits.get(solver, {})
@@ -100,7 +113,7 @@ def load_config(path: Path) -> SweepConfig:
         if solver not in solvers:
             raise option_table.fail(solver, "options for a solver that the sweep does not run")
         try:
-            registry.get(solver).options.merge(solver, values)
+            solver_options(solver, values)
         except UserError as exc:
             raise option_table.fail(solver, str(exc)) from None
         options[solver] = dict(values)

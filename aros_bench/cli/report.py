@@ -24,8 +24,9 @@ from pathlib import Path
 
 import click
 
-from ..cli_options import parse_angles, problem_options
 from ..errors import UserError
+from ..harness.status import Status
+from .options import parse_angles, problem_options
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
 TIME_LIMIT_S = 60.0
@@ -64,7 +65,7 @@ def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: 
 
 
 def _label(solver: str, status: str | None) -> str:
-    return solver if status == "optimal" else f"{solver} ({status})"
+    return solver if status == Status.OPTIMAL else f"{solver} ({status})"
 
 
 @click.command("plot")
@@ -88,8 +89,10 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     import numpy as np
 
     from ..models.catalog import resolve_instance, resolve_scene
-    from ..motion import time_grid
-    from .figures import dense_summary, motion, motion_figures
+    from ..models.feasibility import objective_value
+    from ..problem.motion import time_grid
+    from ..report.figures import motion_figures
+    from ..report.motion import dense_summary, motion
 
     if out is not None and out.exists() and not out.is_dir():
         raise UserError(f"--out {out} exists and is not a directory")
@@ -103,29 +106,30 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
 
     if run_dir is not None:
-        from ..records import read_run_records
+        from ..store.records import read_run_records
 
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
         records = read_run_records(run_dir)
-        record = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
-        if record.get("x") is None or record.get("theta_f") is None:
+        found = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
+        if found.get("x") is None or found.get("theta_f") is None:
             raise UserError(
-                f"the record of {scene.name}b Δ={dt:g} {solver} has no point (status {record.get('status')})"
+                f"the record of {scene.name}b Δ={dt:g} {solver} has no point (status {found.get('status')})"
             )
-        instance = resolve_instance(scene, "b", dt, list(np.degrees(record["theta_f"])))
-        theta_b = np.asarray(record["x"], dtype=float)
-        status = record.get("status")
+        instance = resolve_instance(scene, "b", dt, list(np.degrees(found["theta_f"])))
+        theta_b = np.asarray(found["x"], dtype=float)
+        status = found.get("status")
     else:
-        from ..runner import new_run_id, prepare, solve_one
+        from ..harness.prepare import prepare
+        from ..harness.solve import new_run_id, solve_one
         from ..solvers import registry
 
         registry.get(solver)  # an unknown solver is bad input
         instance = resolve_instance(scene, "b", dt, parse_angles(theta_f_deg))
         prepared = prepare(instance)
         with tempfile.TemporaryDirectory(prefix="aros-bench-plot-") as logs:
-            record = solve_one(prepared, solver, {}, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs))
-        if record.status == "not_installed":
+            record = solve_one(prepared, solver, None, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs))
+        if record.status == Status.NOT_INSTALLED:
             raise UserError(f"solver {solver} is not available here: {record.message}")
         if record.x is None:
             raise UserError(
@@ -137,7 +141,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
 
     data = motion(instance, theta_b)
     paths = motion_figures(instance, theta_b, _label(solver, status), out or DEFAULT_FIGURES_DIR, data=data)
-    objective = float(np.sum((instance.scene.robot.theta_home_rad - theta_b) ** 2))
+    objective = objective_value(instance, theta_b)
     summary = dense_summary(data.dense)
     click.echo(f"{instance.name} Δ={dt:g} {solver}: {status}, objective {objective:.6f}; {summary}", err=True)
     for files in paths.values():
@@ -155,7 +159,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
 )
 def report_command(run_dir, out) -> None:
     """One Markdown page (and HTML) with Tables 1–2, performance profiles and motion figures."""
-    from .page import write_report
+    from ..report.page import write_report
 
     paths = write_report(run_dir, out)
     click.echo(f"{paths[0]}", err=True)

@@ -1,4 +1,4 @@
-"""The reference Pa solve that gives Pb its θf (MODEL.md §7), and `make reference`, which stores
+"""The reference Pa solve that gives Pb its θf (docs/model.md §8), and `make reference`, which stores
 it in the scene files' [reference] tables.
 
     python -m aros_bench.reference problems/P1.toml problems/P2.toml ...
@@ -14,12 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .errors import UserError
-from .models.instance import final_posture_instance
-from .records import Record
-from .runner import new_run_id, prepare, solve_one, start_points
-from .scene import Scene, load_scene
+from ..errors import UserError
+from ..problem.instance import final_posture_instance
+from ..problem.scene import Scene, load_scene
+from ..store.files import write_text_atomic
+from ..store.records import Record
+from .prepare import prepare, start_points
+from .solve import new_run_id, solve_one
+from .status import Status
 
 REFERENCE_SOLVER = "ipopt"
 REFERENCE_STARTS = 16
@@ -40,10 +42,10 @@ def reference_final_posture(
     prepared = prepare(final_posture_instance(scene))
     run_id = run_id or new_run_id()
     records = [
-        solve_one(prepared, REFERENCE_SOLVER, {}, time_limit_s, run_id, start=k, start_free=x0)
+        solve_one(prepared, REFERENCE_SOLVER, None, time_limit_s, run_id, start=k, start_free=x0)
         for k, x0 in enumerate(start_points(prepared, REFERENCE_STARTS))
     ]
-    optimal = [r for r in records if r.status == "optimal"]
+    optimal = [r for r in records if r.status == Status.OPTIMAL]
     command = f"aros-bench run {problem_flag} --solver {REFERENCE_SOLVER} --starts {REFERENCE_STARTS}"
     if not optimal:
         statuses = sorted({r.status for r in records})

@@ -1,4 +1,4 @@
-"""One record per solve: the HARNESS.md keys, provenance, and atomic JSON-lines / CSV files."""
+"""One record per solve: the docs/harness.md keys, provenance, and atomic JSON-lines / CSV files."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .atomic import append_line_atomic, write_text_atomic
-from .errors import UserError
+from ..errors import UserError
+from .files import append_line_atomic, write_text_atomic
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
@@ -99,9 +99,20 @@ def clean(value: Any) -> Any:
     return value
 
 
+def number_or_none(value: Any) -> float | None:
+    """A finite float, or None for anything else (None, NaN, ±inf, a bool, a string, …)."""
+    if isinstance(value, bool) or value is None:
+        return None
+    try:
+        value = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return value if math.isfinite(value) else None
+
+
 @cache
 def provenance() -> dict:
-    packages = {}
+    packages: dict[str, str | None] = {}
     for name in PACKAGES:
         try:
             packages[name] = dist_version(name)

@@ -9,8 +9,9 @@ from pathlib import Path
 
 import click
 
-from .cli_options import parse_angles, problem_options
-from .errors import UserError
+from ..errors import UserError
+from .options import parse_angles, problem_options
+from .report import plot_command, report_command
 
 
 def emit_json(rows: list[dict]) -> None:
@@ -32,18 +33,38 @@ def cli() -> None:
     """Human-like reach-to-grasp movements of ARoS as an optimization benchmark."""
 
 
+cli.add_command(plot_command)
+cli.add_command(report_command)
+
+
+@cli.command("docs")
+@click.argument("topic", required=False)
+def docs_command(topic: str | None) -> None:
+    """Print the reference shipped with the package: model, harness (no topic: list them)."""
+    from .. import docs_dir
+
+    topics = sorted(p.stem for p in docs_dir().glob("*.md"))
+    if topic is None:
+        for name in topics:
+            click.echo(name)
+        return
+    if topic not in topics:
+        raise UserError(f"unknown docs topic {topic!r}; the topics are: {', '.join(topics)}")
+    click.echo((docs_dir() / f"{topic}.md").read_text(encoding="utf-8"), nl=False)
+
+
 @cli.command("list")
 @click.argument("what", type=click.Choice(["problems", "solvers"]))
 @click.option("--json", "as_json", is_flag=True, help="JSON lines on stdout.")
 def list_command(what: str, as_json: bool) -> None:
     """List the problem instances (with n_vars and M) or the solvers."""
     if what == "problems":
-        from .listing import problem_listing
+        from ..models.catalog import problem_listing
 
         rows = problem_listing()
         columns = ["problem", "part", "scene", "dt", "n_vars", "M"]
     else:
-        from .solvers import registry
+        from ..solvers import registry
 
         rows = []
         for name in registry.names():
@@ -71,9 +92,9 @@ def list_command(what: str, as_json: bool) -> None:
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output file.")
 def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None:
     """Write the full model as AMPL .nl (with .row/.col) or GAMS .gms, for NEOS as the paper did."""
-    from .export import default_export_name, write_model
-    from .models.catalog import resolve_instance, resolve_scene
-    from .models.pyomo_model import build_model
+    from ..models.catalog import resolve_instance, resolve_scene
+    from ..models.export import default_export_name, write_model
+    from ..models.pyomo_model import build_model
 
     scene, part = resolve_scene(problem, scene_file, part)
     instance = resolve_instance(scene, part, dt, parse_angles(theta_f_deg))
@@ -129,8 +150,8 @@ def run_command(
     problem, scene_file, part, dt, theta_f_deg, solvers, starts, options, time_limit, out, as_json
 ) -> None:
     """Solve one problem with one or more solvers; every answer is checked independently."""
+    from ..harness.run import RunRequest, execute
     from .options import parse_options
-    from .run import RunRequest, execute
 
     request = RunRequest(
         problem=problem,
@@ -178,11 +199,11 @@ def run_command(
 @click.option("--repeats", type=int, default=None, help="Repeats per solve (overrides the config).")
 def bench_command(config_file, out, jobs, resume, repeats) -> None:
     """Run a sweep: every solve in its own worker process under its time limit."""
-    from .config import load_config
+    from ..harness.config import load_config
+    from ..harness.run import default_out_dir
+    from ..harness.solve import new_run_id
+    from ..harness.sweep import Sweep
     from .progress import progress_bar
-    from .run import default_out_dir
-    from .runner import new_run_id
-    from .sweep import Sweep
 
     if jobs < 1:
         raise UserError(f"-j must be at least 1, got {jobs}")
@@ -218,8 +239,8 @@ def bench_command(config_file, out, jobs, resume, repeats) -> None:
 )
 def table_command(run_dir, which, fmt, starts) -> None:
     """Tables 1–2 of the paper from a run directory's records."""
-    from .records import read_run_records
-    from .report.tables import render
+    from ..report.tables import render
+    from ..store.records import read_run_records
 
     records = read_run_records(run_dir)
     click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
@@ -249,12 +270,12 @@ def table_command(run_dir, which, fmt, starts) -> None:
 @click.option("--update", is_flag=True, help="Rewrite the baseline from this run, on purpose.")
 def regress_command(baseline_file, config_file, out, update) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
-    from .config import load_config
-    from .records import read_records
-    from .regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
-    from .run import default_out_dir
-    from .runner import new_run_id
-    from .sweep import Sweep
+    from ..harness.config import load_config
+    from ..harness.run import default_out_dir
+    from ..harness.solve import new_run_id
+    from ..harness.sweep import Sweep
+    from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
+    from ..store.records import read_records
 
     config = load_config(config_file)
     baseline = None if update else read_baseline(baseline_file)
@@ -282,7 +303,7 @@ def regress_command(baseline_file, config_file, out, update) -> None:
 @click.argument("run_dir", type=click.Path(path_type=Path))
 def verify_command(run_dir) -> None:
     """Re-check every record of a run directory with today's code (exit 1 on any disagreement)."""
-    from .recheck import recheck_run
+    from ..harness.recheck import recheck_run
 
     count, disagreements = recheck_run(run_dir)
     for line in disagreements:
@@ -322,16 +343,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
-
-
-if __name__ == "__main__":
-    sys.exit(main())
-
-
-from .report.commands import plot_command, report_command  # noqa: E402
-
-cli.add_command(plot_command)
-cli.add_command(report_command)
 
 
 def run() -> None:

@@ -1,4 +1,4 @@
-"""The motion law θ(τ) of the paper's eq. (1) and the time grid (MODEL.md §5)."""
+"""The motion law θ(τ) of the paper's eq. (1) and the time grid (docs/model.md §6)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import UserError
-from .robot.frames import Scalar, add, mul
+from ..errors import UserError
+from ..robot.frames import Scalar, add, mul
 
 DURATION_S = 1.0  # T
 BOUNCE_TIME = 0.5  # t_b, as a fraction of T
@@ -32,15 +32,19 @@ def bounce_profile(tau: float | np.ndarray) -> float | np.ndarray:
     return float(value) if np.ndim(value) == 0 else value
 
 
-def joint_at(tau: float, theta0: float, theta_f: Scalar, theta_b: Scalar) -> Scalar:
+def joint_at(tau: float | np.ndarray, theta0: float, theta_f: Scalar, theta_b: Scalar) -> Scalar:
     """One joint at τ (v0 = a0 = 0): θ0 + (θf − θ0) s(τ) + (θb − θ0) q(τ)."""
     s, q = direct_profile(tau), bounce_profile(tau)
     return add(theta0, mul(s, add(theta_f, -theta0)), mul(q, add(theta_b, -theta0)))
 
 
 def posture_at(
-    tau: float, theta0: Sequence[float], theta_f: Sequence[Scalar], theta_b: Sequence[Scalar]
+    tau: float | np.ndarray,
+    theta0: Sequence[float] | np.ndarray,
+    theta_f: Sequence[Scalar] | np.ndarray,
+    theta_b: Sequence[Scalar] | np.ndarray,
 ) -> list[Scalar]:
+    """All joints at τ (rad); τ may be an array of instants, giving one array per joint."""
     return [joint_at(tau, a, f, b) for a, f, b in zip(theta0, theta_f, theta_b, strict=True)]
 
 

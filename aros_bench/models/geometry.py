@@ -1,10 +1,10 @@
 """The task's geometry, written once for every number type: palm position, hand orientation,
-and the ellipsoid clearance margin (MODEL.md §3, §4, §6)."""
+and the ellipsoid clearance margin (docs/model.md §4, §5, §7)."""
 
 from __future__ import annotations
 
-from .robot.frames import Frame, Scalar, add, dot, mul
-from .scene import SceneObject
+from ..problem.scene import SceneObject
+from ..robot.frames import Frame, Scalar, add, dot, mul
 
 ORIENTATION_TOLERANCE = 1e-4  # δ
 

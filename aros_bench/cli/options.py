@@ -1,12 +1,16 @@
-"""Command-line options shared by several commands: which problem, and angles."""
+"""Command-line options shared by several commands: which problem, angles, and
+`--option SOLVER.KEY=VALUE` (split at the first '=', then at the last '.'; the value is a TOML
+scalar, and a bare word that is not valid TOML is kept as a string)."""
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
+from typing import Any
 
 import click
 
-from .errors import UserError
+from ..errors import UserError
 
 
 def problem_options(func):
@@ -42,3 +46,25 @@ def parse_angles(text: str | None) -> list[float] | None:
     if len(values) != 11:
         raise UserError(f"--theta-f-deg: expected 11 numbers, got {len(values)}")
     return values
+
+
+def parse_value(text: str) -> Any:
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+    if isinstance(value, dict | list):
+        raise UserError(f"option value {text!r} must be a scalar (number, string, true/false)")
+    return value
+
+
+def parse_options(items: tuple[str, ...] | list[str]) -> dict[str, dict[str, Any]]:
+    """{'ipopt': {'max_iter': 50}} from ['ipopt.max_iter=50']."""
+    parsed: dict[str, dict[str, Any]] = {}
+    for item in items:
+        target, sep, value = item.partition("=")
+        solver, dot, key = target.rpartition(".")
+        if not sep or not dot or not solver or not key:
+            raise UserError(f"--option {item!r}: expected SOLVER.KEY=VALUE")
+        parsed.setdefault(solver, {})[key] = parse_value(value)
+    return parsed

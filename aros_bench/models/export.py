@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pyomo.environ as pyo
 
-from .errors import UserError
-from .nlp.compiled import NL_OPTIONS  # the full model as MODEL.md counts it: no presolve
+from ..errors import UserError
+from ..nlp.compiled import NL_OPTIONS  # the full model as docs/model.md counts it: no presolve
+from ..nlp.to_casadi import deep_recursion
 
 FORMATS = ("nl", "gms")
 
@@ -33,7 +34,8 @@ def write_model(model: pyo.ConcreteModel, path: Path, fmt: str) -> list[Path]:
     try:
         staged = scratch / path.name
         options = NL_OPTIONS if fmt == "nl" else {"symbolic_solver_labels": True}
-        model.write(str(staged), format=fmt, io_options=options)
+        with deep_recursion():
+            model.write(str(staged), format=fmt, io_options=options)
         written = []
         for produced in sorted(scratch.iterdir()):
             final = path.parent / produced.name

@@ -1,4 +1,4 @@
-"""Scene files (problems/P*.toml, MODEL.md §8): load, validate, and hold as dataclasses.
+"""Scene files (problems/P*.toml, docs/model.md §13): load, validate, and hold as dataclasses.
 
 Scene files are in mm and degrees; the dataclasses hold mm and rad.
 """
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import problems_dir
-from .errors import UserError
-from .robot.data import N_JOINTS, Robot, load_robot, robot_file
+from .. import problems_dir
+from ..errors import UserError
+from ..robot.data import N_JOINTS, Robot, load_robot, robot_file
 from .tomlcheck import Table, load_toml
 
 GRIP_TYPES = ("side", "above")
@@ -75,18 +75,19 @@ class Scene:
     file: Path
     sha256: str = field(repr=False)
 
-    @property
-    def n_obstacles(self) -> int:
-        return len(self.obstacles)
+
+def _radians3(degrees: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, z = (math.radians(v) for v in degrees)
+    return x, y, z
 
 
 def _object(t: Table, default_name: str) -> SceneObject:
     name = t.string("name", default_name)
     obj = SceneObject(
         name=name,
-        position_mm=t.numbers("position", 3),
-        rpy_rad=tuple(math.radians(v) for v in t.numbers("rpy", 3, [0.0, 0.0, 0.0])),
-        half_size_mm=t.numbers("half_size", 3, positive=True),
+        position_mm=t.vector3("position"),
+        rpy_rad=_radians3(t.vector3("rpy", [0.0, 0.0, 0.0])),
+        half_size_mm=t.vector3("half_size", positive=True),
     )
     t.done()
     return obj

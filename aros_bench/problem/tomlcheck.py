@@ -7,7 +7,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from .errors import UserError
+from ..errors import UserError
 
 
 def load_toml(path: Path) -> dict[str, Any]:
@@ -88,6 +88,13 @@ class Table:
         if not isinstance(value, list) or len(value) != length:
             raise self.fail(name, f"expected a list of {length} numbers, got {value!r}")
         return tuple(self._check_number(f"{name}[{i}]", v, positive=positive) for i, v in enumerate(value))
+
+    def vector3(
+        self, name: str, default: list[float] | None = None, *, positive: bool = False
+    ) -> tuple[float, float, float]:
+        """Three numbers: a point, a direction or semi-axes."""
+        x, y, z = self.numbers(name, 3, default, positive=positive)
+        return x, y, z
 
     def number_list(self, name: str, default: list[float] | None = None) -> tuple[float, ...]:
         """A list of any length of finite numbers."""

@@ -1,12 +1,12 @@
-"""Grip geometry (MODEL.md §4): finger flexion θ*, aperture d_obj and palm distance d_HO."""
+"""Grip geometry (docs/model.md §5): finger flexion θ*, aperture d_obj and palm distance d_HO."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from .errors import UserError
-from .robot.kinematics import finger_aperture_mm, finger_aperture_slope, fingertip_height_mm
+from ..errors import UserError
+from ..robot.kinematics import finger_aperture_mm, finger_aperture_slope, fingertip_height_mm
 from .scene import Scene
 
 TIP_SPHERE_MM = 5.0

@@ -1,4 +1,4 @@
-"""`aros-bench regress`: re-run a config and compare with results/baseline.csv (HARNESS.md).
+"""`aros-bench regress`: re-run a config and compare with results/baseline.csv (docs/harness.md).
 
 Rows are keyed on (problem, N_T, solver). A worse status class, a changed M, or an objective
 that moved by more than 1e−6 + 1e−4·|f_ref| (either way) fails; a better status class is an
@@ -7,15 +7,15 @@ improvement; a baseline row that is now absent, or a solver version that differs
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
-from .atomic import write_text_atomic
-from .errors import UserError
-from .verify import CLASS_OF, CLASS_RANK
+from ..errors import UserError
+from ..harness.status import CLASS_OF, CLASS_RANK
+from ..store.files import write_text_atomic
+from ..store.records import number_or_none
 
 BASELINE_COLUMNS = [
     "problem",
@@ -82,13 +82,13 @@ def _key(row) -> tuple:
     n = row["N_T"]
     return (
         row["problem"],
-        None if n is None or (isinstance(n, float) and math.isnan(n)) else int(n),
+        None if number_or_none(n) is None else int(n),
         row["solver"],
     )
 
 
 def _value(x):
-    return None if x is None or (isinstance(x, float) and math.isnan(x)) else x
+    return None if isinstance(x, float) and number_or_none(x) is None else x
 
 
 def compare(baseline: pd.DataFrame, current: pd.DataFrame) -> Comparison:

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grip import Grip, grip_geometry
-from ..motion import TimeGrid
 from ..robot.data import N_JOINTS
-from ..scene import Scene
+from .grip import Grip, grip_geometry
+from .motion import TimeGrid
+from .scene import Scene
 
 SPREAD_JOINT = 8  # θ8, fixed at 0 in both parts
 FINGER_JOINTS = (9, 10, 11)
@@ -30,6 +30,20 @@ class Instance:
         return f"{self.scene.name}{self.part}"
 
     @property
+    def bounce_grid(self) -> TimeGrid:
+        """Pb's time grid; ValueError for a Pa, which has none."""
+        if self.grid is None:
+            raise ValueError(f"{self.name} has no time grid: it is not a Pb")
+        return self.grid
+
+    @property
+    def final_posture_rad(self) -> np.ndarray:
+        """The θf a Pb moves to; ValueError for a Pa, which has none."""
+        if self.theta_f_rad is None:
+            raise ValueError(f"{self.name} has no final posture θf: it is not a Pb")
+        return self.theta_f_rad
+
+    @property
     def fixed(self) -> dict[int, float]:
         """Joints held fixed (Pyomo `fix`), rad."""
         if self.part == "a":
@@ -43,7 +57,7 @@ class Instance:
 
     @property
     def start_rad(self) -> np.ndarray:
-        """θ0, with the fixed joints at their values (MODEL.md §6–7)."""
+        """θ0, with the fixed joints at their values (docs/model.md §7–8)."""
         start = self.scene.robot.theta_home_rad.copy()
         for j, value in self.fixed.items():
             start[j - 1] = value

@@ -8,14 +8,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .models.catalog import resolve_scene
-from .models.instance import bounce_posture_instance, final_posture_instance
-from .motion import time_grid
-from .records import read_run_records
+from ..models.catalog import resolve_scene
+from ..problem.instance import bounce_posture_instance, final_posture_instance
+from ..problem.motion import time_grid
+from ..store.records import read_run_records
+from .status import Status
 from .verify import verify_point
 
-NEEDS_FEASIBLE = {"optimal", "feasible"}
-NEEDS_INFEASIBLE = {"infeasible_point", "iteration_limit", "failed"}  # feasible would be `feasible`
+NEEDS_FEASIBLE = {Status.OPTIMAL, Status.FEASIBLE}
+NEEDS_INFEASIBLE = {Status.INFEASIBLE_POINT, Status.ITERATION_LIMIT, Status.FAILED}  # else `feasible`
 
 
 def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 1e-12) -> bool:

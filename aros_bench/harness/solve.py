@@ -4,69 +4,25 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import re
 import resource
 import signal
 import threading
 import time
-import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
-from .models.instance import Instance, bounce_posture_instance
-from .models.pyomo_model import ProblemModel, build_model
-from .motion import TimeGrid
-from .nlp.compiled import CompiledNLP, compile_model
-from .records import Record, provenance
-from .scene import Scene
-from .solvers import registry
-from .solvers.base import CONVERGED, Limits
-from .verify import FEAS_TOL, classify, verify_point
-
-
-@dataclass
-class Prepared:
-    """An instance built and compiled once, shared by every solver and start."""
-
-    instance: Instance
-    problem: ProblemModel
-    nlp: CompiledNLP
-    build_s: float
-
-
-def prepare(instance: Instance) -> Prepared:
-    began = time.process_time()
-    problem = build_model(instance)
-    nlp = compile_model(problem.model, instance.name)
-    nlp.build_functions()
-    return Prepared(instance, problem, nlp, time.process_time() - began)
-
-
-def start_points(prepared: Prepared, count: int) -> list[np.ndarray]:
-    """Start 0 = the model's start; 1 … K−1 = scrambled Sobol (seed 0) over the free bounds."""
-    nlp = prepared.nlp
-    starts = [nlp.x0.copy()]
-    if count > 1:
-        sampler = qmc.Sobol(d=nlp.n, scramble=True, seed=0)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # Sobol prefers powers of two; any prefix is deterministic
-            unit = sampler.random(count - 1)
-        low = np.where(np.isfinite(nlp.lbx), nlp.lbx, -np.pi)
-        high = np.where(np.isfinite(nlp.ubx), nlp.ubx, np.pi)
-        starts.extend(low + unit[i] * (high - low) for i in range(count - 1))
-    return starts
-
-
-def full_x(instance: Instance, free: np.ndarray) -> np.ndarray:
-    """All 11 joints (rad): the free values in joint order, fixed joints at their values."""
-    x = instance.start_rad.copy()
-    x[[j - 1 for j in instance.free_joints]] = free
-    return x
+from ..models.feasibility import FEAS_TOL
+from ..solvers import registry
+from ..solvers.base import Claim, Limits, SolveResult
+from ..store.records import Record, provenance
+from .prepare import Prepared, full_x
+from .status import Status, classify
+from .verify import verify_point
 
 
 def new_run_id() -> str:
@@ -92,7 +48,7 @@ def base_record(
     start_x: np.ndarray | None = None,
     jobs: int = 1,
     options: dict | None = None,
-    status: str = "skipped",
+    status: Status = Status.SKIPPED,
     message: str | None = None,
 ) -> Record:
     """A record with everything known before the solve; status and results filled in after."""
@@ -144,24 +100,17 @@ def base_record(
     )
 
 
-def skipped_records(
-    scene: Scene, grid: TimeGrid, solvers: list[str], run_id: str, reason: str, jobs: int = 1
-) -> list[Record]:
-    """One `skipped` record per solver for a Pb that has no θf (its reference Pa solve failed).
-    M and n_vars do not depend on θf, so they are counted on a model that moves to θ0."""
-    prepared = prepare(bounce_posture_instance(scene, grid, scene.robot.theta_home_rad))
-    records = []
-    for solver in solvers:
-        record = base_record(prepared, solver, run_id, message=reason, jobs=jobs)
-        record.theta_f = None
-        records.append(record)
-    return records
+def log_file_name(instance_name: str, dt: float | None, solver: str, start: int, repeat: int) -> str:
+    """The name of a solve's log: safe for any solver name (`ampl:/abs/path/exe` included)."""
+    label = re.sub(r"[^A-Za-z0-9._-]+", "_", solver).strip("_") or "solver"
+    grid = f"_dt{dt:g}" if dt is not None else ""
+    return f"{instance_name}{grid}_{label}_s{start}_r{repeat}.log"
 
 
 def solve_one(
     prepared: Prepared,
     solver_name: str,
-    overrides: dict[str, Any],
+    options: dict[str, Any] | None,
     time_limit_s: float,
     run_id: str,
     *,
@@ -171,9 +120,10 @@ def solve_one(
     jobs: int = 1,
     log_dir: Path | None = None,
 ) -> Record:
-    """Run one solver from one start, then judge the answer ourselves."""
+    """Run one solver from one start, then judge the answer ourselves. `options` are the
+    checked options of the request (harness.config.solver_options); None = the plugin's defaults."""
     solver = registry.get(solver_name)
-    options = solver.options.merge(solver_name, overrides)
+    options = dict(solver.options.defaults) if options is None else options
     start_free = prepared.nlp.x0 if start_free is None else start_free
     record = base_record(
         prepared,
@@ -187,15 +137,15 @@ def solve_one(
     )
     ok, reason = solver.available()
     if not ok:
-        record.status, record.message = "not_installed", reason
+        record.status, record.message = Status.NOT_INSTALLED, reason
         return record
     record.solver_version = solver.version()
     log_path = None
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-        dt = f"_dt{prepared.instance.grid.dt:g}" if prepared.instance.grid else ""
-        log_path = (
-            log_dir / f"{prepared.instance.name}{dt}_{solver_name.replace(':', '_')}_s{start}_r{repeat}.log"
+        grid = prepared.instance.grid
+        log_path = log_dir / log_file_name(
+            prepared.instance.name, grid.dt if grid else None, solver_name, start, repeat
         )
     nlp = dataclasses.replace(prepared.nlp, x0=np.asarray(start_free, dtype=float).copy())
     limits = Limits(time_s=time_limit_s, log_path=log_path)
@@ -210,7 +160,7 @@ def solve_one(
             finally:
                 record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
     except Exception as exc:  # a solver's failure is a result, not a crash of the harness
-        record.status, record.message = "error", f"{type(exc).__name__}: {exc}"
+        record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
     return judge(prepared, record, result)
 
@@ -238,7 +188,7 @@ def interrupts_reraised() -> Iterator[None]:
         raise KeyboardInterrupt
 
 
-def judge(prepared: Prepared, record: Record, result) -> Record:
+def judge(prepared: Prepared, record: Record, result: SolveResult) -> Record:
     """Fill a record from a solver's result and our own verification of its point."""
     record.solver_status = result.solver_status
     record.message = result.message or None
@@ -247,7 +197,7 @@ def judge(prepared: Prepared, record: Record, result) -> Record:
     record.primal_bound, record.dual_bound, record.gap = result.primal_bound, result.dual_bound, result.gap
     x = result.x
     if x is None or len(x) != prepared.nlp.n or not np.all(np.isfinite(x)):
-        record.status = classify(result.claim, False) if result.claim != CONVERGED else "failed"
+        record.status = classify(result.claim, False) if result.claim != Claim.CONVERGED else Status.FAILED
         record.message = record.message or "the solver returned no usable point"
         return record
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))

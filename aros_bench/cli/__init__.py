@@ -1,0 +1,1 @@
+"""The command line: click only, thin commands that call the harness and the report."""

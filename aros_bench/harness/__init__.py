@@ -1,0 +1,1 @@
+"""Problems meet solvers: prepare, solve one, verify, statuses, isolated workers, sweeps, runs."""

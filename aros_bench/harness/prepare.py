@@ -1,0 +1,55 @@
+"""An instance built and compiled once — Pyomo model, presolve, casadi functions — and the
+deterministic start set every solver of a sweep shares."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import qmc
+
+from ..models.pyomo_model import ProblemModel, build_model
+from ..nlp.compiled import CompiledNLP, compile_model
+from ..problem.instance import Instance
+
+
+@dataclass
+class Prepared:
+    """An instance built and compiled once, shared by every solver and start."""
+
+    instance: Instance
+    problem: ProblemModel
+    nlp: CompiledNLP
+    build_s: float
+
+
+def prepare(instance: Instance) -> Prepared:
+    began = time.process_time()
+    problem = build_model(instance)
+    nlp = compile_model(problem.model, instance.name)
+    nlp.build_functions()
+    return Prepared(instance, problem, nlp, time.process_time() - began)
+
+
+def start_points(prepared: Prepared, count: int) -> list[np.ndarray]:
+    """Start 0 = the model's start; 1 … K−1 = scrambled Sobol (seed 0) over the free bounds."""
+    nlp = prepared.nlp
+    starts = [nlp.x0.copy()]
+    if count > 1:
+        sampler = qmc.Sobol(d=nlp.n, scramble=True, seed=0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Sobol prefers powers of two; any prefix is deterministic
+            unit = sampler.random(count - 1)
+        low = np.where(np.isfinite(nlp.lbx), nlp.lbx, -np.pi)
+        high = np.where(np.isfinite(nlp.ubx), nlp.ubx, np.pi)
+        starts.extend(low + unit[i] * (high - low) for i in range(count - 1))
+    return starts
+
+
+def full_x(instance: Instance, free: np.ndarray) -> np.ndarray:
+    """All 11 joints (rad): the free values in joint order, fixed joints at their values."""
+    x = instance.start_rad.copy()
+    x[[j - 1 for j in instance.free_joints]] = free
+    return x

@@ -1,0 +1,68 @@
+"""docs/harness.md's statuses, their classes, and the status a claim plus our own check gives."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+from ..solvers.base import Claim
+
+
+class Status(StrEnum):
+    """A record's status; the order here is the order of precedence (first match wins)."""
+
+    NOT_INSTALLED = "not_installed"
+    SKIPPED = "skipped"
+    ERROR = "error"
+    TIME_LIMIT = "time_limit"
+    LOCAL_INFEASIBILITY = "local_infeasibility"
+    OPTIMAL = "optimal"
+    INFEASIBLE_POINT = "infeasible_point"
+    FEASIBLE = "feasible"
+    ITERATION_LIMIT = "iteration_limit"
+    FAILED = "failed"
+
+
+class StatusClass(StrEnum):
+    """Classes, best first."""
+
+    SOLVED = "solved"
+    FEASIBLE = "feasible"
+    FAILED = "failed"
+    ABSENT = "absent"
+
+
+STATUSES = tuple(Status)
+CLASS_OF: dict[str, StatusClass] = {
+    Status.OPTIMAL: StatusClass.SOLVED,
+    Status.FEASIBLE: StatusClass.FEASIBLE,
+    **dict.fromkeys(
+        (
+            Status.TIME_LIMIT,
+            Status.LOCAL_INFEASIBILITY,
+            Status.INFEASIBLE_POINT,
+            Status.ITERATION_LIMIT,
+            Status.FAILED,
+            Status.ERROR,
+        ),
+        StatusClass.FAILED,
+    ),
+    Status.NOT_INSTALLED: StatusClass.ABSENT,
+    Status.SKIPPED: StatusClass.ABSENT,
+}
+CLASS_RANK = {c: rank for rank, c in enumerate(StatusClass)}  # best first
+
+
+def classify(claim: Claim | None, feasible: bool | None) -> Status:
+    """The status from what the solver claimed and what we found; first match wins.
+    (not_installed, skipped and error are decided before there is a claim.)"""
+    if claim == Claim.TIME_LIMIT:
+        return Status.TIME_LIMIT
+    if claim == Claim.INFEASIBLE:
+        return Status.LOCAL_INFEASIBILITY
+    if claim == Claim.CONVERGED:
+        return Status.OPTIMAL if feasible else Status.INFEASIBLE_POINT
+    if feasible:
+        return Status.FEASIBLE
+    if claim == Claim.ITERATION_LIMIT:
+        return Status.ITERATION_LIMIT
+    return Status.FAILED

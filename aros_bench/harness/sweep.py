@@ -1,0 +1,275 @@
+"""A sweep: problems × Δ × solvers × starts × repeats, planned into jobs, each job solved in its own
+worker process (harness/worker.py) under a wall-clock limit, records appended as they finish,
+resumable. `aros-bench bench` runs a config's sweep; `aros-bench run` runs a sweep of one problem.
+
+The parent builds and compiles each instance once; workers are forked from it and inherit the
+compiled NLP. A job whose worker overruns its limit is recorded as time_limit, one whose worker dies
+as error with its signal. Ctrl-C stops the workers and keeps every finished record.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter, deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..models.catalog import resolve_instance, resolve_scene
+from ..problem.instance import Instance, bounce_posture_instance
+from ..problem.motion import TimeGrid, time_grid
+from ..problem.scene import Scene
+from ..solvers import registry
+from ..store.records import Record, append_record, read_records
+from .config import ProblemSpec, SweepConfig
+from .prepare import Prepared, prepare, start_points
+from .reference import reference_theta_f
+from .solve import base_record, new_run_id, solve_one
+from .status import Status
+from .worker import Outcome, Worker, run_isolated, wait_any, worker_memory_cap
+
+Progress = Callable[[int, int, str], None]
+
+
+def resume_key(
+    scene_sha256: str, part: str, n_steps: int | None, solver: str, options: dict, start: int, repeat: int
+) -> tuple:
+    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat)
+
+
+def record_key(record: dict) -> tuple:
+    return resume_key(
+        record["scene_sha256"],
+        record["part"],
+        record["N_T"],
+        record["solver"],
+        record["options"],
+        record["start"],
+        record["repeat"],
+    )
+
+
+def job_key(instance: Instance, solver: str, options: dict, start: int, repeat: int) -> tuple:
+    n_steps = instance.grid.n_steps if instance.grid else None
+    return resume_key(instance.scene.sha256, instance.part, n_steps, solver, options, start, repeat)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One solve of a sweep: a prepared instance, a solver with its checked options, a start and
+    a repeat, under a time limit."""
+
+    prepared: Prepared
+    solver: str
+    options: dict[str, Any]
+    start: int
+    repeat: int
+    time_limit_s: float
+
+    @property
+    def key(self) -> tuple:
+        return job_key(self.prepared.instance, self.solver, self.options, self.start, self.repeat)
+
+    @property
+    def label(self) -> str:
+        return f"{self.prepared.instance.name} {self.solver} s{self.start} r{self.repeat}"
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What every job of one sweep shares: the run id, -j and where the solver logs go."""
+
+    run_id: str
+    jobs: int
+    log_dir: Path | None
+
+
+def _solve(job: Job, context: RunContext) -> Record:
+    starts = start_points(job.prepared, job.start + 1)
+    return solve_one(
+        job.prepared,
+        job.solver,
+        job.options,
+        job.time_limit_s,
+        context.run_id,
+        start=job.start,
+        start_free=starts[job.start],
+        repeat=job.repeat,
+        jobs=context.jobs,
+        log_dir=context.log_dir,
+    )
+
+
+def start_job(job: Job, context: RunContext) -> Worker:
+    return Worker.start(
+        lambda: _solve(job, context).to_json(), job.time_limit_s, worker_memory_cap(context.jobs)
+    )
+
+
+def job_record(job: Job, context: RunContext, outcome: Outcome) -> Record:
+    """The record a worker sent, or one that says how the worker ended without sending it."""
+    if outcome.payload and not outcome.timed_out:
+        return Record(**json.loads(outcome.payload))
+    if outcome.timed_out:
+        status = Status.TIME_LIMIT
+        message = f"killed at the wall-clock limit ({job.time_limit_s:g} s + grace)"
+    elif outcome.signal is not None:
+        cap = worker_memory_cap(context.jobs) / (1 << 30)
+        status, message = (
+            Status.ERROR,
+            f"worker killed by signal {outcome.signal} (its memory cap is {cap:.1f} GiB)",
+        )
+    else:
+        status, message = Status.ERROR, f"worker exited with status {outcome.exit_code} and no record"
+    starts = start_points(job.prepared, job.start + 1)
+    record = base_record(
+        job.prepared,
+        job.solver,
+        context.run_id,
+        repeat=job.repeat,
+        start=job.start,
+        start_x=starts[job.start],
+        jobs=context.jobs,
+        options=job.options,
+        status=status,
+        message=message,
+    )
+    record.solver_version = registry.get(job.solver).version()
+    record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
+    return record
+
+
+def solve_isolated(job: Job, context: RunContext) -> Record:
+    """One job in a worker process, as a sweep runs it: killed at its wall-clock limit, a crash
+    recorded as error; Ctrl-C stops it and leaves no record."""
+    work = lambda: _solve(job, context).to_json()  # noqa: E731
+    outcome = run_isolated(work, job.time_limit_s, worker_memory_cap(context.jobs))
+    return job_record(job, context, outcome)
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A Pb that has no θf (its reference Pa solve failed): its jobs become `skipped` records."""
+
+    scene: Scene
+    grid: TimeGrid
+    reason: str
+
+
+def planned_instances(spec: ProblemSpec, config: SweepConfig, run_id: str) -> Iterator[Instance | Skipped]:
+    """The instances of one problem of a sweep: Pa once; Pb at every Δ, with θf from the spec, the
+    scene's [reference], or else the reference Pa solve (run once for all Δ)."""
+    scene, part = resolve_scene(spec.problem, spec.scene_file, None if spec.problem else spec.part)
+    if part == "a":
+        yield resolve_instance(scene, "a", None)
+        return
+    if spec.theta_f_deg is not None or scene.reference is not None:
+        for dt in config.dts:
+            yield resolve_instance(scene, "b", dt, spec.theta_f_deg)
+        return
+    theta_f, reason = reference_theta_f(scene, run_id, config.time_limit_s)
+    for dt in config.dts:
+        grid = time_grid(dt)
+        yield (
+            Skipped(scene, grid, reason) if theta_f is None else bounce_posture_instance(scene, grid, theta_f)
+        )
+
+
+class Sweep:
+    def __init__(
+        self,
+        config: SweepConfig,
+        out_dir: Path,
+        jobs: int,
+        repeats: int | None,
+        resume: bool,
+        progress: Progress | None = None,
+        on_record: Callable[[Record], None] | None = None,
+        run_id: str | None = None,
+    ):
+        self.config = config
+        self.out_dir = out_dir
+        self.repeats = repeats or config.repeats
+        self.progress = progress or (lambda done, total, label: None)
+        self.on_record = on_record or (lambda record: None)
+        self.context = RunContext(run_id or new_run_id(), jobs, out_dir / "logs")
+        self.done_keys = {record_key(r) for r in read_records(out_dir)} if resume else set()
+        self.counts: Counter[str] = Counter()
+
+    def _keep(self, record: Record) -> None:
+        append_record(self.out_dir, record)
+        self.done_keys.add(record_key(json.loads(record.to_json())))
+        self.counts[record.status] += 1
+        self.on_record(record)
+
+    def _work(self, instance: Instance) -> Iterator[tuple[str, dict[str, Any], int, int, float]]:
+        """(solver, options, start, repeat, time limit) of every solve of an instance not yet done."""
+        for solver in self.config.solvers:
+            options = self.config.options_for(solver)
+            limit = self.config.time_limit(solver, instance.part)
+            for start in range(self.config.starts):
+                for repeat in range(self.repeats):
+                    if job_key(instance, solver, options, start, repeat) not in self.done_keys:
+                        yield solver, options, start, repeat, limit
+
+    def _skip(self, skipped: Skipped) -> None:
+        """`skipped` records for every job of a Pb without θf; M and n_vars do not depend on θf, so
+        they are counted on a model that moves to θ0."""
+        scene = skipped.scene
+        instance = bounce_posture_instance(scene, skipped.grid, scene.robot.theta_home_rad)
+        work = list(self._work(instance))
+        if not work:
+            return
+        prepared = prepare(instance)
+        for solver, options, start, repeat, _ in work:
+            record = base_record(
+                prepared,
+                solver,
+                self.context.run_id,
+                repeat=repeat,
+                start=start,
+                jobs=self.context.jobs,
+                options=options,
+                message=skipped.reason,
+            )
+            record.theta_f = None
+            self._keep(record)
+
+    def plan(self) -> list[Job]:
+        """Every job not yet done; each instance is prepared once, and only if it has work left."""
+        planned: list[Job] = []
+        for spec in self.config.problems:
+            for instance in planned_instances(spec, self.config, self.context.run_id):
+                if isinstance(instance, Skipped):
+                    self._skip(instance)
+                    continue
+                work = list(self._work(instance))
+                if work:
+                    prepared = prepare(instance)
+                    planned.extend(Job(prepared, *item) for item in work)
+        return planned
+
+    def run(self) -> Counter[str]:
+        queue = deque(self.plan())
+        total = len(queue)
+        running: list[tuple[Worker, Job]] = []
+        finished = 0
+        self.progress(0, total, "")
+        try:
+            while queue or running:
+                while queue and len(running) < self.context.jobs:
+                    job = queue.popleft()
+                    running.append((start_job(job, self.context), job))
+                ended = dict(wait_any([w for w, _ in running], timeout=0.2))
+                for worker, job in [pair for pair in running if pair[0] in ended]:
+                    running.remove((worker, job))
+                    record = job_record(job, self.context, ended[worker])
+                    self._keep(record)
+                    finished += 1
+                    self.progress(finished, total, f"{job.label}: {record.status}")
+        except KeyboardInterrupt:
+            for worker, _ in running:
+                worker.abandon()
+            raise
+        return self.counts

@@ -1,0 +1,99 @@
+"""Independent judgement of a solver's answer: every model row recomputed with the numpy
+kinematics (models/feasibility.py, not the compiled NLP) and, for Pb, the dense continuous-time
+check of docs/model.md §11, whose margins the figures draw too."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models.feasibility import FEAS_TOL, objective_value, row_violations
+from ..models.geometry import ellipsoid_margin
+from ..problem.instance import Instance
+from ..problem.motion import posture_at
+from ..robot.kinematics import NUMPY, Posture, posture
+
+COLLISION_TOL = 1e-6
+DENSE_POINTS = 1000
+
+
+@dataclass(frozen=True)
+class DenseCheck:
+    min_margin: float
+    where: dict  # {tau, sphere, object}
+    joint_excess_rad: float
+    collision_free: bool
+
+
+@dataclass(frozen=True)
+class Verification:
+    objective: float
+    max_violation: float
+    worst_row: str
+    feasible: bool
+    dense: DenseCheck | None
+
+
+def dense_taus(instance: Instance) -> np.ndarray:
+    """τ = j/1000 (j = 1 … 999) and the interior grid points."""
+    grid = np.arange(1, DENSE_POINTS) / DENSE_POINTS
+    points = np.array([instance.bounce_grid.tau(i) for i in instance.bounce_grid.interior])
+    return np.unique(np.concatenate([grid, points]))
+
+
+def posture_at_many(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> list[np.ndarray]:
+    """θ(τ) for many τ at once: one array per joint."""
+    theta0 = instance.scene.robot.theta_home_rad
+    return [
+        np.broadcast_to(value, taus.shape)
+        for value in posture_at(taus, theta0, instance.final_posture_rad, theta_b)
+    ]
+
+
+def clearance_margins(instance: Instance, body: Posture, count: int) -> tuple[list[str], np.ndarray]:
+    """(object names, margins[object, sphere, k]) at clearance 0: obstacles then the target; a
+    sphere is clear of an object iff its margin is ≥ 1."""
+    objects = [*instance.scene.obstacles, instance.scene.target]
+    margins = np.array(
+        [
+            [
+                np.broadcast_to(ellipsoid_margin(centre, radius, obj, 0.0), (count,))
+                for centre, radius in body.spheres
+            ]
+            for obj in objects
+        ]
+    )
+    return [obj.name for obj in objects], margins
+
+
+def dense_check(instance: Instance, theta_b: np.ndarray) -> DenseCheck:
+    """Margins on τ = j/1000 and the grid points, clearance 0, target included; joint excess
+    over all 11 joints."""
+    robot = instance.scene.robot
+    taus = dense_taus(instance)
+    theta = np.array(posture_at_many(instance, taus, theta_b))  # 11 × K
+    names, margins = clearance_margins(instance, posture(robot, list(theta), NUMPY), taus.size)
+    o, s, k = np.unravel_index(int(np.argmin(margins)), margins.shape)
+    low = robot.theta_min_rad[:, None] - theta
+    high = theta - robot.theta_max_rad[:, None]
+    least = float(margins[o, s, k])
+    return DenseCheck(
+        min_margin=least,
+        where={"tau": float(taus[k]), "sphere": int(s) + 1, "object": names[o]},
+        joint_excess_rad=float(max(0.0, low.max(), high.max())),
+        collision_free=least >= 1.0 - COLLISION_TOL,
+    )
+
+
+def verify_point(instance: Instance, x: np.ndarray) -> Verification:
+    x = np.asarray(x, dtype=float)
+    worst, name = row_violations(instance, x)
+    dense = dense_check(instance, x) if instance.part == "b" else None
+    return Verification(
+        objective=objective_value(instance, x),
+        max_violation=worst,
+        worst_row=name,
+        feasible=worst <= FEAS_TOL,
+        dense=dense,
+    )

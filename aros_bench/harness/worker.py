@@ -1,0 +1,163 @@
+"""One piece of work in a forked child process: its own process group, an address-space cap, a
+wall-clock deadline, and a pipe for the one string it hands back. Nothing here knows what the
+work is; harness/sweep.py turns what comes back (an Outcome) into a record.
+
+The child inherits everything the parent prepared (compiled NLPs included), so nothing is pickled.
+A child that overruns its deadline is killed with its whole process group (solver subprocesses
+too); one that dies is reported with its signal; Ctrl-C in the parent kills every child.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import faulthandler
+import os
+import resource
+import select
+import signal
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+KILL_GRACE_S = 5.0  # beyond the work's own limit before the child is killed
+MIN_WORKER_MEMORY = 4 << 30  # bytes
+READ_CHUNK = 65536
+
+
+def worker_memory_cap(jobs: int) -> int:
+    """Address space a child may take (bytes): the machine's memory shared by the children and the
+    parent, so that one solver's growth (SCIP passes 13 GB on a Pb) cannot exhaust the machine."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return max(MIN_WORKER_MEMORY, total // (jobs + 1))
+
+
+def kill_deadline_s(limit_s: float) -> float:
+    """Seconds after the start at which a child with this limit is killed."""
+    return limit_s + max(KILL_GRACE_S, 0.1 * limit_s)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a child ended: what it sent, or why it sent nothing."""
+
+    payload: str  # the string the work returned ("" when it sent nothing)
+    timed_out: bool  # killed at its deadline
+    signal: str | None  # the signal that ended it (SIGKILL after a timeout included)
+    exit_code: int | None
+    cpu_s: float  # the child's own CPU (its children's included)
+    wall_s: float
+
+
+class Worker:
+    """A running child. Start with Worker.start; finish through wait_any, kill or abandon."""
+
+    def __init__(self, pid: int, pipe: int, limit_s: float):
+        self.pid, self.pipe = pid, pipe
+        self.began = time.monotonic()
+        self.deadline = self.began + kill_deadline_s(limit_s)
+        self._buffer = b""
+
+    @classmethod
+    def start(cls, work: Callable[[], str], limit_s: float, memory_cap: int) -> Worker:
+        read_end, write_end = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            os.close(read_end)
+            _run_child(work, write_end, memory_cap)
+        os.close(write_end)
+        return cls(pid, read_end, limit_s)
+
+    def _drain(self) -> None:
+        while chunk := os.read(self.pipe, READ_CHUNK):
+            self._buffer += chunk
+
+    def _finish(self, status: int | None, usage: resource.struct_rusage, timed_out: bool) -> Outcome:
+        self._drain()
+        os.close(self.pipe)
+        ended_by = None
+        code = None
+        if status is not None and os.WIFSIGNALED(status):
+            ended_by = signal.Signals(os.WTERMSIG(status)).name
+        elif status is not None:
+            code = os.WEXITSTATUS(status)
+        return Outcome(
+            payload=self._buffer.decode(errors="replace").strip(),
+            timed_out=timed_out,
+            signal=ended_by,
+            exit_code=code,
+            cpu_s=usage.ru_utime + usage.ru_stime,
+            wall_s=time.monotonic() - self.began,
+        )
+
+    def _kill_group(self) -> tuple[int, resource.struct_rusage]:
+        for kill in (lambda: os.killpg(self.pid, signal.SIGKILL), lambda: os.kill(self.pid, signal.SIGKILL)):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                kill()
+        _, status, usage = os.wait4(self.pid, 0)
+        return status, usage
+
+    def kill(self) -> Outcome:
+        """Kill at the deadline: an Outcome with timed_out=True."""
+        status, usage = self._kill_group()
+        return self._finish(status, usage, timed_out=True)
+
+    def abandon(self) -> None:
+        """Kill and forget (Ctrl-C): nothing comes of this work."""
+        self._kill_group()
+        os.close(self.pipe)
+
+    def poll(self) -> Outcome | None:
+        pid, status, usage = os.wait4(self.pid, os.WNOHANG)
+        return self._finish(status, usage, timed_out=False) if pid else None
+
+
+def _run_child(work: Callable[[], str], write_end: int, memory_cap: int) -> None:
+    os.setpgid(0, 0)  # its own process group, so a kill reaches any solver subprocess too
+    resource.setrlimit(resource.RLIMIT_AS, (memory_cap, memory_cap))
+    faulthandler.disable()  # a crashing solver is a result here, not a traceback to print
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    code = 0
+    try:
+        payload = (work() + "\n").encode()
+        while payload:
+            payload = payload[os.write(write_end, payload) :]
+    except BaseException:
+        code = 1
+    finally:
+        os._exit(code)
+
+
+def wait_any(workers: list[Worker], timeout: float) -> list[tuple[Worker, Outcome]]:
+    """Children that have ended, with their outcomes; reads every pipe meanwhile so that no child
+    blocks on a full one. Children past their deadline are killed and reported as timed out."""
+    if not workers:
+        return []
+    readable, _, _ = select.select([w.pipe for w in workers], [], [], timeout)
+    for worker in workers:
+        if worker.pipe in readable:
+            worker._buffer += os.read(worker.pipe, READ_CHUNK)
+    ended = []
+    now = time.monotonic()
+    for worker in workers:
+        outcome = worker.poll()
+        if outcome is None and now > worker.deadline:
+            outcome = worker.kill()
+        if outcome is not None:
+            ended.append((worker, outcome))
+    return ended
+
+
+def run_isolated(work: Callable[[], str], limit_s: float, memory_cap: int) -> Outcome:
+    """One piece of work in a child, waited for; Ctrl-C kills the child and propagates."""
+    worker = Worker.start(work, limit_s, memory_cap)
+    try:
+        while True:
+            for _, outcome in wait_any([worker], timeout=0.2):
+                return outcome
+    except KeyboardInterrupt:
+        worker.abandon()
+        raise

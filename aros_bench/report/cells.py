@@ -1,0 +1,375 @@
+"""The table model behind Tables 1 and 2 (Costa e Silva et al. 2011): records → cells.
+
+Table 1 is Pa (part "a"): one row per solver, one column per Pa problem (natural order: P1a, P2a,
+…), with M in its header. Table 2 is Pb: one column per (problem, Δ), problems in natural order and
+Δ descending (0.1, 0.05, 0.025). How cells read is report/tables.py's job; what they hold is here:
+- Kinds follow docs/harness.md: optimal → a number; a Pb optimal on its grid whose dense check is not
+  collision-free (or missing) → a number marked °; feasible, or time_limit with a feasible point
+  (max_violation ≤ feas_tol, objective not null) → *; local_infeasibility → # (with the objective
+  when there is one); every other failed status → †; absent (not_installed, skipped) or no record → ‡.
+- Repeats: the cell takes the status and objective of the first repeat (by `repeat`) with the best
+  cell kind (optimal, optimal-but-colliding, feasible, #, †, ‡ — best first) and the median CPU over
+  all repeats that report one.
+- Bold: per column, the lowest objective among optimal cells (Pb: also collision-free); every cell
+  within 1e-6 + 1e-6·|f| of it is bold too (the paper calls 4.579811 and 4.579814 "the same solution").
+- starts="first" uses start 0 only. starts="best" shows each solver's best verified start per
+  instance — best cell kind first, then lowest objective, then lowest start index — with the count
+  k/n: k of the solver's n starts (each start judged as above) are optimal (Pb: collision-free)
+  within 1e-6 + 1e-6·|f*| of the best known f*, the lowest objective of any optimal (Pb: also
+  collision-free) record of that instance, over all solvers, starts and repeats.
+- `cells()` is the tidy form: one row per (table, solver, problem, dt) cell with the columns
+  CSV_COLUMNS — the shown objective at full precision, the median CPU, the mark, whether it is bold,
+  the start shown, the repeats behind it and (starts="best") the start counts.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import statistics
+from collections import Counter, defaultdict
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ..harness.status import CLASS_OF, Status, StatusClass
+from ..models.feasibility import FEAS_TOL
+from ..store.records import number_or_none
+
+SOLVER_ORDER = (
+    "ipopt-lbfgs",
+    "ipopt",
+    "cyipopt",
+    "snopt",
+    "bonmin",
+    "couenne",
+    "uno-filtersqp",
+    "nlopt-slsqp",
+    "nlopt-auglag",
+    "scipy-slsqp",
+    "scipy-trust-constr",
+    "scip",
+)
+STARTS = ("first", "best")
+TABLES = (1, 2)
+CSV_COLUMNS = (
+    "table",
+    "solver",
+    "problem",
+    "dt",
+    "M",
+    "status",
+    "objective",
+    "cpu_s",
+    "mark",
+    "best",
+    "start",
+    "repeats",
+    "starts_run",
+    "starts_at_best",
+)
+TIE_ABS = 1e-6
+TIE_REL = 1e-6
+
+# Cell kinds, best first.
+OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE, FAILED, ABSENT = range(6)
+MARKS = {OPTIMAL: "", COLLIDES: "°", FEASIBLE: "*", LOCAL_INFEASIBLE: "#", FAILED: "†", ABSENT: "‡"}
+WITH_NUMBER = (OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE)
+
+
+# --------------------------------------------------------------------------------------------- model
+
+
+@dataclass(frozen=True)
+class Column:
+    table: int
+    problem: str
+    dt: float | None
+    M: int | None
+
+    def header(self, delta: str = "Δ") -> str:
+        parts = [self.problem]
+        if self.dt is not None:
+            parts.append(f"{delta}={self.dt:g}")
+        if self.M is not None:
+            parts.append(f"(M={self.M})")
+        return " ".join(parts)
+
+
+@dataclass
+class Cell:
+    solver: str
+    column: Column
+    kind: int
+    status: str | None  # of the repeat shown; None when there is no record
+    objective: float | None  # the objective shown (None for †, ‡ and a bare #)
+    cpu_s: float | None  # median over repeats
+    start: int | None
+    repeats: int
+    starts_run: int | None = None
+    starts_at_best: int | None = None
+    best: bool = False
+
+    @property
+    def mark(self) -> str:
+        return MARKS[self.kind]
+
+    @property
+    def has_number(self) -> bool:
+        return self.kind in WITH_NUMBER and self.objective is not None
+
+    @property
+    def eligible(self) -> bool:
+        """May be bold: optimal (Pb: collision-free) with an objective."""
+        return self.kind == OPTIMAL and self.objective is not None
+
+    @property
+    def shown_if_eligible(self) -> float | None:
+        """The objective when the cell may be bold, else None."""
+        return self.objective if self.eligible else None
+
+
+@dataclass
+class Table:
+    number: int
+    starts: str
+    solvers: list[str]
+    columns: list[Column]
+    cells: dict[tuple[str, Column], Cell]
+    jobs: int  # the largest `jobs` among the records behind the table
+
+    def cell(self, solver: str, column: Column) -> Cell:
+        return self.cells[(solver, column)]
+
+
+# ------------------------------------------------------------------------------------------- helpers
+
+
+def highest_jobs(records: list[dict]) -> int:
+    """The largest -j among the records (1 when none says): timings under -j > 1 are flagged."""
+    return max((_int(r.get("jobs"), 1) for r in records), default=1)
+
+
+def _int(value, default: int = 0) -> int:
+    try:
+        return int(value)
+    except (TypeError, ValueError):
+        return default
+
+
+def _tolerance(f: float) -> float:
+    return TIE_ABS + TIE_REL * abs(f)
+
+
+def _within(value: float | None, best: float) -> bool:
+    """Is value (None: no eligible value) the same solution as the best, within the tie tolerance?"""
+    return value is not None and value <= best + _tolerance(best)
+
+
+def _natural(text: str) -> list:
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", text)]
+
+
+def solver_order(solvers: Iterable[str]) -> list[str]:
+    """The paper's row order for the solvers we know, then the others alphabetically."""
+    rank = {name: i for i, name in enumerate(SOLVER_ORDER)}
+    return sorted(set(solvers), key=lambda s: (rank.get(s, len(rank)), s))
+
+
+def _instance(record: dict) -> tuple[str, str, float | None]:
+    part = str(record.get("part"))
+    dt = number_or_none(record.get("dt")) if part == "b" else None
+    return part, str(record.get("problem")), None if dt is None else round(dt, 12)
+
+
+def _feasible_point(record: dict) -> bool:
+    violation = number_or_none(record.get("max_violation"))
+    tol = number_or_none(record.get("feas_tol"))
+    return (
+        number_or_none(record.get("objective")) is not None
+        and violation is not None
+        and violation <= (FEAS_TOL if tol is None else tol)
+    )
+
+
+def record_kind(record: dict) -> int:
+    """The cell kind one record makes (docs/harness.md §3)."""
+    status = record.get("status")
+    has_objective = number_or_none(record.get("objective")) is not None
+    if status == Status.OPTIMAL and has_objective:
+        if record.get("part") != "b" or record.get("collision_free") is True:
+            return OPTIMAL
+        return COLLIDES
+    if (status == Status.FEASIBLE and has_objective) or (
+        status == Status.TIME_LIMIT and _feasible_point(record)
+    ):
+        return FEASIBLE
+    if status == Status.LOCAL_INFEASIBILITY:
+        return LOCAL_INFEASIBLE
+    if CLASS_OF.get(str(status)) == StatusClass.ABSENT:
+        return ABSENT
+    return FAILED
+
+
+def _aggregate(solver: str, column: Column, repeats: list[dict]) -> Cell:
+    """One start's repeats → one cell: the first repeat of the best kind, the median CPU."""
+    chosen = min(repeats, key=lambda r: (record_kind(r), _int(r.get("repeat"))))  # min is stable
+    kind = record_kind(chosen)
+    cpus = [c for c in (number_or_none(r.get("cpu_s")) for r in repeats) if c is not None]
+    return Cell(
+        solver=solver,
+        column=column,
+        kind=kind,
+        status=chosen.get("status"),
+        objective=number_or_none(chosen.get("objective")) if kind in WITH_NUMBER else None,
+        cpu_s=statistics.median(cpus) if cpus else None,
+        start=_int(chosen.get("start")),
+        repeats=len(repeats),
+    )
+
+
+def check_request(table: int | str | None, starts: str) -> int | None:
+    """The table number asked for (None = both); ValueError for anything else."""
+    if table is not None:
+        try:
+            table = int(table)
+        except (TypeError, ValueError):
+            table = 0
+        if table not in TABLES:
+            raise ValueError("table must be 1, 2 or None (both)")
+    if starts not in STARTS:
+        raise ValueError(f"unknown starts {starts!r}: use first or best")
+    return table
+
+
+# ------------------------------------------------------------------------------------------ building
+
+
+def distinguish_scenes(records: list[dict]) -> list[dict]:
+    """Records whose problem name is shared by different scene files (e.g. a packaged P1 and a
+    variant of it that keeps the name) get the file's name in their problem label, so they are
+    never merged into one column."""
+    files: dict[str, set] = defaultdict(set)
+    for record in records:
+        files[str(record.get("problem"))].add(record.get("scene_sha256"))
+    shared = {name for name, digests in files.items() if len(digests) > 1}
+    if not shared:
+        return records
+    relabelled = []
+    for record in records:
+        if record.get("problem") in shared:
+            stem = Path(str(record.get("scene_file"))).name
+            digest = str(record.get("scene_sha256"))[:8]
+            record = {**record, "problem": f"{record['problem']} ({stem} {digest})"}
+        relabelled.append(record)
+    return relabelled
+
+
+def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:
+    """Tables 1 and 2 as cells (see the module docstring for the rules)."""
+    check_request(None, starts)
+    records = distinguish_scenes(records)
+    parts = {1: "a", 2: "b"}
+    tables = {}
+    for number, part in parts.items():
+        chosen = [r for r in records if r.get("part") == part]
+        if starts == "first":
+            chosen = [r for r in chosen if _int(r.get("start")) == 0]
+        tables[number] = _build(number, chosen, starts)
+    return tables
+
+
+def _build(number: int, records: list[dict], starts: str) -> Table:
+    groups: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    ms: dict[tuple, Counter] = defaultdict(Counter)
+    best_known: dict[tuple, float] = {}
+    for record in records:
+        instance = _instance(record)
+        groups[(str(record.get("solver")), instance)][_int(record.get("start"))].append(record)
+        m = record.get("M")
+        if isinstance(m, int) and not isinstance(m, bool):
+            ms[instance][m] += 1
+        else:
+            ms[instance].update(())
+        if record_kind(record) == OPTIMAL:
+            f = number_or_none(record.get("objective"))
+            if f is not None:  # an OPTIMAL kind has an objective
+                best_known[instance] = min(f, best_known.get(instance, math.inf))
+
+    def column_order(instance: tuple) -> tuple:
+        _, problem, dt = instance
+        return (_natural(problem), -(math.inf if dt is None else dt))
+
+    instances = sorted(ms, key=column_order)
+    columns = {
+        inst: Column(number, inst[1], inst[2], ms[inst].most_common(1)[0][0] if ms[inst] else None)
+        for inst in instances
+    }
+    solvers = solver_order(solver for solver, _ in groups)
+
+    cells = {}
+    for solver in solvers:
+        for instance in instances:
+            column = columns[instance]
+            by_start = groups.get((solver, instance))
+            if not by_start:
+                cells[(solver, column)] = Cell(solver, column, ABSENT, None, None, None, None, 0)
+                continue
+            per_start = [_aggregate(solver, column, by_start[s]) for s in sorted(by_start)]
+            cell = min(
+                per_start,
+                key=lambda c: (c.kind, math.inf if c.objective is None else c.objective, c.start),
+            )
+            if starts == "best":
+                f_star = best_known.get(instance)
+                cell.starts_run = len(per_start)
+                cell.starts_at_best = sum(
+                    f_star is not None and _within(c.shown_if_eligible, f_star) for c in per_start
+                )
+            cells[(solver, column)] = cell
+
+    for column in columns.values():
+        mine = [c for (_, col), c in cells.items() if col == column]
+        values = [c.shown_if_eligible for c in mine if c.shown_if_eligible is not None]
+        if values:
+            low = min(values)
+            for c in mine:
+                c.best = _within(c.shown_if_eligible, low)
+
+    jobs = highest_jobs(records)
+    return Table(number, starts, solvers, list(columns.values()), cells, jobs)
+
+
+def cells(records: list[dict], starts: str = "first", table: int | None = None) -> pd.DataFrame:
+    """The tidy form: one row per (table, solver, problem, dt) cell, columns CSV_COLUMNS."""
+    table = check_request(table, starts)
+    rows = []
+    for number, built in build_tables(records, starts).items():
+        if table is not None and number != table:
+            continue
+        for solver in built.solvers:
+            for column in built.columns:
+                cell = built.cell(solver, column)
+                rows.append(
+                    {
+                        "table": number,
+                        "solver": solver,
+                        "problem": column.problem,
+                        "dt": column.dt,
+                        "M": column.M,
+                        "status": cell.status,
+                        "objective": cell.objective,
+                        "cpu_s": cell.cpu_s,
+                        "mark": cell.mark,
+                        "best": cell.best,
+                        "start": cell.start,
+                        "repeats": cell.repeats,
+                        "starts_run": cell.starts_run,
+                        "starts_at_best": cell.starts_at_best,
+                    }
+                )
+    frame = pd.DataFrame(rows, columns=list(CSV_COLUMNS))
+    ints = {k: "Int64" for k in ("table", "M", "start", "repeats", "starts_run", "starts_at_best")}
+    return frame.astype({**ints, "dt": "float64", "objective": "float64", "cpu_s": "float64", "best": bool})

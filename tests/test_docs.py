@@ -1,0 +1,75 @@
+"""The project's own reference: every link resolves inside the repository, the docs ship with the
+package and `aros-bench docs` prints them, and `python -m aros_bench` reaches every command."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from aros_bench import docs_dir
+from aros_bench.cli.app import cli, main
+
+REPO = Path(__file__).resolve().parents[1]
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
+
+
+def markdown_files() -> list[Path]:
+    tracked = subprocess.run(
+        ["git", "ls-files", "*.md"], cwd=REPO, capture_output=True, text=True, check=True
+    ).stdout.split()
+    pages = {REPO / name for name in tracked if (REPO / name).is_file()} | set((REPO / "docs").glob("*.md"))
+    return sorted(pages)
+
+
+@pytest.mark.parametrize("page", markdown_files(), ids=lambda p: str(p.relative_to(REPO)))
+def test_every_relative_link_resolves_inside_the_repository(page):
+    broken = []
+    for target in LINK.findall(page.read_text(encoding="utf-8")):
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target) or target.startswith("#"):
+            continue  # a URL or an anchor on the same page
+        path = (page.parent / target.split("#")[0]).resolve()
+        if not path.exists() or REPO not in (path, *path.parents):
+            broken.append(target)
+    assert not broken, f"{page.relative_to(REPO)}: links that do not resolve inside the repository: {broken}"
+
+
+def test_no_file_points_at_the_specs_outside_the_repository():
+    tracked = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True, check=True)
+    outside = "/".join(("shared", "spec"))  # spelled so that this file does not name it
+    offenders = []
+    for name in tracked.stdout.split():
+        path = REPO / name
+        readable = path.suffix in (".py", ".md", ".toml") or path.name == "Makefile"
+        if readable and path.is_file() and outside in path.read_text(encoding="utf-8", errors="replace"):
+            offenders.append(name)
+    assert not offenders
+
+
+def test_docs_ship_with_the_package_and_print():
+    topics = sorted(p.stem for p in docs_dir().glob("*.md"))
+    assert {"model", "harness"} <= set(topics)
+    runner = CliRunner()
+    listed = runner.invoke(cli, ["docs"])
+    assert listed.exit_code == 0 and listed.output.split() == topics
+    for topic in ("model", "harness"):
+        shown = runner.invoke(cli, ["docs", topic])
+        assert shown.exit_code == 0
+        assert shown.output == (docs_dir() / f"{topic}.md").read_text(encoding="utf-8")
+
+
+def test_an_unknown_docs_topic_is_one_line_and_exit_2(capsys):
+    assert main(["docs", "no-such-topic"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no-such-topic" in err and "model" in err
+
+
+def test_python_dash_m_reaches_every_command():
+    for name in cli.commands:
+        done = subprocess.run(
+            [sys.executable, "-m", "aros_bench", name, "--help"], capture_output=True, text=True, timeout=120
+        )
+        assert done.returncode == 0, (name, done.stderr)
+        assert "Usage: aros-bench " + name in done.stdout
