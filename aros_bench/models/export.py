@@ -10,10 +10,12 @@ from pathlib import Path
 import pyomo.environ as pyo
 
 from ..errors import UserError
-from ..nlp.compiled import NL_OPTIONS  # the full model as docs/model.md counts it: no presolve
-from ..nlp.to_casadi import deep_recursion
+from .pyomo_model import deep_recursion
 
 FORMATS = ("nl", "gms")
+# .nl files exactly as the model is (the full model as docs/model.md counts it: no presolve by the
+# writer, constant rows kept); the reduced problem of nlp/compiled.py is written with these too
+NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
 
 
 def default_export_name(problem: str, dt: float | None, fmt: str) -> str:

@@ -7,7 +7,10 @@ see each shared subexpression once.
 
 from __future__ import annotations
 
+import contextlib
+import sys
 from collections import OrderedDict
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import pyomo.environ as pyo
@@ -17,6 +20,18 @@ from ..robot.frames import Scalar, is_number
 from .rows import Row, model_rows
 
 KEPT = {"frame": "frame", "sphere": "sphere_center", "theta": "theta"}
+DEEP_RECURSION = 20000  # kinematic chains nest named Expressions a few hundred levels deep
+
+
+@contextlib.contextmanager
+def deep_recursion() -> Iterator[None]:
+    """Room for walking (or deep-copying) the nested Expressions of a model, for this block only."""
+    previous = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(previous, DEEP_RECURSION))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(previous)
 
 
 class PyomoOps:

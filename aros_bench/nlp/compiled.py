@@ -18,11 +18,10 @@ import numpy as np
 import pyomo.environ as pyo
 from scipy import sparse
 
+from ..models.export import NL_OPTIONS
+from ..models.pyomo_model import deep_recursion
 from .presolve import RawRow, presolve
-from .to_casadi import Translator, deep_recursion
-
-# .nl files exactly as the model is (no presolve by the writer, constant rows kept)
-NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
+from .to_casadi import Translator
 
 
 @dataclass

@@ -2,28 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 import casadi as ca
 import pyomo.environ as pyo
 from pyomo.core.expr import numeric_expr as nx
 from pyomo.core.expr.numvalue import native_numeric_types
-
-DEEP_RECURSION = 20000  # kinematic chains nest named Expressions a few hundred levels deep
-
-
-@contextlib.contextmanager
-def deep_recursion() -> Iterator[None]:
-    """Room for walking (or deep-copying) the nested Expressions of a model, for this block only."""
-    previous = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(previous, DEEP_RECURSION))
-    try:
-        yield
-    finally:
-        sys.setrecursionlimit(previous)
-
 
 UNARY: dict[str, Callable] = {
     "sin": ca.sin,

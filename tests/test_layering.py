@@ -1,0 +1,89 @@
+"""The package's layout is its data flow: imports point one way, and the size limits hold."""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "aros_bench"
+# A folder may import only folders of a lower rank (and itself); the top level is the ground floor.
+RANK = {"": 0, "robot": 1, "problem": 2, "models": 3, "nlp": 4, "solvers": 5, "store": 5}
+RANK |= {"harness": 6, "report": 7, "cli": 8}
+ENTRY_POINT = "__main__.py"  # `python -m aros_bench` starts the command line: it may import cli
+# The one import across the ranks: the robot file is read with the TOML checker that scenes and
+# configs use, a leaf module that imports nothing of the package but errors.
+LEAF_EXCEPTION = ("robot", "problem", PACKAGE / "problem" / "tomlcheck.py")
+# Beyond the ranks: a solver knows the compiled NLP and its own contract, nothing of models or scenes.
+FORBIDDEN = {"solvers": {"robot", "problem", "models", "store", "harness", "report", "cli"}}
+TOP_LEVEL_MODULES = {"__init__.py", "__main__.py", "errors.py"}
+MAX_LINES = 400
+
+
+def imported_folders(path: Path) -> set[str]:
+    """The aros_bench folders a module imports (relative or absolute), lazy imports included."""
+    here = path.relative_to(PACKAGE).parts[:-1]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = list(here[: len(here) - (node.level - 1)])
+                parts = base + (node.module.split(".") if node.module else [])
+            elif node.module and node.module.split(".")[0] == "aros_bench":
+                parts = node.module.split(".")[1:]
+            else:
+                continue
+            if parts:
+                found.add(parts[0] if parts[0] in RANK else "")
+            else:  # `from . import x` at the top level, or `from .. import x`
+                found.update(n.name if n.name in RANK else "" for n in node.names)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                parts = alias.name.split(".")
+                if parts[0] == "aros_bench" and len(parts) > 1:
+                    found.add(parts[1] if parts[1] in RANK else "")
+    return found
+
+
+def modules() -> list[Path]:
+    return sorted(PACKAGE.rglob("*.py"))
+
+
+def test_imports_point_one_way():
+    wrong = []
+    for path in modules():
+        if path.relative_to(PACKAGE) == Path(ENTRY_POINT):
+            continue
+        folder = path.relative_to(PACKAGE).parts[0] if len(path.relative_to(PACKAGE).parts) > 1 else ""
+        for other in imported_folders(path) - {folder}:
+            if (folder, other) == LEAF_EXCEPTION[:2]:
+                continue
+            if RANK[other] >= RANK[folder] or other in FORBIDDEN.get(folder, set()):
+                wrong.append(f"{path.relative_to(PACKAGE)} imports {other or 'the top level'}")
+    assert not wrong
+    assert imported_folders(LEAF_EXCEPTION[2]) <= {""}, "the TOML checker must stay a leaf"
+    crossing = [
+        line.strip()
+        for path in (PACKAGE / "robot").glob("*.py")
+        for line in path.read_text().splitlines()
+        if "..problem" in line and "import" in line
+    ]
+    assert all(line.startswith("from ..problem.tomlcheck import") for line in crossing), crossing
+
+
+def test_the_checker_sees_a_wrong_import(tmp_path):
+    """The rule above is not vacuous: a solver module importing a scene is caught."""
+    fake = PACKAGE / "solvers" / "_layering_probe.py"
+    fake.write_text("from ..problem.scene import Scene\nfrom aros_bench.harness import sweep\n")
+    try:
+        assert imported_folders(fake) == {"problem", "harness"}
+    finally:
+        fake.unlink()
+
+
+def test_at_most_three_top_level_modules_and_short_files():
+    top = {p.name for p in PACKAGE.glob("*.py")}
+    assert top <= TOP_LEVEL_MODULES
+    long = [
+        f"{p.relative_to(PACKAGE)}: {n}"
+        for p in modules()
+        if (n := len(p.read_text().splitlines())) > MAX_LINES
+    ]
+    assert not long
