@@ -25,7 +25,7 @@ clean:
 
 # θf of P1–P4 (docs/model.md §8): the best verified ipopt Pa result over 16 starts, into [reference].
 reference:
-	$(BIN)/python -m aros_bench.harness.reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml
+	$(BIN)/aros-bench reference problems/P1.toml problems/P2.toml problems/P3.toml problems/P4.toml
 
 # cyipopt against the Ipopt inside the casadi wheel (needs a C compiler; never fails setup).
 cyipopt:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from aros_bench.harness.config import solver_options
 from aros_bench.harness.prepare import Prepared
-from aros_bench.harness.sweep import Job, RunContext, solve_isolated
+from aros_bench.harness.sweep import Job, SweepContext, solve_isolated
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.compiled import compile_model
@@ -50,7 +50,7 @@ def main() -> None:
         compiles.append(time.process_time() - built)
     nlp.build_functions()
     prepared = Prepared(instance, problem, nlp, builds[-1] + compiles[-1])
-    context = RunContext("bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
+    context = SweepContext("bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
     names = args.solver or [n for n in registry.names() if registry.get(n).available()[0]]
     if "ipopt" in names:  # the reference for the ratios goes first
         names.remove("ipopt")

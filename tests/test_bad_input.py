@@ -53,6 +53,15 @@ def cases(tmp):
         ["bench", "--config", "configs/ci.toml", "--out", "/proc/aros-bench-cannot-write"],
         ["export", "--problem", "P1a", "--format", "nl", "--out", "/proc/x.nl"],
         ["nosuchcommand"],
+        ["docs", "nosuchtopic"],
+        ["reference", str(tmp / "missing.toml")],
+        ["reference", str(bad_scene)],
+        ["verify-point", "--problem", "P1a", "--x", str(tmp / "missing.txt")],
+        ["verify-point", "--problem", "P1a", "--x", str(bad_config)],
+        ["bench", "--config", "configs/ci.toml", "--resume", "--force", "--out", out],
+        ["run", "--problem", "P1a", "--starts", "1000000", "--out", out],
+        ["run", "--problem", "P1a", "-j", "0", "--out", out],
+        ["table", NOWHERE, "--format", "latex"],
     ]
 
 

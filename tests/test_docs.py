@@ -16,10 +16,21 @@ REPO = Path(__file__).resolve().parents[1]
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 
 
+def tracked_files(pattern: str = "*") -> list[str]:
+    """The repository's files (git ls-files; every file below it where git is not at hand)."""
+    try:
+        done = subprocess.run(
+            ["git", "ls-files", pattern], cwd=REPO, capture_output=True, text=True, check=True
+        )
+        return done.stdout.split()
+    except (OSError, subprocess.CalledProcessError):
+        skip = (".venv", ".git", ".cache", "results/runs")
+        found = [p.relative_to(REPO).as_posix() for p in REPO.rglob(pattern) if p.is_file()]
+        return [name for name in found if not name.startswith(skip)]
+
+
 def markdown_files() -> list[Path]:
-    tracked = subprocess.run(
-        ["git", "ls-files", "*.md"], cwd=REPO, capture_output=True, text=True, check=True
-    ).stdout.split()
+    tracked = tracked_files("*.md")
     pages = {REPO / name for name in tracked if (REPO / name).is_file()} | set((REPO / "docs").glob("*.md"))
     return sorted(pages)
 
@@ -37,10 +48,9 @@ def test_every_relative_link_resolves_inside_the_repository(page):
 
 
 def test_no_file_points_at_the_specs_outside_the_repository():
-    tracked = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True, check=True)
     outside = "/".join(("shared", "spec"))  # spelled so that this file does not name it
     offenders = []
-    for name in tracked.stdout.split():
+    for name in tracked_files():
         path = REPO / name
         readable = path.suffix in (".py", ".md", ".toml") or path.name == "Makefile"
         if readable and path.is_file() and outside in path.read_text(encoding="utf-8", errors="replace"):

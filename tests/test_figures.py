@@ -15,12 +15,13 @@ matplotlib.use("Agg")
 import matplotlib.image as mpimg
 
 from aros_bench.cli.app import cli
-from aros_bench.cli.report import find_record, plot_command, report_command
+from aros_bench.cli.report import plot_command, report_command
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.report import figures, profiles
+from aros_bench.report.lookup import find_record
 from aros_bench.report.page import best_motion_records, markdown_to_html, write_report
-from aros_bench.store.records import read_records
+from aros_bench.store.reading import read_records
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -89,6 +90,7 @@ def _record(solver, problem, dt, status, cpu, objective, collision_free=True):
         "repeat": 0,
         "M": 45,
         "jobs": 1,
+        "x": None if objective is None else [0.0] * 11,  # a shown objective comes with its point
     }
 
 

@@ -14,7 +14,7 @@ from aros_bench.harness.solve import solve_one
 from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
-from aros_bench.store.records import read_records
+from aros_bench.store.reading import read_records
 
 
 class SlowSetup(FakeSolver):

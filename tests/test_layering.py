@@ -17,11 +17,13 @@ TOP_LEVEL_MODULES = {"__init__.py", "__main__.py", "errors.py"}
 MAX_LINES = 400
 
 
-def imported_folders(path: Path) -> set[str]:
-    """The aros_bench folders a module imports (relative or absolute), lazy imports included."""
+def imported_folders(path: Path, source: str | None = None) -> set[str]:
+    """The aros_bench folders a module imports (relative or absolute), lazy imports included;
+    `source` stands in for the file's text."""
     here = path.relative_to(PACKAGE).parts[:-1]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    text = path.read_text(encoding="utf-8") if source is None else source
+    for node in ast.walk(ast.parse(text)):
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = list(here[: len(here) - (node.level - 1)])
@@ -68,14 +70,10 @@ def test_imports_point_one_way():
     assert all(line.startswith("from ..problem.tomlcheck import") for line in crossing), crossing
 
 
-def test_the_checker_sees_a_wrong_import(tmp_path):
+def test_the_checker_sees_a_wrong_import():
     """The rule above is not vacuous: a solver module importing a scene is caught."""
-    fake = PACKAGE / "solvers" / "_layering_probe.py"
-    fake.write_text("from ..problem.scene import Scene\nfrom aros_bench.harness import sweep\n")
-    try:
-        assert imported_folders(fake) == {"problem", "harness"}
-    finally:
-        fake.unlink()
+    source = "from ..problem.scene import Scene\nfrom aros_bench.harness import sweep\n"
+    assert imported_folders(PACKAGE / "solvers" / "probe.py", source) == {"problem", "harness"}
 
 
 def test_at_most_three_top_level_modules_and_short_files():

@@ -18,7 +18,7 @@ from aros_bench.cli.app import main
 from aros_bench.harness.config import load_config
 from aros_bench.harness.status import STATUSES
 from aros_bench.harness.sweep import Sweep
-from aros_bench.store.records import read_records
+from aros_bench.store.reading import read_records
 
 DETERMINISTIC = ["ipopt", "ipopt-lbfgs", "uno-filtersqp", "scipy-slsqp", "nlopt-slsqp", "snopt", "bonmin"]
 
@@ -157,9 +157,12 @@ def test_random_scenes(tmp_path, capsys, text, part):
         assert len(captured.err.strip().splitlines()) == 1, captured.err
         assert not out.exists()
         return
-    assert code == 0, captured.err
     records = read_records(out)
     assert records
+    nothing_solved = all(r["status"] in ("skipped", "not_installed") for r in records)
+    assert code == (1 if nothing_solved else 0), captured.err  # 1: nothing was solved, and why
+    if nothing_solved:
+        assert "nothing was solved" in captured.err
     for record in records:
         assert record["status"] in STATUSES
         if record["status"] == "optimal" and record["part"] == "a":

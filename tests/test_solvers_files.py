@@ -192,3 +192,20 @@ def test_scip_p1a(p1a, tmp_path):
         f"f {p1a.f(result.x) if result.x is not None else None}, primal {result.primal_bound}, "
         f"dual {result.dual_bound}, gap {result.gap}, nodes {result.iterations}, {elapsed:.1f} s"
     )
+
+
+def test_read_sol_what_pyomo_refuses(tmp_path):
+    """Executables that write no Options block, or an objno line without its code, are still read."""
+    no_options = tmp_path / "a.sol"
+    no_options.write_text("old solver: done\n\n2\n2\n3\n3\n0.5\n-0.5\n1\n2\n3\nobjno 0 0\n")
+    parsed = read_sol(no_options)
+    assert parsed.primals == [1.0, 2.0, 3.0] and parsed.solve_result_num == 0
+    assert parsed.message == "old solver: done"
+    short_objno = tmp_path / "b.sol"
+    short_objno.write_text("s: done\n\nOptions\n3\n1\n1\n0\n0\n0\n2\n2\n4\n5\nobjno 0\n")
+    parsed = read_sol(short_objno)
+    assert parsed.primals == [4.0, 5.0] and parsed.solve_result_num is None
+    garbage = tmp_path / "c.sol"
+    garbage.write_text("this is not a sol file\n")
+    with pytest.raises(ValueError):
+        read_sol(garbage)

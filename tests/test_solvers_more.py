@@ -86,7 +86,8 @@ def test_unknown_option_is_rejected(name):
     solver = FACTORIES[name]()
     with pytest.raises(UserError, match="unknown option"):
         solver.options.merge(name, {"no_such_option": 1})
-    known = sorted(solver.options.extra)[0]
+    kinds = solver.options.kinds  # a declared key of a numeric kind (bonmin's algorithm takes a string)
+    known = sorted(key for key in solver.options.extra if kinds.get(key, float) in (int, float))[0]
     assert known in solver.options.merge(name, {known: 1})
 
 

@@ -13,7 +13,8 @@ from aros_bench.harness.config import load_config
 from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
-from aros_bench.store.records import RECORD_KEYS, read_records
+from aros_bench.store.reading import read_records
+from aros_bench.store.records import RECORD_KEYS
 
 
 class Aborts(FakeSolver):

@@ -71,6 +71,7 @@ def record(**overrides) -> dict:
             "packages": {},
             "git_commit": None,
         },
+        "schema_version": 2,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown

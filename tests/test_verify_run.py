@@ -23,7 +23,8 @@ from aros_bench.problem.scene import SceneObject
 from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
-from aros_bench.store.records import RECORD_KEYS, read_records
+from aros_bench.store.reading import read_records
+from aros_bench.store.records import RECORD_KEYS
 
 BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # docs/model.md §12
 
@@ -251,10 +252,11 @@ def test_pb_of_a_scene_without_reference(tmp_path, command):
             )
             args = ["bench", "--config", str(config), "--out", str(out)]
         result = CliRunner().invoke(cli, args)
-        assert result.exit_code == 0, result.output
+        assert result.exit_code == (1 if expect_skipped else 0), result.output  # 1: nothing was solved
         records = read_records(out)
         assert len(records) == (2 if command == "run" else 4)
         if expect_skipped:
+            assert "reference Pa solve" in result.output and "nothing was solved" in result.output
             assert {r["status"] for r in records} == {"skipped"}
             assert all("reference Pa solve" in r["message"] and r["theta_f"] is None for r in records)
         else:

@@ -1,4 +1,4 @@
-"""The `plot` and `report` commands (registered in aros_bench.cli with cli.add_command).
+"""The `plot` and `report` commands (registered in cli/app.py).
 
 - `aros-bench plot (--problem P1b | --scene FILE --part b) --dt 0.05 [--solver ipopt] [--run DIR]
   [--out DIR] [--theta-f-deg ...]`: the three motion figures of figures.py (scene in 3-D from two
@@ -14,7 +14,7 @@
 - `aros-bench report RUN [--out FILE]`: page.write_report (default page RUN/report.md, an HTML twin
   beside it, figures in `<stem>-figures/`).
 
-Bad input raises UserError (one line on stderr, exit 2, from cli.main).
+Bad input raises UserError (one line on stderr, exit 2, from cli.app.main).
 """
 
 from __future__ import annotations
@@ -30,38 +30,6 @@ from .options import parse_angles, problem_options
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
 TIME_LIMIT_S = 60.0
-DT_MATCH = 1e-9
-
-
-def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: str) -> dict:
-    """The record of (problem name, Δ, solver) at start 0, repeat 0, made with this scene file."""
-
-    def same_dt(record: dict) -> bool:
-        value = record.get("dt")
-        return isinstance(value, int | float) and abs(float(value) - dt) <= DT_MATCH * max(1.0, abs(dt))
-
-    def plain(record: dict) -> bool:
-        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0
-
-    same = [r for r in records if r.get("problem") == name and r.get("part") == "b"]
-    matches = [r for r in same if same_dt(r) and r.get("solver") == solver and plain(r)]
-    exact = [r for r in matches if r.get("scene_sha256") == sha256]
-    if exact:
-        return exact[-1]
-    if matches:
-        raise UserError(
-            f"the record of {name} Δ={dt:g} {solver} was made with another scene file "
-            "(sha256 differs); give the scene it was run with"
-        )
-    if not any(r.get("solver") == solver for r in same):
-        solvers = sorted({str(r.get("solver")) for r in same})
-        hint = f"; its {name} solvers: {', '.join(solvers)}" if solvers else f"; it has no {name} records"
-        raise UserError(f"no record of {name} with solver {solver}{hint}")
-    dts = sorted({float(r["dt"]) for r in same if r.get("solver") == solver and r.get("dt") is not None})
-    raise UserError(
-        f"no record of {name} Δ={dt:g} with solver {solver} (start 0, repeat 0); "
-        f"it has Δ = {', '.join(f'{d:g}' for d in dts) or 'none'}"
-    )
 
 
 def _label(solver: str, status: str | None) -> str:
@@ -88,7 +56,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     """Figures of one Pb motion: the scene in 3-D, the joint angles and the hand speed (PNG and PDF)."""
     import numpy as np
 
-    from ..models.catalog import resolve_instance, resolve_scene
+    from ..models.catalog import resolve_scene
     from ..models.feasibility import objective_value
     from ..problem.motion import time_grid
     from ..report.figures import motion_figures
@@ -106,26 +74,23 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
 
     if run_dir is not None:
-        from ..store.records import read_run_records
+        from ..report.lookup import find_record, record_instance
+        from ..store.reading import read_run_records
 
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
         records = read_run_records(run_dir)
         found = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
-        if found.get("x") is None or found.get("theta_f") is None:
-            raise UserError(
-                f"the record of {scene.name}b Δ={dt:g} {solver} has no point (status {found.get('status')})"
-            )
-        instance = resolve_instance(scene, "b", dt, list(np.degrees(found["theta_f"])))
-        theta_b = np.asarray(found["x"], dtype=float)
+        instance, theta_b = record_instance(found)
         status = found.get("status")
     else:
         from ..harness.prepare import prepare
+        from ..harness.reference import problem_instance
         from ..harness.solve import new_run_id, solve_one
         from ..solvers import registry
 
         registry.get(solver)  # an unknown solver is bad input
-        instance = resolve_instance(scene, "b", dt, parse_angles(theta_f_deg))
+        instance = problem_instance(scene, "b", dt, parse_angles(theta_f_deg))
         prepared = prepare(instance)
         with tempfile.TemporaryDirectory(prefix="aros-bench-plot-") as logs:
             record = solve_one(prepared, solver, None, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs))

@@ -18,11 +18,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import packaged_or_given
 from ..errors import UserError
 from ..models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
 from ..problem.motion import time_grid
 from ..problem.tomlcheck import Table, load_toml
 from ..solvers import registry
+
+MAX_SOLVES = 100_000  # a sweep or run planning more is refused unless forced
 
 
 def solver_options(solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -63,6 +66,28 @@ class SweepConfig:
             return mine["pb_time_limit_s"]
         return mine.get("time_limit_s", self.time_limit_s)
 
+    def planned(self, repeats: int | None = None) -> list[tuple[str, float | None, str, int, float]]:
+        """(problem, Δ, solver, solves, time limit per solve in s) of every cell of the sweep, before
+        anything is built; a scene file counts under its own path."""
+        per_cell = self.starts * (repeats or self.repeats)
+        cells = []
+        for spec in self.problems:
+            name = spec.problem or f"{spec.scene_file}:{spec.part}"
+            grids: tuple[float | None, ...] = self.dts if spec.part == "b" else (None,)
+            for dt in grids:
+                for solver in self.solvers:
+                    cells.append((name, dt, solver, per_cell, self.time_limit(solver, spec.part)))
+        return cells
+
+    def check_size(self, repeats: int | None, force: bool) -> int:
+        """The number of solves planned; UserError above MAX_SOLVES unless forced."""
+        count = sum(cell[3] for cell in self.planned(repeats))
+        if count > MAX_SOLVES and not force:
+            raise UserError(
+                f"this plans {count:,} solves (more than {MAX_SOLVES:,}); add --force to run them"
+            )
+        return count
+
 
 def _problem(top: Table, text: str, base: Path) -> ProblemSpec:
     if PROBLEM_NAME.match(text):
@@ -83,13 +108,23 @@ def _problem(top: Table, text: str, base: Path) -> ProblemSpec:
     return ProblemSpec(None, scene, part)
 
 
+def _distinct(top: Table, key: str, values: list) -> None:
+    """A sweep names each entry once: a repeated one would write its records twice."""
+    repeated = sorted({str(v) for v in values if values.count(v) > 1})
+    if repeated:
+        raise top.fail(key, f"names {', '.join(repeated)} more than once")
+
+
 def load_config(path: Path) -> SweepConfig:
-    path = Path(path)
+    path = packaged_or_given(path)
     top = Table(load_toml(path), path)
-    problems = tuple(_problem(top, p, path.parent) for p in top.strings("problems"))
+    names = top.strings("problems")
+    _distinct(top, "problems", names)
+    problems = tuple(_problem(top, p, path.parent) for p in names)
     if not problems:
         raise top.fail("problems", "names no problem")
     dts = top.number_list("dts", [])
+    _distinct(top, "dts", list(dts))
     for dt in dts:
         try:
             time_grid(dt)
@@ -98,6 +133,9 @@ def load_config(path: Path) -> SweepConfig:
     if any(p.part == "b" for p in problems) and not dts:
         raise top.fail("dts", "Pb problems need at least one Δ")
     solvers = tuple(top.strings("solvers"))
+    if not solvers:
+        raise top.fail("solvers", "names no solver")
+    _distinct(top, "solvers", list(solvers))
     for name in solvers:
         try:
             registry.get(name)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,8 @@ import numpy as np
 from ..models.catalog import resolve_scene
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
-from ..store.records import read_run_records
+from ..problem.scene import scene_file_path
+from ..store.reading import read_run_records
 from .status import Status
 from .verify import verify_point
 
@@ -27,19 +29,21 @@ def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 
 
 def recheck_record(record: dict) -> list[str]:
     """What today's checks say differently about one record (empty: they agree)."""
-    label = (
-        f"{record['problem']} dt={record['dt']} {record['solver']} start {record['start']} "
-        f"repeat {record['repeat']}"
-    )
-    path = Path(record["scene_file"])
+    grid = f" dt={record['dt']:g}" if record["part"] == "b" and record.get("dt") is not None else ""
+    label = f"{record['problem']}{grid} {record['solver']} start {record['start']} repeat {record['repeat']}"
+    path = scene_file_path(record["scene_file"])
     if not path.is_file():
         return [f"{label}: scene file {path} is gone"]
     if hashlib.sha256(path.read_bytes()).hexdigest() != record["scene_sha256"]:
         return [f"{label}: scene file {path} has changed since the run"]
     if record["part"] == "a" and any(record[k] is not None for k in ("collision_free", "dense_min_margin")):
         return [f"{label}: a Pa record carries dense-check fields"]
-    if record["x"] is None:
+    if record.get("x") is None:
+        if record["status"] in NEEDS_FEASIBLE:
+            return [f"{label}: status {record['status']} but the record has no point to check"]
         return []
+    if record["part"] == "b" and (record.get("theta_f") is None or record.get("dt") is None):
+        return [f"{label}: a Pb record with a point needs its theta_f and dt to be checked"]
     scene, _ = resolve_scene(None, path, record["part"])
     if record["part"] == "a":
         instance = final_posture_instance(scene)
@@ -64,8 +68,9 @@ def recheck_record(record: dict) -> list[str]:
     return [f"{label}: {p}" for p in problems]
 
 
-def recheck_run(out_dir: Path) -> tuple[int, list[str]]:
-    """(records checked, disagreements)."""
+def recheck_run(out_dir: Path, on_start: Callable[[int], None] = lambda count: None) -> tuple[int, list[str]]:
+    """(records checked, disagreements); on_start(count) is called once the records are read."""
     records = read_run_records(Path(out_dir))
+    on_start(len(records))
     disagreements = [line for record in records for line in recheck_record(record)]
     return len(records), disagreements

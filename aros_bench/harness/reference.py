@@ -1,13 +1,10 @@
-"""The reference Pa solve that gives Pb its θf (docs/model.md §8), and `make reference`, which stores
-it in the scene files' [reference] tables.
-
-    python -m aros_bench.reference problems/P1.toml problems/P2.toml ...
-"""
+"""The reference Pa solve that gives Pb its θf (docs/model.md §8), and `aros-bench reference
+SCENE…` (`make reference` for the packaged scenes), which stores it in the scene files' [reference]."""
 
 from __future__ import annotations
 
 import math
-import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib.metadata import version
 from pathlib import Path
@@ -15,7 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..problem.instance import final_posture_instance
+from ..models.catalog import resolve_instance
+from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance
+from ..problem.motion import time_grid
 from ..problem.scene import Scene, load_scene
 from ..store.files import write_text_atomic
 from ..store.records import Record
@@ -72,6 +71,27 @@ def reference_theta_f(scene: Scene, run_id: str, time_limit_s: float = 60.0) -> 
     return solve.theta_f_rad, solve.reason
 
 
+def problem_instance(
+    scene: Scene,
+    part: str,
+    dt: float | None,
+    theta_f_deg: Sequence[float] | None = None,
+    time_limit_s: float = 60.0,
+) -> Instance:
+    """The instance of one part of a scene, as `run` would solve it: a Pb takes θf from
+    --theta-f-deg, the scene's [reference], or else the reference Pa solve (UserError with its
+    reason when that finds no final posture). `export`, `plot` and `verify-point` use it."""
+    if part == "a" or theta_f_deg is not None or scene.reference is not None:
+        return resolve_instance(scene, part, dt, theta_f_deg)
+    if dt is None:
+        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+    grid = time_grid(dt)  # bad input before the reference solve runs
+    theta_f, reason = reference_theta_f(scene, new_run_id(), time_limit_s)
+    if theta_f is None:
+        raise UserError(f"{scene.name}b has no final posture θf: {reason}")
+    return bounce_posture_instance(scene, grid, theta_f)
+
+
 def reference_table(theta_f_rad: np.ndarray, obtained: str) -> str:
     degrees = ", ".join(f"{math.degrees(v):.15g}" for v in theta_f_rad)
     quoted = obtained.replace("\\", "\\\\").replace('"', '\\"')
@@ -104,20 +124,3 @@ def write_reference(path: Path) -> str:
         path, replace_reference(path.read_text(), reference_table(solve.theta_f_rad, solve.obtained))
     )
     return solve.obtained
-
-
-def main(argv: list[str]) -> int:
-    if not argv:
-        print("usage: python -m aros_bench.reference SCENE.toml ...", file=sys.stderr)
-        return 2
-    try:
-        for name in argv:
-            print(f"{name}: {write_reference(Path(name))}", file=sys.stderr)
-    except UserError as exc:
-        print(f"aros-bench: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

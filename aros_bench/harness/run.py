@@ -4,6 +4,8 @@ and `bench` solve, isolate and record in the same way."""
 
 from __future__ import annotations
 
+import math
+import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +15,7 @@ from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.motion import time_grid
 from ..solvers import registry
-from ..store.records import Record
+from ..store.records import RECORDS_CSV, RECORDS_JSONL, Record
 from .config import ProblemSpec, SweepConfig, solver_options
 from .solve import new_run_id
 from .sweep import Sweep
@@ -31,6 +33,8 @@ class RunRequest:
     theta_f_deg: Sequence[float] | None
     time_limit_s: float
     out_dir: Path | None
+    jobs: int = 1
+    force: bool = False
 
 
 def solver_names(requested: Sequence[str]) -> list[str]:
@@ -49,14 +53,43 @@ def default_out_dir(run_id: str) -> Path:
     return Path("results") / "runs" / run_id
 
 
+def sweep_out_dir(out: Path | None, resume: bool, force: bool, run_id: str) -> Path:
+    """Where a sweep writes: a new directory, the one --resume continues, or (--force) one that is
+    started over. A directory that already holds records is never appended to by accident."""
+    if resume and force:
+        raise UserError("--resume continues a run and --force starts it over: give one of them")
+    if resume:
+        if out is None:
+            raise UserError("--resume needs --out DIR (the run to continue)")
+        if not out.is_dir():
+            raise UserError(f"--resume: no run directory {out}")
+        return out
+    out = out or default_out_dir(run_id)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} exists and is not a directory")
+    held = out / RECORDS_JSONL
+    if held.is_file() and held.stat().st_size > 0:
+        if not force:
+            raise UserError(
+                f"--out {out} already holds records: add --resume to continue that run, "
+                "or --force to start it over"
+            )
+        for name in (RECORDS_JSONL, RECORDS_CSV):
+            (out / name).unlink(missing_ok=True)
+        shutil.rmtree(out / "logs", ignore_errors=True)
+    return out
+
+
 def sweep_config(request: RunRequest) -> SweepConfig:
     """The request as a sweep of one problem; everything that can be bad input is found here,
     before the first solve or file."""
     names = solver_names(request.solvers)
     if request.starts < 1:
         raise UserError(f"--starts must be at least 1, got {request.starts}")
-    if not request.time_limit_s > 0:
-        raise UserError(f"--time-limit must be positive, got {request.time_limit_s}")
+    if request.jobs < 1:
+        raise UserError(f"-j must be at least 1, got {request.jobs}")
+    if not (math.isfinite(request.time_limit_s) and request.time_limit_s > 0):
+        raise UserError(f"--time-limit must be a positive number of seconds, got {request.time_limit_s}")
     for solver, overrides in request.options.items():
         if solver not in names:
             raise UserError(f"--option for {solver}, which is not among the solvers of this run")
@@ -83,10 +116,13 @@ def sweep_config(request: RunRequest) -> SweepConfig:
     )
 
 
-def execute(request: RunRequest, emit: Callable[[Record], None]) -> Path:
+def execute(request: RunRequest, emit: Callable[[Record], None]) -> tuple[Path, Sweep]:
+    """Run the request; the out dir and the finished sweep (its counts and absent reasons)."""
     config = sweep_config(request)
+    config.check_size(1, request.force)
     run_id = new_run_id()
     out_dir = request.out_dir or default_out_dir(run_id)
     out_dir.mkdir(parents=True, exist_ok=True)
-    Sweep(config, out_dir, jobs=1, repeats=1, resume=False, on_record=emit, run_id=run_id).run()
-    return out_dir
+    sweep = Sweep(config, out_dir, request.jobs, repeats=1, resume=False, on_record=emit, run_id=run_id)
+    sweep.run()
+    return out_dir, sweep

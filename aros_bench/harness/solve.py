@@ -17,9 +17,11 @@ from typing import Any
 import numpy as np
 
 from ..models.feasibility import FEAS_TOL
+from ..problem.scene import scene_file_label
 from ..solvers import registry
 from ..solvers.base import Claim, Limits, SolveResult
 from ..store.records import Record, provenance
+from .config import solver_options
 from .prepare import Prepared, full_x
 from .status import Status, classify
 from .verify import verify_point
@@ -61,7 +63,7 @@ def base_record(
         timestamp=_now(),
         problem=instance.name,
         scene=scene.name,
-        scene_file=str(scene.file),
+        scene_file=scene_file_label(scene.file),
         scene_sha256=scene.sha256,
         part=instance.part,
         dt=grid.dt if grid else None,
@@ -120,10 +122,11 @@ def solve_one(
     jobs: int = 1,
     log_dir: Path | None = None,
 ) -> Record:
-    """Run one solver from one start, then judge the answer ourselves. `options` are the
-    checked options of the request (harness.config.solver_options); None = the plugin's defaults."""
+    """Run one solver from one start, then judge the answer ourselves. `options` are overrides of
+    the plugin's defaults (None: the defaults), checked and merged here as everywhere
+    (harness.config.solver_options; merging options that are already merged changes nothing)."""
     solver = registry.get(solver_name)
-    options = dict(solver.options.defaults) if options is None else options
+    options = solver_options(solver_name, options or {})
     start_free = prepared.nlp.x0 if start_free is None else start_free
     record = base_record(
         prepared,

@@ -5,21 +5,9 @@ from __future__ import annotations
 from enum import StrEnum
 
 from ..solvers.base import Claim
+from ..store.records import Status
 
-
-class Status(StrEnum):
-    """A record's status; the order here is the order of precedence (first match wins)."""
-
-    NOT_INSTALLED = "not_installed"
-    SKIPPED = "skipped"
-    ERROR = "error"
-    TIME_LIMIT = "time_limit"
-    LOCAL_INFEASIBILITY = "local_infeasibility"
-    OPTIMAL = "optimal"
-    INFEASIBLE_POINT = "infeasible_point"
-    FEASIBLE = "feasible"
-    ITERATION_LIMIT = "iteration_limit"
-    FAILED = "failed"
+__all__ = ["CLASS_OF", "CLASS_RANK", "STATUSES", "Status", "StatusClass", "classify"]
 
 
 class StatusClass(StrEnum):

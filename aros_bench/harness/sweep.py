@@ -10,6 +10,7 @@ as error with its signal. Ctrl-C stops the workers and keeps every finished reco
 from __future__ import annotations
 
 import json
+import sys
 from collections import Counter, deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -21,7 +22,8 @@ from ..problem.instance import Instance, bounce_posture_instance
 from ..problem.motion import TimeGrid, time_grid
 from ..problem.scene import Scene
 from ..solvers import registry
-from ..store.records import Record, append_record, read_records
+from ..store.reading import read_records
+from ..store.records import Record, append_record, record_key, resume_key
 from .config import ProblemSpec, SweepConfig
 from .prepare import Prepared, prepare, start_points
 from .reference import reference_theta_f
@@ -30,24 +32,11 @@ from .status import Status
 from .worker import Outcome, Worker, run_isolated, wait_any, worker_memory_cap
 
 Progress = Callable[[int, int, str], None]
-
-
-def resume_key(
-    scene_sha256: str, part: str, n_steps: int | None, solver: str, options: dict, start: int, repeat: int
-) -> tuple:
-    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat)
-
-
-def record_key(record: dict) -> tuple:
-    return resume_key(
-        record["scene_sha256"],
-        record["part"],
-        record["N_T"],
-        record["solver"],
-        record["options"],
-        record["start"],
-        record["repeat"],
-    )
+# The cost of building a fine grid, measured on the 2-core machine this was written on
+# (P4b: N_T = 200 took 13 s of preparation and 738 MB): roughly linear in N_T.
+LARGE_N_T = 100
+BUILD_S_PER_STEP = 13.0 / 200
+BUILD_MB_PER_STEP = 738.0 / 200
 
 
 def job_key(instance: Instance, solver: str, options: dict, start: int, repeat: int) -> tuple:
@@ -77,7 +66,7 @@ class Job:
 
 
 @dataclass(frozen=True)
-class RunContext:
+class SweepContext:
     """What every job of one sweep shares: the run id, -j and where the solver logs go."""
 
     run_id: str
@@ -85,7 +74,7 @@ class RunContext:
     log_dir: Path | None
 
 
-def _solve(job: Job, context: RunContext) -> Record:
+def _solve(job: Job, context: SweepContext) -> Record:
     starts = start_points(job.prepared, job.start + 1)
     return solve_one(
         job.prepared,
@@ -101,19 +90,21 @@ def _solve(job: Job, context: RunContext) -> Record:
     )
 
 
-def start_job(job: Job, context: RunContext) -> Worker:
+def start_job(job: Job, context: SweepContext) -> Worker:
     return Worker.start(
         lambda: _solve(job, context).to_json(), job.time_limit_s, worker_memory_cap(context.jobs)
     )
 
 
-def job_record(job: Job, context: RunContext, outcome: Outcome) -> Record:
+def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
     """The record a worker sent, or one that says how the worker ended without sending it."""
     if outcome.payload and not outcome.timed_out:
         return Record(**json.loads(outcome.payload))
     if outcome.timed_out:
         status = Status.TIME_LIMIT
         message = f"killed at the wall-clock limit ({job.time_limit_s:g} s + grace)"
+    elif outcome.error is not None:
+        status, message = Status.ERROR, f"the worker failed: {outcome.error}"
     elif outcome.signal is not None:
         cap = worker_memory_cap(context.jobs) / (1 << 30)
         status, message = (
@@ -140,7 +131,7 @@ def job_record(job: Job, context: RunContext, outcome: Outcome) -> Record:
     return record
 
 
-def solve_isolated(job: Job, context: RunContext) -> Record:
+def solve_isolated(job: Job, context: SweepContext) -> Record:
     """One job in a worker process, as a sweep runs it: killed at its wall-clock limit, a crash
     recorded as error; Ctrl-C stops it and leaves no record."""
     work = lambda: _solve(job, context).to_json()  # noqa: E731
@@ -187,21 +178,33 @@ class Sweep:
         progress: Progress | None = None,
         on_record: Callable[[Record], None] | None = None,
         run_id: str | None = None,
+        note: Callable[[str], None] | None = None,
     ):
         self.config = config
         self.out_dir = out_dir
         self.repeats = repeats or config.repeats
         self.progress = progress or (lambda done, total, label: None)
         self.on_record = on_record or (lambda record: None)
-        self.context = RunContext(run_id or new_run_id(), jobs, out_dir / "logs")
+        self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
+        self.context = SweepContext(run_id or new_run_id(), jobs, out_dir / "logs")
         self.done_keys = {record_key(r) for r in read_records(out_dir)} if resume else set()
         self.counts: Counter[str] = Counter()
+        self.absent: dict[str, int] = {}  # "P1b ipopt: skipped: why" → how many records say it
 
     def _keep(self, record: Record) -> None:
         append_record(self.out_dir, record)
         self.done_keys.add(record_key(json.loads(record.to_json())))
         self.counts[record.status] += 1
+        if record.status in (Status.SKIPPED, Status.NOT_INSTALLED):
+            reason = f"{record.problem} {record.solver}: {record.status}: {record.message}"
+            self.absent[reason] = self.absent.get(reason, 0) + 1
         self.on_record(record)
+
+    @property
+    def solved_nothing(self) -> bool:
+        """Every record kept is absent (skipped, not installed): nothing was solved at all."""
+        total = sum(self.counts.values())
+        return total > 0 and sum(self.absent.values()) == total
 
     def _work(self, instance: Instance) -> Iterator[tuple[str, dict[str, Any], int, int, float]]:
         """(solver, options, start, repeat, time limit) of every solve of an instance not yet done."""
@@ -236,6 +239,16 @@ class Sweep:
             record.theta_f = None
             self._keep(record)
 
+    def _say_cost(self, instance: Instance) -> None:
+        """A fine grid takes minutes and GBs to build: say so before the silence."""
+        grid = instance.grid
+        if grid is not None and grid.n_steps > LARGE_N_T:
+            seconds, gib = grid.n_steps * BUILD_S_PER_STEP, grid.n_steps * BUILD_MB_PER_STEP / 1024
+            self.note(
+                f"{instance.name} Δ={grid.dt:g} has N_T = {grid.n_steps}: building it takes about "
+                f"{seconds:.0f} s and {gib:.1f} GiB here (measured: N_T = 200 took 13 s and 738 MB)"
+            )
+
     def plan(self) -> list[Job]:
         """Every job not yet done; each instance is prepared once, and only if it has work left."""
         planned: list[Job] = []
@@ -246,6 +259,7 @@ class Sweep:
                     continue
                 work = list(self._work(instance))
                 if work:
+                    self._say_cost(instance)
                     prepared = prepare(instance)
                     planned.extend(Job(prepared, *item) for item in work)
         return planned

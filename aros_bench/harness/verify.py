@@ -87,9 +87,12 @@ def dense_check(instance: Instance, theta_b: np.ndarray) -> DenseCheck:
 
 
 def verify_point(instance: Instance, x: np.ndarray) -> Verification:
+    """Rows, objective and (Pb) the dense check at x. A wild x overflows quietly to inf/NaN
+    margins, which the checks then find infeasible; numpy's warnings would only be noise."""
     x = np.asarray(x, dtype=float)
-    worst, name = row_violations(instance, x)
-    dense = dense_check(instance, x) if instance.part == "b" else None
+    with np.errstate(all="ignore"):
+        worst, name = row_violations(instance, x)
+        dense = dense_check(instance, x) if instance.part == "b" else None
     return Verification(
         objective=objective_value(instance, x),
         max_violation=worst,

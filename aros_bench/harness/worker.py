@@ -4,7 +4,9 @@ work is; harness/sweep.py turns what comes back (an Outcome) into a record.
 
 The child inherits everything the parent prepared (compiled NLPs included), so nothing is pickled.
 A child that overruns its deadline is killed with its whole process group (solver subprocesses
-too); one that dies is reported with its signal; Ctrl-C in the parent kills every child.
+too); one that dies is reported with its signal, one whose work raises with the exception; Ctrl-C in
+the parent kills every child. Whatever way a child ends, every process left in its group is killed
+and its scratch folder (its TMPDIR: the temporary files of the solve) is removed.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ import faulthandler
 import os
 import resource
 import select
+import shutil
 import signal
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 KILL_GRACE_S = 5.0  # beyond the work's own limit before the child is killed
 MIN_WORKER_MEMORY = 4 << 30  # bytes
 READ_CHUNK = 65536
+ERROR_MARK = "\x00error: "  # what a child sends instead of its result when its work raised
 
 
 def worker_memory_cap(jobs: int) -> int:
@@ -42,6 +47,7 @@ class Outcome:
     """How a child ended: what it sent, or why it sent nothing."""
 
     payload: str  # the string the work returned ("" when it sent nothing)
+    error: str | None  # "Type: message" of the exception the work raised, if it raised
     timed_out: bool  # killed at its deadline
     signal: str | None  # the signal that ended it (SIGKILL after a timeout included)
     exit_code: int | None
@@ -52,31 +58,43 @@ class Outcome:
 class Worker:
     """A running child. Start with Worker.start; finish through wait_any, kill or abandon."""
 
-    def __init__(self, pid: int, pipe: int, limit_s: float):
-        self.pid, self.pipe = pid, pipe
+    def __init__(self, pid: int, pipe: int, limit_s: float, scratch: str):
+        self.pid, self.pipe, self.scratch = pid, pipe, scratch
         self.began = time.monotonic()
         self.deadline = self.began + kill_deadline_s(limit_s)
         self._buffer = b""
 
     @classmethod
     def start(cls, work: Callable[[], str], limit_s: float, memory_cap: int) -> Worker:
+        scratch = tempfile.mkdtemp(prefix="aros-worker-")
         read_end, write_end = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
         pid = os.fork()
         if pid == 0:  # the child: never returns
             os.close(read_end)
-            _run_child(work, write_end, memory_cap)
+            _run_child(work, write_end, memory_cap, scratch)
         os.close(write_end)
-        return cls(pid, read_end, limit_s)
+        return cls(pid, read_end, limit_s, scratch)
 
     def _drain(self) -> None:
         while chunk := os.read(self.pipe, READ_CHUNK):
             self._buffer += chunk
 
+    def _clean_up(self) -> None:
+        """Every process the work started goes with it, and so do its temporary files."""
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(self.pid, signal.SIGKILL)
+        shutil.rmtree(self.scratch, ignore_errors=True)
+
     def _finish(self, status: int | None, usage: resource.struct_rusage, timed_out: bool) -> Outcome:
-        self._drain()
+        wall_s = time.monotonic() - self.began
+        if not timed_out:  # a killed child's leftovers may hold the pipe open: never wait on them
+            self._drain()
         os.close(self.pipe)
+        self._clean_up()
+        text = self._buffer.decode(errors="replace").strip("\n")
+        error = text.removeprefix(ERROR_MARK) if text.startswith(ERROR_MARK) else None
         ended_by = None
         code = None
         if status is not None and os.WIFSIGNALED(status):
@@ -84,12 +102,13 @@ class Worker:
         elif status is not None:
             code = os.WEXITSTATUS(status)
         return Outcome(
-            payload=self._buffer.decode(errors="replace").strip(),
+            payload="" if error is not None else text.strip(),
+            error=error,
             timed_out=timed_out,
             signal=ended_by,
             exit_code=code,
             cpu_s=usage.ru_utime + usage.ru_stime,
-            wall_s=time.monotonic() - self.began,
+            wall_s=wall_s,
         )
 
     def _kill_group(self) -> tuple[int, resource.struct_rusage]:
@@ -108,21 +127,27 @@ class Worker:
         """Kill and forget (Ctrl-C): nothing comes of this work."""
         self._kill_group()
         os.close(self.pipe)
+        self._clean_up()
 
     def poll(self) -> Outcome | None:
         pid, status, usage = os.wait4(self.pid, os.WNOHANG)
         return self._finish(status, usage, timed_out=False) if pid else None
 
 
-def _run_child(work: Callable[[], str], write_end: int, memory_cap: int) -> None:
+def _run_child(work: Callable[[], str], write_end: int, memory_cap: int, scratch: str) -> None:
     os.setpgid(0, 0)  # its own process group, so a kill reaches any solver subprocess too
+    os.environ["TMPDIR"] = tempfile.tempdir = scratch  # the solve's temporary files, removed after it
     resource.setrlimit(resource.RLIMIT_AS, (memory_cap, memory_cap))
     faulthandler.disable()  # a crashing solver is a result here, not a traceback to print
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     code = 0
     try:
-        payload = (work() + "\n").encode()
+        try:
+            text = work()
+        except Exception as exc:  # the parent records it; the child's traceback would be noise
+            text, code = f"{ERROR_MARK}{type(exc).__name__}: {exc}", 1
+        payload = (text + "\n").encode()
         while payload:
             payload = payload[os.write(write_end, payload) :]
     except BaseException:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from ..problem.instance import (
     final_posture_instance,
 )
 from ..problem.motion import time_grid
-from ..problem.scene import Scene, load_scene, packaged_scene_file
+from ..problem.scene import Scene, SceneWarning, load_scene, packaged_scene_file, scene_warnings
 from .feasibility import FEAS_TOL, row_violations
 from .pyomo_model import build_model
 
@@ -73,6 +74,8 @@ def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str 
             raise UserError("--scene needs --part a or --part b")
         path = Path(str(scene_file))
     scene = load_scene(path)
+    for text in scene_warnings(scene):
+        warnings.warn(text, SceneWarning, stacklevel=2)
     if scene.reference is not None:
         check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.file}: reference.theta_f_deg")
     return scene, part

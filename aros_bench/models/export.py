@@ -13,6 +13,7 @@ from ..errors import UserError
 from .pyomo_model import deep_recursion
 
 FORMATS = ("nl", "gms")
+PYOMO_WRITER = {"nl": "nl", "gms": "gams"}  # our format names (file suffixes) → Pyomo's writer names
 # .nl files exactly as the model is (the full model as docs/model.md counts it: no presolve by the
 # writer, constant rows kept); the reduced problem of nlp/compiled.py is written with these too
 NL_OPTIONS = {"symbolic_solver_labels": True, "linear_presolve": False, "skip_trivial_constraints": False}
@@ -37,7 +38,7 @@ def write_model(model: pyo.ConcreteModel, path: Path, fmt: str) -> list[Path]:
         staged = scratch / path.name
         options = NL_OPTIONS if fmt == "nl" else {"symbolic_solver_labels": True}
         with deep_recursion():
-            model.write(str(staged), format=fmt, io_options=options)
+            model.write(str(staged), format=PYOMO_WRITER[fmt], io_options=options)
         written = []
         for produced in sorted(scratch.iterdir()):
             final = path.parent / produced.name

@@ -3,6 +3,7 @@ one tolerance, one notion of a row's violation, for every check in the package."
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -15,7 +16,10 @@ FEAS_TOL = 1e-6  # a point is feasible when its largest scaled violation is at m
 
 
 def violation(value: float, lower: float | None, upper: float | None) -> float:
-    """Excess of a row over its bound, divided by max(1, |bound|) (docs/harness.md)."""
+    """Excess of a row over its bound, divided by max(1, |bound|) (docs/harness.md); a row that does
+    not evaluate to a finite number is violated without bound."""
+    if not math.isfinite(value):
+        return math.inf
     worst = 0.0
     if lower is not None and value < lower:
         worst = max(worst, (lower - value) / max(1.0, abs(lower)))

@@ -21,6 +21,12 @@ from .tomlcheck import Table, load_toml
 GRIP_TYPES = ("side", "above")
 SCENE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")  # it names problems, files and columns
 CLOSURES = ("full", "precision")
+# Sane ranges for scene values: the arm reaches under 1 m, so anything beyond 10 m is a typo or a
+# unit slip (and a value like 1e308 overflows the kinematics).
+MAX_COORDINATE_MM = 10_000.0  # positions and semi-axes, mm
+MAX_CLEARANCE_MM = 1_000.0  # ε_obs and ε0, mm
+MAX_ANGLE_DEG = 360.0  # rpy, deg
+METRE_LIKE_MM = 10.0  # a scene whose every coordinate and semi-axis is this small was written in m
 
 
 def rotation_rpy(rpy_rad: tuple[float, float, float]) -> np.ndarray:
@@ -85,9 +91,9 @@ def _object(t: Table, default_name: str) -> SceneObject:
     name = t.string("name", default_name)
     obj = SceneObject(
         name=name,
-        position_mm=t.vector3("position"),
-        rpy_rad=_radians3(t.vector3("rpy", [0.0, 0.0, 0.0])),
-        half_size_mm=t.vector3("half_size", positive=True),
+        position_mm=t.vector3("position", most=MAX_COORDINATE_MM),
+        rpy_rad=_radians3(t.vector3("rpy", [0.0, 0.0, 0.0], most=MAX_ANGLE_DEG)),
+        half_size_mm=t.vector3("half_size", positive=True, most=MAX_COORDINATE_MM),
     )
     t.done()
     return obj
@@ -109,8 +115,8 @@ def load_scene(path: Path | str) -> Scene:
     closure = grip.string("closure", choices=CLOSURES)
     grip.done()
     clearance = top.table("clearance", required=False)
-    obstacle_clearance = clearance.number("obstacle_mm", 5.0, nonnegative=True)
-    target_clearance0 = clearance.number("target0_mm", 10.0, nonnegative=True)
+    obstacle_clearance = clearance.number("obstacle_mm", 5.0, nonnegative=True, most=MAX_CLEARANCE_MM)
+    target_clearance0 = clearance.number("target0_mm", 10.0, nonnegative=True, most=MAX_CLEARANCE_MM)
     clearance.done()
     obstacles = tuple(_object(t, f"O{i + 1}") for i, t in enumerate(top.tables("obstacles")))
     names = [target.name] + [o.name for o in obstacles]
@@ -131,9 +137,13 @@ def load_scene(path: Path | str) -> Scene:
     robot = load_robot(found)
     distance = float(np.linalg.norm(np.array(target.position_mm) - robot.shoulder_mm))
     if distance >= robot.reach_mm:
+        objects = (target, *obstacles)
+        metres = max(abs(v) for o in objects for v in (*o.position_mm, *o.half_size_mm)) < METRE_LIKE_MM
+        hint = " (scene files are in mm: these values look like metres)" if metres else ""
         raise top.fail(
             "target.position",
-            f"out of reach: {distance:.1f} mm from the shoulder, the arm reaches {robot.reach_mm:.1f} mm",
+            f"out of reach: {distance:.1f} mm from the shoulder, "
+            f"the arm reaches {robot.reach_mm:.1f} mm{hint}",
         )
     return Scene(
         name=name,
@@ -149,6 +159,48 @@ def load_scene(path: Path | str) -> Scene:
         file=path.resolve(),
         sha256=hashlib.sha256(raw or b"").hexdigest(),
     )
+
+
+class SceneWarning(UserWarning):
+    """A scene that loads but is probably not what its author meant."""
+
+
+def scene_warnings(scene: Scene) -> list[str]:
+    """What looks wrong in a valid scene: an obstacle that surely overlaps the target (their centres
+    are closer than the sum of their smallest semi-axes), or values that look like metres."""
+    found = []
+    target = scene.target
+    for obstacle in scene.obstacles:
+        gap = float(np.linalg.norm(np.subtract(obstacle.position_mm, target.position_mm)))
+        if gap < min(obstacle.half_size_mm) + min(target.half_size_mm):
+            found.append(f"{scene.file}: obstacle {obstacle.name} overlaps the target {target.name}")
+    objects = (target, *scene.obstacles)
+    values = [abs(v) for obj in objects for v in (*obj.position_mm, *obj.half_size_mm)]
+    if max(values) < METRE_LIKE_MM:
+        found.append(
+            f"{scene.file}: every position and half_size is below {METRE_LIKE_MM:g}: "
+            "scene files are in mm, these look like metres"
+        )
+    return found
+
+
+PACKAGED_PREFIX = "problems/"  # a record's scene_file for a packaged scene, valid on any install
+
+
+def scene_file_label(path: Path) -> str:
+    """What a record keeps as its scene_file: `problems/P1.toml` for a packaged scene (so committed
+    records verify on any clone or install), the absolute path of any other scene file."""
+    path = Path(path).resolve()
+    if path.parent == problems_dir().resolve():
+        return PACKAGED_PREFIX + path.name
+    return str(path)
+
+
+def scene_file_path(label: str) -> Path:
+    """The file a record's scene_file names (the inverse of scene_file_label)."""
+    if label.startswith(PACKAGED_PREFIX) and not Path(label).is_absolute():
+        return problems_dir() / label.removeprefix(PACKAGED_PREFIX)
+    return Path(label)
 
 
 def packaged_scene_file(name: str) -> Path:

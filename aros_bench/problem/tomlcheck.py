@@ -62,13 +62,25 @@ class Table:
         return value
 
     def number(
-        self, name: str, default: float | None = None, *, positive: bool = False, nonnegative: bool = False
+        self,
+        name: str,
+        default: float | None = None,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        most: float = math.inf,
     ) -> float:
         value = self._get(name, default, default is None)
-        return self._check_number(name, value, positive=positive, nonnegative=nonnegative)
+        return self._check_number(name, value, positive=positive, nonnegative=nonnegative, most=most)
 
     def _check_number(
-        self, name: str, value: Any, *, positive: bool = False, nonnegative: bool = False
+        self,
+        name: str,
+        value: Any,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        most: float = math.inf,
     ) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(name, f"expected a number, got {value!r}")
@@ -79,21 +91,31 @@ class Table:
             raise self.fail(name, f"must be positive, got {value!r}")
         if nonnegative and value < 0:
             raise self.fail(name, f"must not be negative, got {value!r}")
+        if abs(value) > most:
+            raise self.fail(name, f"must lie within ±{most:g}, got {value!r}")
         return value
 
     def numbers(
-        self, name: str, length: int, default: list[float] | None = None, *, positive: bool = False
+        self,
+        name: str,
+        length: int,
+        default: list[float] | None = None,
+        *,
+        positive: bool = False,
+        most: float = math.inf,
     ) -> tuple[float, ...]:
         value = self._get(name, default, default is None)
         if not isinstance(value, list) or len(value) != length:
             raise self.fail(name, f"expected a list of {length} numbers, got {value!r}")
-        return tuple(self._check_number(f"{name}[{i}]", v, positive=positive) for i, v in enumerate(value))
+        return tuple(
+            self._check_number(f"{name}[{i}]", v, positive=positive, most=most) for i, v in enumerate(value)
+        )
 
     def vector3(
-        self, name: str, default: list[float] | None = None, *, positive: bool = False
+        self, name: str, default: list[float] | None = None, *, positive: bool = False, most: float = math.inf
     ) -> tuple[float, float, float]:
         """Three numbers: a point, a direction or semi-axes."""
-        x, y, z = self.numbers(name, 3, default, positive=positive)
+        x, y, z = self.numbers(name, 3, default, positive=positive, most=most)
         return x, y, z
 
     def number_list(self, name: str, default: list[float] | None = None) -> tuple[float, ...]:

@@ -184,11 +184,20 @@ def _instance(record: dict) -> tuple[str, str, float | None]:
     return part, str(record.get("problem")), None if dt is None else round(dt, 12)
 
 
+def verifiable_objective(record: dict) -> float | None:
+    """The record's objective, only when the record holds the point it was computed at (11 joint
+    angles): a table never shows a number that cannot be re-checked."""
+    x = record.get("x")
+    if not isinstance(x, list) or len(x) != 11:
+        return None
+    return number_or_none(record.get("objective"))
+
+
 def _feasible_point(record: dict) -> bool:
     violation = number_or_none(record.get("max_violation"))
     tol = number_or_none(record.get("feas_tol"))
     return (
-        number_or_none(record.get("objective")) is not None
+        verifiable_objective(record) is not None
         and violation is not None
         and violation <= (FEAS_TOL if tol is None else tol)
     )
@@ -197,7 +206,7 @@ def _feasible_point(record: dict) -> bool:
 def record_kind(record: dict) -> int:
     """The cell kind one record makes (docs/harness.md §3)."""
     status = record.get("status")
-    has_objective = number_or_none(record.get("objective")) is not None
+    has_objective = verifiable_objective(record) is not None
     if status == Status.OPTIMAL and has_objective:
         if record.get("part") != "b" or record.get("collision_free") is True:
             return OPTIMAL
@@ -223,7 +232,7 @@ def _aggregate(solver: str, column: Column, repeats: list[dict]) -> Cell:
         column=column,
         kind=kind,
         status=chosen.get("status"),
-        objective=number_or_none(chosen.get("objective")) if kind in WITH_NUMBER else None,
+        objective=verifiable_objective(chosen) if kind in WITH_NUMBER else None,
         cpu_s=statistics.median(cpus) if cpus else None,
         start=_int(chosen.get("start")),
         repeats=len(repeats),
@@ -294,7 +303,7 @@ def _build(number: int, records: list[dict], starts: str) -> Table:
         else:
             ms[instance].update(())
         if record_kind(record) == OPTIMAL:
-            f = number_or_none(record.get("objective"))
+            f = verifiable_objective(record)
             if f is not None:  # an OPTIMAL kind has an objective
                 best_known[instance] = min(f, best_known.get(instance, math.inf))
 

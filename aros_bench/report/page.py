@@ -16,63 +16,22 @@ About 1.5 s of plotting per Pb instance; `max_motions` limits how many are drawn
 
 from __future__ import annotations
 
-import contextlib
 import html
 import os
 from pathlib import Path
 
-import numpy as np
 from markdown_it import MarkdownIt
 
 from ..errors import UserError
 from ..harness.status import Status
-from ..models.catalog import resolve_instance
-from ..problem.instance import Instance
-from ..problem.scene import Scene, load_scene, packaged_scene_file
 from ..store.files import write_text_atomic
-from ..store.records import read_run_records
+from ..store.reading import read_run_records
 from . import figures, profiles
 from .cells import TIE_ABS, TIE_REL, highest_jobs, solver_order
+from .lookup import record_instance
 from .tables import render
 
 # --------------------------------------------------------------------------------- records → motion
-
-
-def record_scene(record: dict) -> Scene:
-    """The scene a record was made with: its scene_file, else the packaged scene of that name, and
-    only if the file's sha256 is the record's (another scene would draw another problem)."""
-    wanted = record.get("scene_sha256")
-    candidates = []
-    if record.get("scene_file"):
-        candidates.append(Path(record["scene_file"]))
-    with contextlib.suppress(UserError):
-        candidates.append(packaged_scene_file(str(record.get("scene"))))
-    seen = []
-    for path in candidates:
-        if not path.is_file():
-            continue
-        scene = load_scene(path)
-        if wanted is None or scene.sha256 == wanted:
-            return scene
-        seen.append(str(path))
-    if seen:
-        raise UserError(
-            f"the scene of {record.get('problem')} is no longer the one of the record "
-            f"(sha256 differs: {', '.join(seen)})"
-        )
-    raise UserError(f"scene file {record.get('scene_file')} of {record.get('problem')} not found")
-
-
-def record_instance(record: dict) -> tuple[Instance, np.ndarray]:
-    """(Pb instance, θb) of a Pb record with a point: its scene, Δ and θf, and x."""
-    name = f"{record.get('problem')} Δ={record.get('dt')} {record.get('solver')}"
-    if record.get("part") != "b":
-        raise UserError(f"{name}: not a Pb record (motions are drawn for Pb only)")
-    if record.get("x") is None or record.get("theta_f") is None:
-        raise UserError(f"{name}: the record has no point (status {record.get('status')})")
-    scene = record_scene(record)
-    instance = resolve_instance(scene, "b", float(record["dt"]), list(np.degrees(record["theta_f"])))
-    return instance, np.asarray(record["x"], dtype=float)
 
 
 def _collision_free(record: dict) -> bool:

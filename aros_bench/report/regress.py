@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .. import packaged_or_given
 from ..errors import UserError
 from ..harness.status import CLASS_OF, CLASS_RANK
 from ..store.files import write_text_atomic
@@ -62,11 +63,12 @@ def baseline_rows(records: list[dict]) -> pd.DataFrame:
 
 
 def write_baseline(frame: pd.DataFrame, path: Path) -> None:
-    write_text_atomic(path, frame.to_csv(index=False, float_format="%.17g"))
+    write_text_atomic(path, frame.to_csv(index=False))
 
 
 def read_baseline(path: Path) -> pd.DataFrame:
-    if not Path(path).is_file():
+    path = packaged_or_given(path)
+    if not path.is_file():
         raise UserError(f"no baseline file {path} (make one with aros-bench regress --update)")
     try:
         frame = pd.read_csv(path, dtype={"solver_version": str, "status": str, "status_class": str})

@@ -294,6 +294,7 @@ def render(
     if fmt == "csv":
         return cells(records, starts, table).to_csv(index=False, lineterminator="\n")
     built = build_tables(records, starts)
-    numbers = TABLES if table is None else (table,)
+    # both tables by default, but only those with records (a Pa-only run shows Table 1 alone)
+    numbers = tuple(n for n in TABLES if built[n].columns) or TABLES if table is None else (table,)
     write = _markdown if fmt == "markdown" else _latex
     return "\n".join(write(built[n]) for n in numbers)

@@ -9,11 +9,12 @@ problem.nl/.row/.col (written by `CompiledNLP.write_nl`); stdout and stderr go t
 | option | default | note |
 |---|---|---|
 | any key | the executable's own | on argv as key=str(value); keys with whitespace or '=' are rejected |
+| | | values: one scalar, a number finite (OptionSpec rules 1–2, base.py); nothing else is checked |
 | max_wall_time (ripopt only) | the run's time limit | the smaller one wins |
 
 The run's time limit is the subprocess timeout; when the executable got the limit itself
 (ripopt's max_wall_time) the timeout allows a grace of GRACE_S seconds more, so that it can stop on
-its own and write its point. On the timeout the whole process group is killed: claim time_limit,
+its own and write its point. On the timeout it is killed with everything it started: claim time_limit,
 x = None. The answer is read from problem.sol (Pyomo's ASL .sol parser; the primal
 values come in .nl order, which problem.col names) and mapped back to the NLP's variable order.
 A variable the .nl does not contain (it appears in no kept row nor the objective) keeps its start,
@@ -46,7 +47,7 @@ from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
 
 from ..errors import UserError
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult
+from .base import Claim, Limits, OptionSpec, Solver, SolveResult, option_error, value_problem
 
 # (python package, folder inside it) where AMPL executables ship
 KNOWN_FOLDERS: tuple[tuple[str, str], ...] = (("pyomo_ripopt", "bin"),)
@@ -62,10 +63,13 @@ class AnyOptions(OptionSpec):
     """No defaults; any key the executable knows, handed over as key=value on its command line."""
 
     def merge(self, solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
-        for key in overrides:
+        for key, value in overrides.items():
             text = str(key)
             if not text or "=" in text or any(c.isspace() for c in text):
                 raise UserError(f"bad option key {solver}.{key!r}: no whitespace or '=' allowed")
+            problem = value_problem(value)
+            if problem is not None:
+                raise option_error(solver, key, value, problem)
         return {**self.defaults, **overrides}
 
 
@@ -98,15 +102,44 @@ class SolFile:
 
 
 def read_sol(path: Path) -> SolFile:
-    """An AMPL .sol file in text format, read by Pyomo's ASL .sol parser (message, the Options block,
-    duals, primals, then `objno <i> <solve_result_num>`); ValueError when it is not one."""
+    """An AMPL .sol file in text format (message, the Options block, duals, primals, then
+    `objno <i> <solve_result_num>`), read by Pyomo's ASL .sol parser. What that parser refuses but
+    executables do write — no Options block (older pounce-solver), an objno line without its code — is
+    read leniently (solve_result_num None); ValueError when it is not a .sol at all."""
     try:
         with open(path, errors="replace") as handle:
             data = parse_asl_sol_file(handle)
-    except (SolverError, AssertionError, IndexError) as error:
-        raise ValueError(str(error) or "not an AMPL .sol file") from None
+    except (SolverError, AssertionError, IndexError, ValueError):
+        return _read_sol_leniently(path.read_text(errors="replace").splitlines())
     message = "; ".join(line for line in (data.message or "").splitlines() if line.strip())
     return SolFile(message, list(data.primals or []), data.solve_code)
+
+
+def _read_sol_leniently(lines: list[str]) -> SolFile:
+    try:
+        if "Options" in (line.strip() for line in lines):
+            end = next(i for i, line in enumerate(lines) if line.strip() == "Options")
+            message = [line.strip() for line in lines[:end] if line.strip()]
+            count = int(lines[end + 1])
+            vbtol = count > 4  # the ASL's extra vbtol value after the counts
+            start = end + 2 + (count - 2 if vbtol else count) + (1 if vbtol else 0)
+        else:  # no Options block: the message ends at the first blank line
+            end = next((i for i, line in enumerate(lines) if not line.strip()), len(lines))
+            message, start = [line.strip() for line in lines[:end]], end + 1
+        _n_con, n_dual, _n_var, n_primal = (int(lines[start + k]) for k in range(4))
+        first = start + 4 + n_dual
+        primals = [float(value) for value in lines[first : first + n_primal]]
+    except (ValueError, IndexError, StopIteration) as error:
+        raise ValueError(f"not an AMPL .sol file ({error})") from None
+    if len(primals) != n_primal:
+        raise ValueError(f"not an AMPL .sol file: {len(primals)} of {n_primal} primal values")
+    code = None
+    for line in lines[first + n_primal :]:
+        words = line.split()
+        if len(words) >= 3 and words[0] == "objno":
+            code = int(words[2]) if words[2].lstrip("-").isdigit() else None
+            break
+    return SolFile("; ".join(m for m in message if m), primals, code)
 
 
 def claim_of(solve_result_num: int, message: str) -> Claim:
@@ -167,11 +200,22 @@ def _last_line(path: Path | None) -> str:
     return next((line.strip() for line in reversed(tail) if line.strip()), "")
 
 
-def _kill_group(process: subprocess.Popen) -> None:
-    with contextlib.suppress(ProcessLookupError, PermissionError):
-        os.killpg(process.pid, signal.SIGKILL)
-    with contextlib.suppress(ProcessLookupError):
-        process.kill()
+def _descendants(pid: int) -> list[int]:
+    """Every process below pid (Linux /proc; [] where there is none to read)."""
+    found: list[int] = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        with contextlib.suppress(OSError, ValueError):
+            for child in (task / "children").read_text().split():
+                found += [int(child), *_descendants(int(child))]
+    return found
+
+
+def _kill(process: subprocess.Popen) -> None:
+    """The executable and everything it started (it shares the worker's process group, so the
+    harness also kills them all if the worker itself is killed)."""
+    for pid in [*_descendants(process.pid), process.pid]:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(pid, signal.SIGKILL)
     process.wait()
 
 
@@ -235,12 +279,13 @@ class AmplSolver(StagedNL, Solver):
                     stdin=subprocess.DEVNULL,
                     stdout=log,
                     stderr=subprocess.STDOUT,
-                    process_group=0,  # its own group, so a timeout kills its children too
+                    # no group of its own: it stays in the worker's, so whatever way the worker
+                    # ends, the harness kills the executable and anything it started with it
                 )
                 try:
                     code = process.wait(timeout=timeout)
                 except subprocess.TimeoutExpired:
-                    _kill_group(process)
+                    _kill(process)
                     return SolveResult(
                         None,
                         Claim.TIME_LIMIT,
@@ -248,7 +293,7 @@ class AmplSolver(StagedNL, Solver):
                         message=f"{self.executable} killed at the time limit ({limits.time_s:g} s)",
                     )
                 except BaseException:
-                    _kill_group(process)
+                    _kill(process)
                     raise
             sol_path = work / "problem.sol"
             if not sol_path.exists():

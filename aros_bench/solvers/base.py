@@ -9,10 +9,11 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import importlib
+import math
 import os
 import sys
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -57,36 +58,117 @@ class Limits:
     log_path: Path | None = None  # where the solver's own output goes
 
 
+Probe = Callable[[str, Any], str | None]
+KIND_NAMES: dict[type, str] = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+_probed: dict[tuple[str, str, str, Any], str | None] = {}  # (solver, key, type, value) → complaint
+
+
 @dataclass(frozen=True)
 class OptionSpec:
-    """Options a plugin accepts: defaults (recorded with every run) and further known keys."""
+    """Options a plugin accepts: `defaults` (recorded with every run), further declared keys
+    (`extra`, with their kind in `kinds`), and — when the plugin has a `probe` — any other key the
+    solver itself accepts.
+
+    `merge` refuses the first bad override with a UserError of one line that names solver.key, the
+    value and the rule broken:
+    1. a value is one TOML scalar: true/false, an integer, a float or a string;
+    2. a number (an int or a float, not a bool) is finite: no nan, no ±inf;
+    3. a declared key takes its kind: its default's, else kinds[key] (int: an integer; float: any
+       number; str: a string; bool: true or false);
+    4. a declared numeric key is ≥ 0, since every numeric option a built-in plugin declares is a
+       count, a limit or a tolerance (checked against each plugin's table). A plugin states an
+       exception as bounds[key] = (low, high); the built-in ones: scip.node_limit ≥ −1 (SCIP's −1
+       is "no limit") and snopt.scale_option in [0, 2] (SNOPT ignores other values unannounced);
+    5. without a probe, a key that is not declared is unknown;
+    6. with a probe, every override (declared or not) is also shown to the solver:
+       probe(key, value) is None when the solver takes it, else the solver's complaint (an unknown
+       key's starts with "unknown option"). Rule 4 does not bind undeclared keys (IPOPT's
+       obj_scaling_factor may be negative, SCIP's heuristics/*/freq = −1 turns a heuristic off):
+       their range is the solver's to judge. A probe runs in the parent before the first solve,
+       prints nothing to the terminal (solver_output_to), and is asked once per (solver, key,
+       value) in a process. A probe that raises ImportError (the solver is not installed here)
+       lets the declared keys through on rules 1–4 and refuses the others as unchecked.
+    """
 
     defaults: dict[str, Any] = field(default_factory=dict)
     extra: frozenset[str] = frozenset()
+    kinds: dict[str, type] = field(default_factory=dict)
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    probe: Probe | None = field(default=None, compare=False)
+
+    def declared(self) -> set[str]:
+        return set(self.defaults) | set(self.extra) | set(self.kinds)
 
     def merge(self, solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
-        known = set(self.defaults) | set(self.extra)
-        for key in overrides:
-            if key not in known:
-                raise UserError(
-                    f"unknown option {solver}.{key}; {solver} accepts: {', '.join(sorted(known)) or 'none'}"
-                )
+        declared = self.declared()
         for key, value in overrides.items():
-            if key in self.defaults and not _same_kind(self.defaults[key], value):
-                expected = type(self.defaults[key]).__name__
-                raise UserError(f"option {solver}.{key} takes a {expected}, got {value!r}")
+            if key not in declared and self.probe is None:
+                known = ", ".join(sorted(declared)) or "none"
+                raise UserError(f"unknown option {solver}.{key}; {solver} accepts: {known}")
+            problem = value_problem(value)
+            if problem is None and key in declared:
+                problem = self._declared_problem(key, value)
+            if problem is None:
+                problem = self._probed(solver, key, value, key in declared)
+            if problem is not None:
+                raise option_error(solver, key, value, problem)
         return {**self.defaults, **overrides}
 
+    def _declared_problem(self, key: str, value: Any) -> str | None:
+        kind = type(self.defaults[key]) if key in self.defaults else self.kinds.get(key)
+        if kind is not None and not fits(kind, value):
+            return f"takes {KIND_NAMES.get(kind, kind.__name__)}"
+        if is_number(value):
+            low, high = self.bounds.get(key, (0, math.inf))
+            if not low <= value <= high:
+                if key not in self.bounds:
+                    return "must be >= 0 (a count, a limit or a tolerance)"
+                return f"must be >= {low:g}" if high == math.inf else f"must be in [{low:g}, {high:g}]"
+        return None
 
-def _same_kind(default: Any, value: Any) -> bool:
-    """An override must be of its default's kind (an int where an int is, a number where a float is)."""
-    if isinstance(default, bool) or isinstance(value, bool):
-        return isinstance(default, bool) and isinstance(value, bool)
-    if isinstance(default, int):
-        return isinstance(value, int)
-    if isinstance(default, float):
-        return isinstance(value, int | float)
-    return isinstance(value, type(default))
+    def _probed(self, solver: str, key: str, value: Any, declared: bool) -> str | None:
+        if self.probe is None:
+            return None
+        token = (solver, key, type(value).__name__, value)
+        if token not in _probed:
+            try:
+                _probed[token] = self.probe(key, value)
+            except ImportError as error:  # the solver is not installed here: nothing to ask
+                return None if declared else f"cannot be checked, {solver} is not usable here ({error})"
+            except Exception as error:  # a probe's own failure is still one line, not a traceback
+                return f"{solver} could not check it ({type(error).__name__}: {error})"
+        return _probed[token]
+
+
+def is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def fits(kind: type, value: Any) -> bool:
+    """Whether a value is of a kind: an int is no bool; a float kind takes any number."""
+    if kind is bool or isinstance(value, bool):
+        return kind is bool and isinstance(value, bool)
+    if kind is float:
+        return is_number(value)
+    return isinstance(value, kind)
+
+
+def value_problem(value: Any) -> str | None:
+    """Rules 1 and 2 of OptionSpec, for any option of any plugin (AnyOptions too)."""
+    if not isinstance(value, bool | int | float | str):
+        return "must be one value: true/false, a number or a string"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "must be a finite number"
+    return None
+
+
+def option_error(solver: str, key: str, value: Any, problem: str) -> UserError:
+    """The one line for a refused option: solver.key, the value, what is wrong (squeezed to a line)."""
+    shown = (
+        repr(value) if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else value
+    )
+    text = " ".join(problem.split())
+    return UserError(f"option {solver}.{key} = {shown}: {text[:400]}")
 
 
 class Solver(ABC):

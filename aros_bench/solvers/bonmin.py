@@ -4,9 +4,18 @@
 |---|---|---|
 | algorithm | Bonmin's own (B-BB) | B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP |
 | time_limit | the run's time limit | Bonmin's wall limit, checked between nodes; the smaller one wins |
-| node_limit, allowable_gap | Bonmin's own | |
+| node_limit, allowable_gap | Bonmin's own | ≥ 0 here (Bonmin itself takes a negative allowable_gap) |
 | num_resolve_at_root | Bonmin's own (0) | extra root solves from random starts (5 gets P1a solved) |
 | max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
+| any other | Bonmin's own | any option Bonmin has, its inner Ipopt's included (e.g. bb_log_level) |
+| max_cpu_time | — | refused: the run's time limit sets it |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then shown to Bonmin as the ipopt plugin shows IPOPT (ipopt.casadi_probe with casadi's `bonmin.`
+prefix): casadi reports the option's type, or "No such BONMIN option", when the solver is first
+called with the value `{}`; then a one-variable problem is solved with the option (output to a
+scratch log that is deleted), where Bonmin refuses a bad setting ("Invalid options were detected
+by BONMIN", its reason in the log) or fails ("Uncaught error in Bonmin", e.g. linear_solver ma27).
 
 The run's time limit goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time. Status map
 (return_status → claim): SUCCESS → converged; Claim.INFEASIBLE → infeasible; LIMIT_EXCEEDED →
@@ -28,10 +37,19 @@ import numpy as np
 
 from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .ipopt import PROBE_TIME_S, casadi_probe
 
-EXTRA = frozenset(
-    {"algorithm", "time_limit", "node_limit", "max_iter", "tol", "allowable_gap", "num_resolve_at_root"}
-)
+KINDS: dict[str, type] = {
+    "algorithm": str,
+    "time_limit": float,
+    "node_limit": int,
+    "max_iter": int,
+    "tol": float,
+    "allowable_gap": float,
+    "num_resolve_at_root": int,
+}
+EXTRA = frozenset(KINDS)
+SET_HERE = {"max_cpu_time": "set from the run's time limit (--time-limit)"}
 WITH_POINT = ("SUCCESS", "LIMIT_EXCEEDED")  # otherwise casadi hands back zeros, not a point
 STATUS = {"SUCCESS": Claim.CONVERGED, "INFEASIBLE": Claim.INFEASIBLE, "LIMIT_EXCEEDED": Claim.ITERATION_LIMIT}
 
@@ -47,10 +65,20 @@ def bonmin_version() -> str:
     return f"{found} (casadi {dist_version('casadi')})"
 
 
+def probe(key: str, value: Any) -> str | None:
+    """Bonmin's own verdict on one option (OptionSpec rule 6)."""
+    if key in SET_HERE:
+        return SET_HERE[key]
+    if not ca.has_nlpsol("bonmin"):
+        raise ImportError("casadi has no bonmin plugin")
+    settings = {"bonmin.bb_log_level": 0, "bonmin.nlp_log_level": 0, "bonmin.time_limit": PROBE_TIME_S}
+    return casadi_probe("bonmin", "Bonmin", key, value, settings)
+
+
 class Bonmin(Solver):
     name = "bonmin"
     family = "bonmin"
-    options = OptionSpec({}, EXTRA)
+    options = OptionSpec({}, EXTRA, KINDS, probe=probe)
 
     def available(self) -> tuple[bool, str]:
         return (True, "") if ca.has_nlpsol("bonmin") else (False, "casadi has no bonmin plugin")

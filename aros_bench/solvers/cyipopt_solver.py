@@ -7,7 +7,18 @@ it against the Ipopt inside the casadi wheel.
 |---|---|---|
 | tol | 1e-8 | IPOPT's own |
 | max_iter | 3000 | |
-| others | IPOPT's own | the extra keys of the ipopt plugin (acceptable_tol, constr_viol_tol, …) |
+| declared | IPOPT's own | the declared keys of the ipopt plugin (acceptable_tol, constr_viol_tol, …) |
+| any other | IPOPT's own | any option this Ipopt has, e.g. hessian_approximation = "limited-memory" |
+| max_wall_time | — | refused: the run's time limit sets it |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then shown to IPOPT itself (`probe`): a one-variable problem gets the option through
+Problem.add_option, which raises TypeError when IPOPT refuses it — an unknown key ("It is not a
+valid option"), a value of the wrong type or out of range (IPOPT's reason in the scratch log is
+quoted) — and is then solved (print_level 1, well under a second, output to a scratch log that is
+deleted), which catches a linear solver it cannot load (status −12, Invalid_Option). cyipopt picks
+IPOPT's setter by the Python type, so an integer for a Number option (tol = 1) is retried as a
+float (`add_option`), in the probe and in the solve alike.
 
 The time limit goes to IPOPT's max_wall_time. Status map (IPOPT ApplicationReturnStatus → claim):
 0 Solve_Succeeded → converged; 1 Solved_To_Acceptable_Level, 6 Feasible_Point_Found → acceptable;
@@ -17,13 +28,16 @@ The time limit goes to IPOPT's max_wall_time. Status map (IPOPT ApplicationRetur
 
 from __future__ import annotations
 
+import contextlib
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, finite_bounds, importable, solver_output_to
-from .ipopt import EXTRA
+from .ipopt import EXTRA, KINDS, PROBE_TIME_S, SET_HERE, complaint
 from .uno import nonzero_order
 
 NAMES = {
@@ -85,10 +99,73 @@ class _Callbacks:
         return True
 
 
+def add_option(problem: Any, key: str, value: Any, log_first: bool = False) -> None:
+    """Problem.add_option, with an integer for an IPOPT Number option retried as a float (cyipopt
+    chooses IPOPT's setter by the Python type); IPOPT's words on the refused first try are dropped
+    unless `log_first`."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        with contextlib.nullcontext() if log_first else solver_output_to(None):
+            try:
+                problem.add_option(key, value)
+                return
+            except TypeError:
+                pass
+        value = float(value)
+    problem.add_option(key, value)
+
+
+class _Tiny:
+    """min (x − 1)², the problem a probe solves."""
+
+    def objective(self, x: np.ndarray) -> float:
+        return float((x[0] - 1.0) ** 2)
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        return np.array([2.0 * (x[0] - 1.0)])
+
+    def constraints(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def hessianstructure(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([0]), np.array([0])
+
+    def hessian(self, x: np.ndarray, lagrange: np.ndarray, obj_factor: float) -> np.ndarray:
+        return np.array([2.0 * obj_factor])
+
+
+def probe(key: str, value: Any) -> str | None:
+    """IPOPT's own verdict on one option through cyipopt (OptionSpec rule 6)."""
+    if key in SET_HERE:
+        return SET_HERE[key]
+    import cyipopt  # ImportError: not installed, so nothing to ask
+
+    error, status = "", 0
+    with tempfile.TemporaryDirectory(prefix="aros-probe-") as folder:
+        log = Path(folder) / "probe.log"
+        with solver_output_to(log):
+            problem = cyipopt.Problem(n=1, m=0, problem_obj=_Tiny(), lb=[-10.0], ub=[10.0], cl=[], cu=[])
+            for name, setting in (("print_level", 1), ("sb", "yes"), ("max_wall_time", PROBE_TIME_S)):
+                problem.add_option(name, setting)
+            try:
+                add_option(problem, key, value, log_first=True)
+                status = int(problem.solve(np.zeros(1))[1]["status"])
+            except (TypeError, ValueError, OverflowError) as exc:
+                error = f"{type(exc).__name__}: {exc}"
+        text = log.read_text(errors="replace")
+    if "It is not a valid option" in text:
+        return f"unknown option: IPOPT has no option {key!r}"
+    if error or status == -12:
+        return f"refused by IPOPT: {complaint(text) or error or NAMES[status]}"
+    return None
+
+
 class Cyipopt(Solver):
     name = "cyipopt"
     family = "ipopt"
-    options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA)
+    options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA, KINDS, probe=probe)
 
     def available(self) -> tuple[bool, str]:
         return importable("cyipopt", "; run `make cyipopt`")
@@ -112,9 +189,9 @@ class Cyipopt(Solver):
             cu=finite_bounds(nlp.ubg),
         )
         settings = {"print_level": 5, **options, "max_wall_time": float(limits.time_s)}
-        for key, value in settings.items():
-            problem.add_option(key, value)
         with solver_output_to(limits.log_path):
+            for key, value in settings.items():
+                add_option(problem, key, value)
             x, info = problem.solve(nlp.x0.copy())
         status = int(info["status"])
         return SolveResult(

@@ -5,8 +5,22 @@ setting, limited-memory Hessian).
 |---|---|---|
 | tol | 1e-8 | IPOPT's own |
 | max_iter | 3000 | |
-| others | IPOPT's own | acceptable_tol, constr_viol_tol, mu_strategy, linear_solver, |
-| | | nlp_scaling_method, bound_relax_factor, honor_original_bounds, print_level |
+| print_level | 5 | the log's verbosity |
+| declared | IPOPT's own | acceptable_tol, constr_viol_tol, bound_relax_factor (numbers ≥ 0), mu_strategy, |
+| | | linear_solver, nlp_scaling_method, honor_original_bounds (strings) |
+| any other | IPOPT's own | any option IPOPT has, e.g. hessian_approximation = "limited-memory" |
+| max_wall_time | — | refused: the run's time limit sets it (`ipopt-lbfgs`: hessian_approximation too) |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then shown to IPOPT itself (`casadi_probe`): casadi is asked the option's IPOPT type (an Integer,
+Number or String option, or "No such IPOPT option") by building the solver on a one-variable
+problem with the value `{}`, whose type mismatch casadi reports before IPOPT sees it; the value
+must be of that type (an Integer one fits in 32 bits: casadi wraps larger ones), and then the
+tiny problem is solved with it (print_level 1, under a second, output to a scratch log that is
+deleted): IPOPT refuses a bad setting at the build ("Invalid options were detected", its reason in
+the log) or, for a linear solver it cannot load, with Invalid_Option. The complaint quoted is
+IPOPT's own line with its range or valid settings. An option naming a file (output_file) is written
+by the probe too.
 
 The time limit goes to IPOPT's max_wall_time. Status map (IPOPT return_status → claim):
 Solve_Succeeded → converged; Solved_To_Acceptable_Level, Feasible_Point_Found → acceptable;
@@ -16,6 +30,9 @@ Maximum_CpuTime_Exceeded, Maximum_WallTime_Exceeded → time_limit; anything els
 
 from __future__ import annotations
 
+import functools
+import re
+import tempfile
 from importlib.metadata import version as dist_version
 from pathlib import Path
 from typing import Any
@@ -24,7 +41,7 @@ import casadi as ca
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import KIND_NAMES, Claim, Limits, OptionSpec, Solver, SolveResult, fits, solver_output_to
 
 STATUS = {
     "Solve_Succeeded": Claim.CONVERGED,
@@ -35,18 +52,89 @@ STATUS = {
     "Maximum_CpuTime_Exceeded": Claim.TIME_LIMIT,
     "Maximum_WallTime_Exceeded": Claim.TIME_LIMIT,
 }
-EXTRA = frozenset(
-    {
-        "acceptable_tol",
-        "constr_viol_tol",
-        "mu_strategy",
-        "linear_solver",
-        "nlp_scaling_method",
-        "bound_relax_factor",
-        "honor_original_bounds",
-        "print_level",
-    }
-)
+KINDS: dict[str, type] = {
+    "acceptable_tol": float,
+    "constr_viol_tol": float,
+    "bound_relax_factor": float,
+    "print_level": int,
+    "mu_strategy": str,
+    "linear_solver": str,
+    "nlp_scaling_method": str,
+    "honor_original_bounds": str,
+}
+EXTRA = frozenset(KINDS)
+SET_HERE = {"max_wall_time": "set from the run's time limit (--time-limit)"}
+PROBE_TIME_S = 1.0
+CASADI_KINDS = (('"is_int()"', int), ('"is_double()"', float), ('"is_string()"', str))
+RANGE = re.compile(r"^\S+ <=? \(.*\) <=? \S+$")  # IPOPT's "0 <= (3000) <= +inf"
+INT32 = 2**31
+
+
+def complaint(log: str) -> str:
+    """IPOPT's (or Bonmin's, which shares IPOPT's options code) own words on a refused option: its
+    first bad-setting line (else its first error line), with the range or the valid settings it
+    prints after it."""
+    lines = [line.strip() for line in log.splitlines() if line.strip()]
+    found = next((i for i, line in enumerate(lines) if "is not a valid setting" in line), None)
+    if found is None:  # no bad setting: a bad type, or an exception
+        found = next(
+            (i for i, line in enumerate(lines) if re.search(r"Tried to|Exception message", line)), None
+        )
+    if found is None:
+        return ""
+    text = lines[found].replace(" Check the option documentation.", "")
+    rest = lines[found + 1 : found + 40]
+    limits = next((line for line in rest if RANGE.match(line)), None)
+    if limits:
+        return f"{text} ({limits})"
+    if "Valid Settings:" in rest:
+        start = rest.index("Valid Settings:") + 1
+        names = [line.split()[0] for line in rest[start:] if not line.startswith("Default:")]
+        return f"{text} (valid: {', '.join(names[:12])})"
+    return text
+
+
+def casadi_attempt(plugin: str, settings: dict[str, Any]) -> tuple[str, str, str]:
+    """Build casadi's nlpsol `plugin` on min (x − 1)², −10 ≤ x ≤ 10 with these settings and solve it,
+    all output to a scratch log: (casadi's error or "", the log, the return status or "")."""
+    x = ca.SX.sym("x")
+    error = status = ""
+    with tempfile.TemporaryDirectory(prefix="aros-probe-") as folder:
+        log = Path(folder) / "probe.log"
+        with solver_output_to(log):
+            try:
+                solver = ca.nlpsol(
+                    "probe", plugin, {"x": x, "f": (x - 1) ** 2}, {"print_time": False, **settings}
+                )
+                solver(x0=0.0, lbx=-10.0, ubx=10.0)
+                status = str(solver.stats().get("return_status", ""))
+            except RuntimeError as exc:
+                error = str(exc)
+        return error, log.read_text(errors="replace"), status
+
+
+@functools.cache
+def casadi_kind(plugin: str, key: str) -> type | None:
+    """The type casadi gives the option `plugin`.key (int, float, str), None for no such option,
+    `object` when it cannot tell."""
+    error, _, _ = casadi_attempt(plugin, {f"{plugin}.{key}": {}})
+    if re.search(r"No such \w+ option", error):
+        return None
+    return next((kind for marker, kind in CASADI_KINDS if marker in error), object)
+
+
+def casadi_probe(plugin: str, solver: str, key: str, value: Any, settings: dict[str, Any]) -> str | None:
+    """None when casadi's `plugin` takes `key` = value (its type, then a tiny solve), else why not."""
+    kind = casadi_kind(plugin, key)
+    if kind is None:
+        return f"unknown option: {solver} has no option {key!r}"
+    if kind is not object and not (fits(kind, value) and (kind is not int or -INT32 <= value < INT32)):
+        return f"takes {KIND_NAMES[kind]} ({solver}'s type for {key})"
+    error, log, status = casadi_attempt(plugin, {**settings, f"{plugin}.{key}": value})
+    if error or status == "Invalid_Option":
+        last = error.strip().splitlines()[-1].split(": ", 1)[-1] if error else status
+        return f"refused by {solver}: {complaint(log) or last}"
+    return None
 
 
 def ipopt_version() -> str:
@@ -62,7 +150,19 @@ class Ipopt(Solver):
     def __init__(self, name: str = "ipopt", limited_memory: bool = False):
         self.name = name
         self.limited_memory = limited_memory
-        self.options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA)
+        self.options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA, KINDS, probe=self.probe)
+
+    def probe(self, key: str, value: Any) -> str | None:
+        """IPOPT's own verdict on one option (OptionSpec rule 6), with this plugin's settings."""
+        if key in SET_HERE or (self.limited_memory and key == "hessian_approximation"):
+            return SET_HERE.get(key, f"set by {self.name} itself (limited-memory)")
+        if not ca.has_nlpsol("ipopt"):
+            raise ImportError("casadi has no ipopt plugin")
+        settings: dict[str, Any] = {"ipopt.print_level": 1, "ipopt.sb": "yes"}
+        settings["ipopt.max_wall_time"] = PROBE_TIME_S
+        if self.limited_memory:
+            settings["ipopt.hessian_approximation"] = "limited-memory"
+        return casadi_probe("ipopt", "IPOPT", key, value, settings)
 
     def available(self) -> tuple[bool, str]:
         return (True, "") if ca.has_nlpsol("ipopt") else (False, "casadi has no ipopt plugin")

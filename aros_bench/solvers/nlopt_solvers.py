@@ -8,6 +8,10 @@
 | local_ftol_rel | ftol_rel | `nlopt-auglag` only: the local SLSQP's ftol_rel |
 | local_maxeval | nlopt's own (off) | `nlopt-auglag` only: the local SLSQP's maxeval |
 
+Only these keys: nlopt's settings are the fixed calls of its API (set_ftol_rel, set_maxeval, …),
+not a list to query, so there is no probe; OptionSpec checks them (rules in base.py: numbers,
+finite, ≥ 0, maxeval and local_maxeval integers — nlopt's own "≤ 0 = off" is 0 here).
+
 Rows lbg ≤ g ≤ ubg become equality constraints g − b = 0 (lbg == ubg) and inequality constraints
 lbg − g ≤ 0, g − ubg ≤ 0 (finite sides), each with tolerance 1e-8, with dense Jacobians. x0 is
 clipped into the bounds; the time limit goes to set_maxtime. nlopt reports no iterations; the
@@ -112,8 +116,10 @@ class NloptSolver(Solver):
     def __init__(self, name: str, auglag: bool = False):
         self.name = name
         self.auglag = auglag
-        extra = {"xtol_rel"} | ({"local_ftol_rel", "local_maxeval"} if auglag else set())
-        self.options = OptionSpec({"ftol_rel": 1e-10, "maxeval": 20000}, frozenset(extra))
+        kinds: dict[str, type] = {"xtol_rel": float}
+        if auglag:
+            kinds |= {"local_ftol_rel": float, "local_maxeval": int}
+        self.options = OptionSpec({"ftol_rel": 1e-10, "maxeval": 20000}, frozenset(kinds), kinds)
 
     def available(self) -> tuple[bool, str]:
         return (True, "") if nlopt is not None else (False, f"nlopt not importable: {IMPORT_ERROR}")

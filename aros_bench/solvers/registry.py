@@ -38,8 +38,8 @@ def _load() -> None:
     global _loaded
     if _loaded:
         return
-    _loaded = True
     _builtin()
+    _loaded = True
     for entry in entry_points(group=ENTRY_POINT_GROUP):
         if entry.name not in _registry:
             register(entry.name, entry.load())

@@ -11,7 +11,16 @@ contain keeps its start, clipped into its bounds).
 |---|---|---|
 | gap | 1e-4 | limits/gap (relative) |
 | feastol | SCIP's own (1e-6) | numerics/feastol |
-| node_limit | SCIP's own (unlimited) | limits/nodes |
+| node_limit | SCIP's own (unlimited) | limits/nodes (≥ −1: SCIP's −1 is no limit) |
+| any SCIP parameter | SCIP's own | by its own name, e.g. `--option scip.limits/solutions=1` |
+| limits/time | — | refused: the run's time limit sets it |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then shown to SCIP (`probe`): the parameter must be one of Model().getParams(), its value of the
+type of that parameter's current value there (bool, int, float — any number —, str), and a
+probe Model's setParam must take it: pyscipopt raises KeyError for an unknown name and ValueError
+for a value outside SCIP's range (SCIP's "Invalid value … Must be in range […]" line, from a
+scratch log, is quoted). No probe solve: setParam judges every value.
 
 The run's time limit goes to limits/time (wall clock, SCIP's default clock). SCIP's log goes to
 the run's log file (setLogfile, with hideOutput). `iterations` is the number of branch-and-bound
@@ -23,12 +32,25 @@ Without a solution, x is None.
 
 from __future__ import annotations
 
+import functools
 import math
+import tempfile
+from pathlib import Path
 from typing import Any
 
 from ..nlp.compiled import CompiledNLP
 from .ampl import StagedNL, to_nlp_order
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
+from .base import (
+    KIND_NAMES,
+    Claim,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    fits,
+    importable,
+    solver_output_to,
+)
 
 STATUS = {
     "optimal": Claim.CONVERGED,
@@ -40,8 +62,41 @@ STATUS = {
     "stallnodelimit": Claim.ITERATION_LIMIT,
 }
 PARAMETERS = {"gap": "limits/gap", "feastol": "numerics/feastol", "node_limit": "limits/nodes"}
-INTEGER = frozenset({"node_limit"})
+SET_HERE = {"limits/time": "set from the run's time limit (--time-limit)"}
 INFINITY = 1e20
+
+
+@functools.cache
+def _probe_model() -> tuple[Any, dict[str, Any]]:
+    """A Model to try parameters on, and every parameter's value at SCIP's defaults."""
+    import pyscipopt
+
+    model = pyscipopt.Model()
+    model.hideOutput(True)
+    return model, model.getParams()
+
+
+def probe(key: str, value: Any) -> str | None:
+    """SCIP's own verdict on one parameter (OptionSpec rule 6); see the docstring."""
+    name = PARAMETERS.get(key, key)
+    if name in SET_HERE:
+        return SET_HERE[name]
+    model, defaults = _probe_model()  # ImportError: not installed, so nothing to ask
+    if name not in defaults:
+        return f"unknown option: SCIP has no parameter {name!r}"
+    kind = type(defaults[name])
+    if not fits(kind, value):
+        return f"takes {KIND_NAMES[kind]} (SCIP's type for {name})"
+    with tempfile.TemporaryDirectory(prefix="aros-probe-") as folder:
+        log = Path(folder) / "probe.log"
+        with solver_output_to(log):
+            try:
+                model.setParam(name, value)
+                return None
+            except (KeyError, ValueError, TypeError, OverflowError) as error:
+                reason = f"{type(error).__name__}: {error}"
+        said = [line.split("ERROR: ", 1)[-1] for line in log.read_text(errors="replace").splitlines()]
+    return f"refused by SCIP: {next((line for line in said if 'Invalid value' in line), reason)}"
 
 
 def finite_or_none(value: float) -> float | None:
@@ -52,7 +107,13 @@ def finite_or_none(value: float) -> float | None:
 class Scip(StagedNL, Solver):
     name = "scip"
     family = "scip"
-    options = OptionSpec({"gap": 1e-4}, frozenset({"feastol", "node_limit"}))
+    options = OptionSpec(
+        {"gap": 1e-4},
+        frozenset({"feastol", "node_limit"}),
+        {"feastol": float, "node_limit": int},
+        bounds={"node_limit": (-1, math.inf)},
+        probe=probe,
+    )
 
     def available(self) -> tuple[bool, str]:
         return importable("pyscipopt")
@@ -76,7 +137,7 @@ class Scip(StagedNL, Solver):
                 model.hideOutput(True)
                 model.readProblem(str(path))
                 for key, value in options.items():
-                    model.setParam(PARAMETERS[key], int(value) if key in INTEGER else float(value))
+                    model.setParam(PARAMETERS.get(key, key), value)
                 model.setParam("limits/time", float(limits.time_s))
                 model.optimize()
         status = model.getStatus()

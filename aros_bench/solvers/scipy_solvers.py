@@ -8,6 +8,16 @@ exact sparse Jacobian and Hessians).
 | scipy-trust-constr | gtol | 1e-8 | stops early on HS071 at 17.014034 (see below) |
 | scipy-trust-constr | maxiter | 3000 | |
 | scipy-trust-constr | xtol, barrier_tol, initial_tr_radius | scipy's own | |
+| both | any other | scipy's own | any option minimize takes for the method (show_options), e.g. disp |
+| both | callback, workers | — | refused: the plugin's time limit; finite-difference workers (unused) |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then shown to scipy (`probe`): min (x − 1)² with one bound and one NonlinearConstraint is solved
+with the option (output to os.devnull, stopped after PROBE_TIME_S): an unknown key makes SLSQP warn
+OptimizeWarning "Unknown solver options" and trust-constr raise TypeError "unexpected keyword
+argument"; any other exception refuses the value with scipy's words. The type of an undeclared
+option is scipy's to judge (it converts where it can: SLSQP runs with maxiter = 2.5, so the
+declared maxiter is checked to be an integer here).
 
 Rows go in as NonlinearConstraint(g, lbg, ubg) (for SLSQP one for the equality rows, one for the
 rest), bounds as Bounds(lbx, ubx). scipy has no time limit: a callback raises StopIteration once
@@ -26,6 +36,7 @@ from __future__ import annotations
 
 import functools
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -37,16 +48,70 @@ from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_
 
 try:
     import scipy
-    from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, minimize
+    from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, OptimizeWarning, minimize
 except ImportError as error:  # pragma: no cover - depends on the environment
     scipy = None
     IMPORT_ERROR = str(error)
 
+SET_HERE = {
+    "callback": "set by the plugin (its time limit)",
+    "workers": "not used: the plugin gives exact derivatives (and workers would start processes)",
+}
+PROBE_TIME_S = 1.0
+
+
+def probe(method: str, key: str, value: Any) -> str | None:
+    """scipy's own verdict on one option of `method` (OptionSpec rule 6): a tiny solve."""
+    if key in SET_HERE:
+        return SET_HERE[key]
+    if scipy is None:
+        raise ImportError(IMPORT_ERROR)
+    unknown = f"unknown option: scipy's {method} has no option {key!r}"
+    trust = method == "trust-constr"
+    one = sparse.csc_matrix(np.eye(1)) if trust else np.eye(1)
+    row = NonlinearConstraint(lambda x: x, -5.0, 5.0, jac=lambda x: one)
+    extra: dict[str, Any] = {"hess": lambda x: 2.0 * one} if trust else {}
+    start = time.monotonic()
+
+    def stop(intermediate_result: OptimizeResult) -> None:
+        if time.monotonic() - start > PROBE_TIME_S:
+            raise StopIteration
+
+    with warnings.catch_warnings(record=True) as caught, solver_output_to(None):
+        warnings.simplefilter("always")
+        try:
+            minimize(
+                lambda x: float((x[0] - 1.0) ** 2),
+                np.zeros(1),
+                jac=lambda x: np.array([2.0 * (x[0] - 1.0)]),
+                method=method,
+                bounds=Bounds([-10.0], [10.0]),
+                constraints=[row],
+                options={key: value},
+                callback=stop,
+                **extra,
+            )
+        except Exception as error:
+            if isinstance(error, TypeError) and "unexpected keyword argument" in str(error):
+                return unknown
+            return f"refused by scipy: {type(error).__name__}: {error}"
+    said = (str(w.message) for w in caught if issubclass(w.category, OptimizeWarning))
+    return unknown if any("Unknown solver options" in text for text in said) else None
+
+
 METHODS = {
-    "scipy-slsqp": ("SLSQP", OptionSpec({"ftol": 1e-10, "maxiter": 3000})),
+    "scipy-slsqp": (
+        "SLSQP",
+        OptionSpec({"ftol": 1e-10, "maxiter": 3000}, probe=functools.partial(probe, "SLSQP")),
+    ),
     "scipy-trust-constr": (
         "trust-constr",
-        OptionSpec({"gtol": 1e-8, "maxiter": 3000}, frozenset({"xtol", "barrier_tol", "initial_tr_radius"})),
+        OptionSpec(
+            {"gtol": 1e-8, "maxiter": 3000},
+            frozenset({"xtol", "barrier_tol", "initial_tr_radius"}),
+            {"xtol": float, "barrier_tol": float, "initial_tr_radius": float},
+            probe=functools.partial(probe, "trust-constr"),
+        ),
     ),
 }
 SLSQP_STATUS = {0: Claim.CONVERGED, 9: Claim.ITERATION_LIMIT}

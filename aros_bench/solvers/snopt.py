@@ -13,6 +13,13 @@ derivatives are handed over through AutoDiffXd, Drake never differentiates anyth
 | time_limit | the run's time limit | Time limit (the smaller one wins; SNOPT 7.4 may not act on it) |
 | scale_option | SNOPT's own (0) | Scale option (2 scales the nonlinear rows too; P1a needs it) |
 
+Only these keys, no probe: Drake hands options to SNOPT without a word on a bad one — measured
+with drake 1.51.1 (SNOPT 7.4): an unknown keyword ("No such option"), a string for an integer
+option and an out-of-range value (Major optimality tolerance −1) are all dropped in silence, with
+nothing in the print file. So OptionSpec's checks are all there is (rules in base.py): the limits
+and scale_option are integers, the tolerances and time_limit numbers, all ≥ 0, and scale_option
+in [0, 2] (SNOPT ignores other values unannounced).
+
 The SNOPT print file is the run's log. Status map (SNOPT INFO → claim): 1 → converged;
 2, 3 → acceptable; 11–16 → infeasible; 31, 32, 33 → iteration_limit; 34 → time_limit;
 anything else → failed. Without an INFO, Drake's SolutionResult decides.
@@ -151,7 +158,12 @@ def _with_gradient(value: Any, jacobian: Any, counts: dict[str, int], key: str) 
 class Snopt(Solver):
     name = "snopt"
     family = "snopt"
-    options = OptionSpec({}, frozenset(NAMES))
+    options = OptionSpec(
+        {},
+        frozenset(NAMES),
+        {key: float if key == "time_limit" or "tolerance" in key else int for key in NAMES},
+        bounds={"scale_option": (0, 2)},
+    )
 
     def available(self) -> tuple[bool, str]:
         try:

@@ -7,6 +7,16 @@ Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L 
 |---|---|---|
 | max_iterations, primal_tolerance, dual_tolerance | Uno's own (preset filtersqp) | |
 | time_limit | the run's time limit | seconds; the smaller one wins |
+| any other | Uno's own (preset filtersqp) | any option Uno has, e.g. globalization_mechanism = "LS" |
+
+Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
+then handed to a fresh UnoSolver with the preset (`probe`): unopy's set_option raises KeyError for
+a key Uno does not have ("… does not exist") and TypeError for a value of another type ("… is not
+of type int"); an integer for a real option is retried as a float (`set_option`, in the solve
+too). There is no probe solve: set_option does not judge values (max_iterations = −5 fails only in
+optimize(), a bad strategy name ends EVALUATION_ERROR, and hessian_model = "bogus" made optimize()
+segfault on a one-variable problem, which must not happen in the parent), so an undeclared
+option's value is Uno's to judge in the worker; the declared ones have OptionSpec's ranges.
 
 Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT →
 converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT) or FEASIBLE_SMALL_STEP → acceptable;
@@ -25,8 +35,13 @@ from scipy import sparse
 from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
 
-EXTRA = frozenset({"max_iterations", "primal_tolerance", "dual_tolerance", "time_limit"})
-INTEGER = frozenset({"max_iterations"})
+KINDS: dict[str, type] = {
+    "max_iterations": int,
+    "primal_tolerance": float,
+    "dual_tolerance": float,
+    "time_limit": float,
+}
+EXTRA = frozenset(KINDS)
 
 
 def nonzero_order(matrix: sparse.csc_matrix, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -50,13 +65,42 @@ def claim_of(optimization: str, solution: str) -> Claim:
     )
 
 
+def set_option(solver: Any, key: str, value: Any) -> None:
+    """UnoSolver.set_option, with an integer for a real option retried as a float (unopy picks the
+    option's type by the Python type and refuses 1 for a tolerance)."""
+    try:
+        solver.set_option(key, value)
+    except TypeError as error:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise
+        try:
+            solver.set_option(key, float(value))
+        except TypeError:
+            raise error from None
+
+
 class Uno(Solver):
     family = "uno"
-    options = OptionSpec({}, EXTRA)
 
     def __init__(self, name: str = "uno-filtersqp", preset: str = "filtersqp"):
         self.name = name
         self.preset = preset
+        self.options = OptionSpec({}, EXTRA, KINDS, probe=self.probe)
+
+    def probe(self, key: str, value: Any) -> str | None:
+        """Uno's own verdict on one option's key and type (OptionSpec rule 6); see the docstring."""
+        import unopy  # ImportError: not installed, so nothing to ask
+
+        solver = unopy.UnoSolver()
+        with solver_output_to(None):
+            solver.set_preset(self.preset)
+            try:
+                set_option(solver, key, value)
+            except KeyError:
+                return f"unknown option: Uno has no option {key!r}"
+            except (TypeError, ValueError, IndexError, RuntimeError) as error:
+                return f"refused by Uno: {error}"
+        return None
 
     def available(self) -> tuple[bool, str]:
         return importable("unopy")
@@ -118,7 +162,7 @@ class Uno(Solver):
         solver.set_preset(self.preset)
         settings = {**options, "time_limit": min(options.get("time_limit", np.inf), limits.time_s)}
         for key, value in settings.items():
-            solver.set_option(key, int(value) if key in INTEGER else float(value))
+            set_option(solver, key, value)
         with solver_output_to(limits.log_path):
             solver.set_logger_stream(sys.stdout)
             result = solver.optimize(model)

@@ -7,6 +7,7 @@ import math
 import platform
 import subprocess
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 from functools import cache
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as dist_version
@@ -16,11 +17,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import UserError
 from .files import append_line_atomic, write_text_atomic
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
+SCHEMA_VERSION = 2  # bumped when record keys change (1: the first build; 2: + schema_version)
 PACKAGES = (
     "aros-bench",
     "pyomo",
@@ -34,6 +35,41 @@ PACKAGES = (
     "cyipopt",
     "pyomo-ripopt",
 )
+
+
+class Status(StrEnum):
+    """A record's status; the order here is the order of precedence (first match wins,
+    harness/status.py)."""
+
+    NOT_INSTALLED = "not_installed"
+    SKIPPED = "skipped"
+    ERROR = "error"
+    TIME_LIMIT = "time_limit"
+    LOCAL_INFEASIBILITY = "local_infeasibility"
+    OPTIMAL = "optimal"
+    INFEASIBLE_POINT = "infeasible_point"
+    FEASIBLE = "feasible"
+    ITERATION_LIMIT = "iteration_limit"
+    FAILED = "failed"
+
+
+def resume_key(
+    scene_sha256: str, part: str, n_steps: int | None, solver: str, options: dict, start: int, repeat: int
+) -> tuple:
+    """What makes two solves the same solve: `bench --resume` skips one that is done."""
+    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat)
+
+
+def record_key(record: dict) -> tuple:
+    return resume_key(
+        record["scene_sha256"],
+        record["part"],
+        record.get("N_T"),
+        record["solver"],
+        record["options"],
+        record["start"],
+        record["repeat"],
+    )
 
 
 @dataclass
@@ -78,6 +114,7 @@ class Record:
     start_x: list[float] | None
     jobs: int
     provenance: dict = field(default_factory=dict)
+    schema_version: int = SCHEMA_VERSION  # a record without it is of version 1
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)
@@ -94,9 +131,7 @@ def clean(value: Any) -> Any:
         return [clean(v) for v in value]
     if isinstance(value, np.generic):
         value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+    return number_or_none(value) if isinstance(value, float) else value
 
 
 def number_or_none(value: Any) -> float | None:
@@ -154,33 +189,6 @@ def append_record(out_dir: Path, record: Record) -> None:
     write_csv(out_dir)
 
 
-def read_records(out_dir: Path) -> list[dict]:
-    path = out_dir / RECORDS_JSONL
-    if not path.is_file():
-        return []
-    records = []
-    for line in path.read_text().splitlines():
-        line = line.strip()
-        if not line:
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue  # a line cut short by a crash is not a record
-    return records
-
-
-def read_run_records(run_dir: Path) -> list[dict]:
-    """The records of a run directory named on the command line; UserError if there are none."""
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise UserError(f"no run directory {run_dir}")
-    records = read_records(run_dir)
-    if not records:
-        raise UserError(f"{run_dir} holds no records ({RECORDS_JSONL})")
-    return records
-
-
 def _flat(record: dict) -> dict:
     row = {}
     for key, value in record.items():
@@ -195,6 +203,20 @@ def _flat(record: dict) -> dict:
     return row
 
 
+def _json_lines(out_dir: Path) -> list[dict]:
+    """The whole JSON objects of records.jsonl, unchecked (store/reading.py checks them)."""
+    path = out_dir / RECORDS_JSONL
+    found = []
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines() if path.is_file() else []:
+        try:
+            value = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(value, dict):
+            found.append(value)
+    return found
+
+
 def write_csv(out_dir: Path) -> None:
-    rows = [_flat(r) for r in read_records(out_dir)]
+    rows = [_flat(r) for r in _json_lines(out_dir)]
     write_text_atomic(out_dir / RECORDS_CSV, pd.DataFrame(rows).to_csv(index=False))

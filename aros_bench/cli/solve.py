@@ -1,0 +1,251 @@
+"""The commands that solve: run, bench, regress, reference. Each checks its flags, calls the
+harness, and prints; none of them knows a solver or a model."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from ..errors import UserError
+from ..harness.config import MAX_SOLVES
+from .options import parse_angles, problem_options
+from .output import emit_table
+
+RUN_COLUMNS = [
+    "problem",
+    "dt",
+    "M",
+    "solver",
+    "start",
+    "status",
+    "objective",
+    "cpu_s",
+    "max_violation",
+    "collision_free",
+]
+
+
+def _cell(record: dict, key: str) -> str | None:
+    value = record.get(key)
+    if value is None:
+        return None
+    if key == "objective":
+        return f"{value:.6f}"
+    if key == "cpu_s":
+        return f"{value:.3f}"
+    if key == "max_violation":
+        return f"{value:.1e}"
+    return str(value)
+
+
+@click.command("run")
+@problem_options
+@click.option("--solver", "solvers", multiple=True, help="Solver name (repeatable); 'all' = every available.")
+@click.option("--starts", type=int, default=1, show_default=True, help="Deterministic multi-start count.")
+@click.option("--option", "options", multiple=True, help="SOLVER.KEY=VALUE (repeatable).")
+@click.option(
+    "--time-limit", "time_limit", type=float, default=60.0, show_default=True, help="Per solve, seconds."
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output directory (default results/runs/<UTC timestamp>).",
+)
+@click.option("--json", "as_json", is_flag=True, help="One JSON record per solve on stdout.")
+@click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
+@click.option("--force", is_flag=True, help=f"Run even when more than {MAX_SOLVES:,} solves are planned.")
+def run_command(
+    problem,
+    scene_file,
+    part,
+    dt,
+    theta_f_deg,
+    solvers,
+    starts,
+    options,
+    time_limit,
+    out,
+    as_json,
+    jobs,
+    force,
+) -> None:
+    """Solve one problem with one or more solvers; every answer is checked independently."""
+    from ..harness.run import RunRequest, execute
+    from .options import parse_options
+
+    request = RunRequest(
+        problem=problem,
+        scene_file=scene_file,
+        part=part,
+        dt=dt,
+        solvers=solvers,
+        starts=starts,
+        options=parse_options(options),
+        theta_f_deg=parse_angles(theta_f_deg),
+        time_limit_s=time_limit,
+        out_dir=out,
+        jobs=jobs,
+        force=force,
+    )
+    shown: list[dict] = []
+
+    def emit(record) -> None:
+        if as_json:
+            click.echo(record.to_json())
+        else:
+            shown.append(json.loads(record.to_json()))
+            click.echo(f"  {record.problem} {record.solver} start {record.start}: {record.status}", err=True)
+
+    if jobs > 1:
+        click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
+    out_dir, sweep = execute(request, emit)
+    if not as_json:
+        emit_table([{k: _cell(r, k) for k in RUN_COLUMNS} for r in shown], RUN_COLUMNS)
+    click.echo(f"records: {out_dir}", err=True)
+    _end(sweep)
+
+
+def _end(sweep) -> None:
+    """Say why records are absent; exit 1 when nothing at all was solved."""
+    for reason, count in sweep.absent.items():
+        click.echo(f"{'' if count == 1 else f'{count} × '}{reason}", err=True)
+    if sweep.solved_nothing:
+        click.echo("nothing was solved", err=True)
+        raise SystemExit(1)
+
+
+@click.command("bench")
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="Sweep config, e.g. configs/paper.toml.",
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output directory (default results/runs/<UTC timestamp>).",
+)
+@click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
+@click.option("--resume", is_flag=True, help="Continue --out DIR, skipping what it already holds.")
+@click.option("--repeats", type=int, default=None, help="Repeats per solve (overrides the config).")
+@click.option(
+    "--force",
+    is_flag=True,
+    help=f"Start --out DIR over when it holds records; run more than {MAX_SOLVES:,} solves.",
+)
+@click.option("--dry-run", is_flag=True, help="Print the plan (solves, time bound) and stop.")
+def bench_command(config_file, out, jobs, resume, repeats, force, dry_run) -> None:
+    """Run a sweep: every solve in its own worker process under its time limit."""
+    from ..harness.config import load_config
+    from ..harness.run import sweep_out_dir
+    from ..harness.solve import new_run_id
+    from ..harness.sweep import Sweep
+    from .progress import progress_bar
+
+    if jobs < 1:
+        raise UserError(f"-j must be at least 1, got {jobs}")
+    if repeats is not None and repeats < 1:
+        raise UserError(f"--repeats must be at least 1, got {repeats}")
+    config = load_config(config_file)
+    if dry_run:
+        _print_plan(config, repeats, jobs)
+        return
+    config.check_size(repeats, force)
+    out = sweep_out_dir(out, resume, force, new_run_id())
+    out.mkdir(parents=True, exist_ok=True)
+    if jobs > 1:
+        click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
+    with progress_bar() as update:
+        sweep = Sweep(config, out, jobs, repeats, resume, update)
+        counts = sweep.run()
+    summary = ", ".join(f"{status} {n}" for status, n in sorted(counts.items())) or "nothing left to run"
+    click.echo(f"{summary}; records: {out}", err=True)
+    _end(sweep)
+
+
+def _print_plan(config, repeats: int | None, jobs: int) -> None:
+    """The sweep's cells, its solve count and a bound on its time (every solve at its limit)."""
+    cells = config.planned(repeats)
+    rows = [
+        {"problem": p, "dt": dt, "solver": s, "solves": n, "time_limit_s": limit}
+        for p, dt, s, n, limit in cells
+    ]
+    emit_table(rows, ["problem", "dt", "solver", "solves", "time_limit_s"])
+    solves = sum(n for _, _, _, n, _ in cells)
+    bound = sum(n * limit for _, _, _, n, limit in cells) / jobs
+    click.echo(
+        f"{solves:,} solves; at most {bound / 60:.1f} min at -j {jobs} (every solve at its time limit, "
+        "plus building each instance once)",
+        err=True,
+    )
+
+
+@click.command("regress")
+@click.option(
+    "--baseline",
+    "baseline_file",
+    type=click.Path(path_type=Path),
+    default=Path("results/baseline.csv"),
+    show_default=True,
+)
+@click.option(
+    "--config",
+    "config_file",
+    type=click.Path(path_type=Path),
+    default=Path("configs/ci.toml"),
+    show_default=True,
+)
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Where the re-run's records go (default results/runs/<UTC timestamp>).",
+)
+@click.option("--update", is_flag=True, help="Rewrite the baseline from this run, on purpose.")
+def regress_command(baseline_file, config_file, out, update) -> None:
+    """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
+    from ..harness.config import load_config
+    from ..harness.run import default_out_dir
+    from ..harness.solve import new_run_id
+    from ..harness.sweep import Sweep
+    from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
+    from ..store.reading import read_records
+    from .progress import progress_bar
+
+    config = load_config(config_file)
+    baseline = None if update else read_baseline(baseline_file)
+    out = out or default_out_dir(new_run_id())
+    out.mkdir(parents=True, exist_ok=True)
+    with progress_bar() as show:
+        Sweep(config, out, jobs=1, repeats=1, resume=False, progress=show).run()
+    current = baseline_rows(read_records(out))
+    if update:
+        write_baseline(current, baseline_file)
+        click.echo(f"baseline {baseline_file} rewritten: {len(current)} rows from {out}", err=True)
+        return
+    result = compare(baseline, current)
+    for line in result.warnings:
+        click.echo(f"warning: {line}", err=True)
+    for line in result.improvements:
+        click.echo(f"improvement: {line}")
+    if result.failures:
+        click.echo(failure_table(result.failures))
+        click.echo(f"{len(result.failures)} of {result.compared} rows regressed; records: {out}", err=True)
+        raise SystemExit(1)
+    click.echo(f"{result.compared} rows match the baseline; records: {out}", err=True)
+
+
+@click.command("reference")
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(path_type=Path))
+def reference_command(scenes) -> None:
+    """Solve each scene's Pa (ipopt, 16 starts) and write its θf into the file's [reference]."""
+    from ..harness.reference import write_reference
+
+    for scene in scenes:
+        click.echo(f"{scene}: {write_reference(scene)}", err=True)

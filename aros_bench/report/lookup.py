@@ -1,0 +1,83 @@
+"""From a run's records back to what they were made of: the record of a (problem, Δ, solver), the
+scene it was made with (only if unchanged: same sha256), and its (Pb instance, θb)."""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+
+from ..errors import UserError
+from ..models.catalog import resolve_instance
+from ..problem.instance import Instance
+from ..problem.scene import Scene, load_scene, packaged_scene_file, scene_file_path
+
+DT_MATCH = 1e-9
+
+
+def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: str) -> dict:
+    """The record of (problem name, Δ, solver) at start 0, repeat 0, made with this scene file."""
+
+    def same_dt(record: dict) -> bool:
+        value = record.get("dt")
+        return isinstance(value, int | float) and abs(float(value) - dt) <= DT_MATCH * max(1.0, abs(dt))
+
+    def plain(record: dict) -> bool:
+        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0
+
+    same = [r for r in records if r.get("problem") == name and r.get("part") == "b"]
+    matches = [r for r in same if same_dt(r) and r.get("solver") == solver and plain(r)]
+    exact = [r for r in matches if r.get("scene_sha256") == sha256]
+    if exact:
+        return exact[-1]
+    if matches:
+        raise UserError(
+            f"the record of {name} Δ={dt:g} {solver} was made with another scene file "
+            "(sha256 differs); give the scene it was run with"
+        )
+    if not any(r.get("solver") == solver for r in same):
+        solvers = sorted({str(r.get("solver")) for r in same})
+        hint = f"; its {name} solvers: {', '.join(solvers)}" if solvers else f"; it has no {name} records"
+        raise UserError(f"no record of {name} with solver {solver}{hint}")
+    dts = sorted({float(r["dt"]) for r in same if r.get("solver") == solver and r.get("dt") is not None})
+    raise UserError(
+        f"no record of {name} Δ={dt:g} with solver {solver} (start 0, repeat 0); "
+        f"it has Δ = {', '.join(f'{d:g}' for d in dts) or 'none'}"
+    )
+
+
+def record_scene(record: dict) -> Scene:
+    """The scene a record was made with: its scene_file, else the packaged scene of that name, and
+    only if the file's sha256 is the record's (another scene would draw another problem)."""
+    wanted = record.get("scene_sha256")
+    candidates = []
+    if record.get("scene_file"):
+        candidates.append(scene_file_path(str(record["scene_file"])))
+    with contextlib.suppress(UserError):
+        candidates.append(packaged_scene_file(str(record.get("scene"))))
+    seen = []
+    for path in candidates:
+        if not path.is_file():
+            continue
+        scene = load_scene(path)
+        if wanted is None or scene.sha256 == wanted:
+            return scene
+        seen.append(str(path))
+    if seen:
+        raise UserError(
+            f"the scene of {record.get('problem')} is no longer the one of the record "
+            f"(sha256 differs: {', '.join(seen)})"
+        )
+    raise UserError(f"scene file {record.get('scene_file')} of {record.get('problem')} not found")
+
+
+def record_instance(record: dict) -> tuple[Instance, np.ndarray]:
+    """(Pb instance, θb) of a Pb record with a point: its scene, Δ and θf, and x."""
+    name = f"{record.get('problem')} Δ={record.get('dt')} {record.get('solver')}"
+    if record.get("part") != "b":
+        raise UserError(f"{name}: not a Pb record (motions are drawn for Pb only)")
+    if record.get("x") is None or record.get("theta_f") is None:
+        raise UserError(f"{name}: the record has no point (status {record.get('status')})")
+    scene = record_scene(record)
+    instance = resolve_instance(scene, "b", float(record["dt"]), list(np.degrees(record["theta_f"])))
+    return instance, np.asarray(record["x"], dtype=float)
