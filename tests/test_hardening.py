@@ -466,3 +466,10 @@ def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_pat
     assert not any(alive(pid) for pid in started), "every process the solve started dies with it"
     assert not list(scratch.iterdir()), "and its temporary files go"
     assert not read_records(out), "an interrupted solve leaves no record"
+
+
+def test_messages_name_a_scene_file_as_it_was_given(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    Path("s.toml").write_text(p1_text().replace("[25.0, 25.0, 75.0]", "[250.0, 250.0, 75.0]"))
+    err = one_line_exit_2(capsys, ["run", "--scene", "s.toml", "--part", "a"], "does not fit the hand")
+    assert err.startswith("aros-bench: error: s.toml: target.half_size") and str(tmp_path) not in err

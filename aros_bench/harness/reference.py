@@ -67,7 +67,7 @@ def reference_theta_f(scene: Scene, run_id: str, time_limit_s: float = 60.0) -> 
     """Pb's θf for a scene: its [reference], else the reference Pa solve; (None, why) if that fails."""
     if scene.reference is not None:
         return scene.reference.theta_f_rad, ""
-    solve = reference_final_posture(scene, f"--scene {scene.file} --part a", time_limit_s, run_id)
+    solve = reference_final_posture(scene, f"--scene {scene.shown} --part a", time_limit_s, run_id)
     return solve.theta_f_rad, solve.reason
 
 

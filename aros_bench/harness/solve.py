@@ -126,7 +126,9 @@ def solve_one(
     the plugin's defaults (None: the defaults), checked and merged here as everywhere
     (harness.config.solver_options; merging options that are already merged changes nothing)."""
     solver = registry.get(solver_name)
-    options = solver_options(solver_name, options or {})
+    defaults = solver.options.defaults
+    overrides = {k: v for k, v in (options or {}).items() if k not in defaults or defaults[k] != v}
+    options = solver_options(solver_name, overrides)  # a default is never re-probed
     start_free = prepared.nlp.x0 if start_free is None else start_free
     record = base_record(
         prepared,

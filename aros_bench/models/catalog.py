@@ -77,7 +77,7 @@ def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str 
     for text in scene_warnings(scene):
         warnings.warn(text, SceneWarning, stacklevel=2)
     if scene.reference is not None:
-        check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.file}: reference.theta_f_deg")
+        check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.shown}: reference.theta_f_deg")
     return scene, part
 
 
@@ -101,7 +101,7 @@ def resolve_instance(
     elif scene.reference is not None:
         theta_f = scene.reference.theta_f_rad  # checked when the scene was resolved
     else:
-        raise UserError(f"{scene.name}b needs θf: {scene.file} has no [reference]; give --theta-f-deg")
+        raise UserError(f"{scene.name}b needs θf: {scene.shown} has no [reference]; give --theta-f-deg")
     return bounce_posture_instance(scene, grid, theta_f)
 
 

@@ -40,7 +40,7 @@ def solve_flexion(scene: Scene, aperture_mm: float) -> float:
     low, high = robot.theta_min_rad[8], robot.theta_max_rad[8]
     if not converged or not low <= theta <= high:
         raise UserError(
-            f"{scene.file}: target.half_size: the object does not fit the hand (aperture "
+            f"{scene.shown}: target.half_size: the object does not fit the hand (aperture "
             f"{aperture_mm:.1f} mm needs a finger flexion outside "
             f"[{math.degrees(low):.0f}°, {math.degrees(high):.0f}°])"
         )

@@ -80,6 +80,14 @@ class Scene:
     reference: Reference | None
     file: Path
     sha256: str = field(repr=False)
+    given: str = ""  # the path as the user named it (relative stays relative)
+
+    @property
+    def shown(self) -> str:
+        """How messages name the file: as the user gave it; a packaged scene as problems/NAME."""
+        if self.file.parent == problems_dir().resolve():
+            return PACKAGED_PREFIX + self.file.name
+        return self.given or str(self.file)
 
 
 def _radians3(degrees: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -158,6 +166,7 @@ def load_scene(path: Path | str) -> Scene:
         reference=reference,
         file=path.resolve(),
         sha256=hashlib.sha256(raw or b"").hexdigest(),
+        given=str(path),
     )
 
 
@@ -173,12 +182,12 @@ def scene_warnings(scene: Scene) -> list[str]:
     for obstacle in scene.obstacles:
         gap = float(np.linalg.norm(np.subtract(obstacle.position_mm, target.position_mm)))
         if gap < min(obstacle.half_size_mm) + min(target.half_size_mm):
-            found.append(f"{scene.file}: obstacle {obstacle.name} overlaps the target {target.name}")
+            found.append(f"{scene.shown}: obstacle {obstacle.name} overlaps the target {target.name}")
     objects = (target, *scene.obstacles)
     values = [abs(v) for obj in objects for v in (*obj.position_mm, *obj.half_size_mm)]
     if max(values) < METRE_LIKE_MM:
         found.append(
-            f"{scene.file}: every position and half_size is below {METRE_LIKE_MM:g}: "
+            f"{scene.shown}: every position and half_size is below {METRE_LIKE_MM:g}: "
             "scene files are in mm, these look like metres"
         )
     return found

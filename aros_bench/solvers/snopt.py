@@ -127,7 +127,8 @@ def snopt_version() -> str:
         prog = MathematicalProgram()
         x = prog.NewContinuousVariables(1, "x")
         prog.AddBoundingBoxConstraint(-1.0, 1.0, x)
-        prog.AddQuadraticCost(x.dot(x))
+        with np.errstate(invalid="ignore"):  # numpy's dot over Drake's symbolic variables
+            prog.AddQuadraticCost(x.dot(x))
         with tempfile.TemporaryDirectory() as tmp:
             banner = Path(tmp, "snopt.out")
             with solver_output_to(None):
