@@ -12,6 +12,14 @@ NOWHERE = "/nonexistent/aros-bench-test"
 
 
 def write_inputs(tmp):
+    from aros_bench import problems_dir
+
+    p1 = (problems_dir() / "P1.toml").read_text().split("[reference]")[0]
+    (tmp / "huge.toml").write_text(p1.replace("1060.0]", "1" + "0" * 400 + "]", 1))
+    (tmp / "same.toml").write_text(
+        f'problems = ["P1a", "{problems_dir() / "P1.toml"}:a"]\nsolvers = ["ipopt"]\n'
+    )
+    (tmp / "forever.toml").write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\ntime_limit_s = 1e308\n')
     (tmp / "bad.toml").write_text('problems = ["P1a"]\nsolvers = ["nosuch"]\n')
     (tmp / "scene.toml").write_text(
         'name = "S"\n[target]\nposition = [nan, 0.0, 0.0]\n'
@@ -62,6 +70,11 @@ def cases(tmp):
         ["run", "--problem", "P1a", "--starts", "1000000", "--out", out],
         ["run", "--problem", "P1a", "-j", "0", "--out", out],
         ["table", NOWHERE, "--format", "latex"],
+        ["run", "--problem", "P1b", "--dt", "1e-320", "--out", out],
+        ["run", "--problem", "P1a", "--time-limit", "1e308", "--out", out],
+        ["run", "--scene", str(tmp / "huge.toml"), "--part", "a", "--out", out],
+        ["bench", "--config", str(tmp / "same.toml"), "--out", out],
+        ["bench", "--config", str(tmp / "forever.toml"), "--out", out],
     ]
 
 

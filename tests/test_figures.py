@@ -168,13 +168,12 @@ def test_profile_and_objective_figures(tmp_path):
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    runner = CliRunner()
-    for args in (["--problem", "P1a"], ["--problem", "P3b", "--dt", "0.1"]):
-        result = runner.invoke(
-            cli, ["run", *args, "--solver", "ipopt", "--solver", "scipy-slsqp", "--out", str(out)]
-        )
-        assert result.exit_code == 0, result.output
+    folder = tmp_path_factory.mktemp("run")
+    config = folder / "tiny.toml"
+    config.write_text('problems = ["P1a", "P3b"]\ndts = [0.1]\nsolvers = ["ipopt", "scipy-slsqp"]\n')
+    out = folder / "out"
+    result = CliRunner().invoke(cli, ["bench", "--config", str(config), "--out", str(out)])
+    assert result.exit_code == 0, result.output
     return out
 
 

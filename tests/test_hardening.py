@@ -269,7 +269,7 @@ def test_bench_dry_run_prints_the_plan_and_writes_nothing(tmp_path, capsys):
     assert main(["bench", "--config", str(config), "--out", str(out), "--dry-run", "-j", "2"]) == 0
     captured = capsys.readouterr()
     assert "12 solves" in captured.err  # (P1a + P1b at two Δ) × 2 solvers × 2 starts
-    assert "at most 3.0 min at -j 2" in captured.err  # 12 × 30 s / 2
+    assert "at most about 3.5 min at -j 2" in captured.err  # 12 × (30 s + 5 s grace) / 2
     assert captured.out.count("ipopt") == 3 and not out.exists()
 
 
@@ -473,3 +473,101 @@ def test_messages_name_a_scene_file_as_it_was_given(tmp_path, monkeypatch, capsy
     Path("s.toml").write_text(p1_text().replace("[25.0, 25.0, 75.0]", "[250.0, 250.0, 75.0]"))
     err = one_line_exit_2(capsys, ["run", "--scene", "s.toml", "--part", "a"], "does not fit the hand")
     assert err.startswith("aros-bench: error: s.toml: target.half_size") and str(tmp_path) not in err
+
+
+# review of the hardening: what a second fault campaign found -------------------------------------
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ('"objective": 1' + "0" * 400, "objective"),
+        ('"solver": "\\ud800"', "solver"),
+        ('"M": 1' + "0" * 30, "M"),
+        ({"dense_where": {"tau": "x"}}, "dense_where"),
+        ({"provenance": {"packages": "x"}}, "provenance"),
+    ],
+)
+def test_more_malformed_records(p1a_run, tmp_path, capsys, change, key):
+    if isinstance(change, dict):
+        run = edited(p1a_run, tmp_path, **change)
+    else:  # what json.dumps would never write: edit the text
+        text = (p1a_run / "records.jsonl").read_text().strip()
+        field = change.split(":")[0]
+        start = text.index(field + ":")
+        end = text.index(", ", start)
+        run = damaged(p1a_run, tmp_path, text[:start] + change + text[end:])
+    for command in ("table", "verify", "report"):
+        one_line_exit_2(capsys, [command, str(run)], "line 1", key)
+
+
+def test_a_pb_record_needs_its_grid_and_final_posture(tmp_path, capsys):
+    out = tmp_path / "b"
+    assert main(["run", "--problem", "P1b", "--dt", "0.5", "--solver", "ipopt", "--out", str(out)]) == 0
+    cases = (({"theta_f": None}, "theta_f"), ({"dt": None}, "dt"), ({"dt": 0.3}, "dt"))
+    for number, (changes, key) in enumerate(cases):
+        run = edited(out, tmp_path / str(number), **changes)
+        one_line_exit_2(capsys, ["table", str(run)], "line 1", key)
+
+
+def test_run_and_regress_never_append_to_a_run(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["run", "--problem", "P1a", "--out", str(out)]) == 0
+    one_line_exit_2(
+        capsys, ["run", "--problem", "P1a", "--out", str(out)], "already holds records", "--force"
+    )
+    assert main(["run", "--problem", "P1a", "--out", str(out), "--force"]) == 0
+    assert len(read_records(out)) == 1
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
+    args = ["regress", "--config", str(config), "--out", str(out)]
+    one_line_exit_2(capsys, args, "already holds records")
+
+
+def test_one_grid_spelled_twice_is_refused(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1b"]\ndts = [0.5, 0.50000000001]\nsolvers = ["ipopt"]\n')
+    one_line_exit_2(capsys, ["bench", "--config", str(config), "--out", str(tmp_path / "o")], "same as 0.5")
+
+
+def test_resume_with_other_options_is_refused(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
+    out = tmp_path / "o"
+    assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n[options.ipopt]\nmax_iter = 2\n')
+    one_line_exit_2(
+        capsys, ["bench", "--config", str(config), "--out", str(out), "--resume"], "other options"
+    )
+    assert len(read_records(out)) == 1
+
+
+def test_reference_replaces_a_commented_header(scene_without_reference, tmp_path):
+    scene = tmp_path / "c.toml"
+    text = scene_without_reference.read_text()
+    scene.write_text(text + "\n[reference]  # from an older solve\ntheta_f_deg = [0,0,0,0,0,0,0,0,0,0,0]\n")
+    assert main(["reference", str(scene)]) == 0
+    from aros_bench.problem.scene import load_scene
+
+    assert scene.read_text().count("[reference]") == 1 and load_scene(scene).reference is not None
+
+
+def test_log_names_never_collide():
+    from aros_bench.harness.solve import log_file_name
+
+    names = {log_file_name("P1a", None, s, 0, 0) for s in ("ampl:/a/b_c", "ampl:/a_b/c", "ampl:a/b/c")}
+    assert len(names) == 3
+    assert len(log_file_name("P1b", 0.1, "ampl:/" + "x" * 400, 0, 0)) < 120
+
+
+def test_abandoning_a_worker_already_reaped_is_harmless():
+    import time
+
+    from aros_bench.harness.worker import Worker
+
+    worker = Worker.start(lambda: "done", limit_s=10.0, memory_cap=4 << 30)
+    deadline = time.monotonic() + 10
+    outcome = None
+    while outcome is None and time.monotonic() < deadline:
+        outcome = worker.poll()
+        time.sleep(0.05)
+    assert outcome is not None and outcome.payload == "done"
+    worker.abandon()  # the interrupt came after the worker was reaped: no ECHILD, no double close

@@ -155,7 +155,7 @@ def _warn(message, category, filename, lineno, file=None, line=None) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: bad input is one line on stderr and exit status 2, never a traceback."""
-    previous = signal.signal(signal.SIGTERM, _terminate)  # stop workers as Ctrl-C does
+    previous = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGTERM, signal.SIGHUP)}  # as Ctrl-C
     shown, warnings.showwarning = warnings.showwarning, _warn
     try:
         cli.main(args=argv, prog_name="aros-bench", standalone_mode=False)
@@ -180,7 +180,8 @@ def main(argv: list[str] | None = None) -> int:
         click.echo(f"aros-bench: error: {exc.strerror or exc}{where}{hint}", err=True)
         return 2
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         warnings.showwarning = shown
     return 0
 

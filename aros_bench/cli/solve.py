@@ -10,6 +10,7 @@ import click
 
 from ..errors import UserError
 from ..harness.config import MAX_SOLVES
+from ..harness.worker import kill_deadline_s
 from .options import parse_angles, problem_options
 from .output import emit_table
 
@@ -56,7 +57,11 @@ def _cell(record: dict, key: str) -> str | None:
 )
 @click.option("--json", "as_json", is_flag=True, help="One JSON record per solve on stdout.")
 @click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
-@click.option("--force", is_flag=True, help=f"Run even when more than {MAX_SOLVES:,} solves are planned.")
+@click.option(
+    "--force",
+    is_flag=True,
+    help=f"Start --out DIR over when it holds records; run more than {MAX_SOLVES:,} solves.",
+)
 def run_command(
     problem,
     scene_file,
@@ -178,10 +183,10 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     ]
     emit_table(rows, ["problem", "dt", "solver", "solves", "time_limit_s"])
     solves = sum(n for _, _, _, n, _ in cells)
-    bound = sum(n * limit for _, _, _, n, limit in cells) / jobs
+    bound = sum(n * kill_deadline_s(limit) for _, _, _, n, limit in cells) / jobs
     click.echo(
-        f"{solves:,} solves; at most {bound / 60:.1f} min at -j {jobs} (every solve at its time limit, "
-        "plus building each instance once)",
+        f"{solves:,} solves; at most about {bound / 60:.1f} min at -j {jobs} (every solve killed at its "
+        "limit plus grace; building the instances and reference solves not counted)",
         err=True,
     )
 
@@ -211,7 +216,7 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
 def regress_command(baseline_file, config_file, out, update) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
     from ..harness.config import load_config
-    from ..harness.run import default_out_dir
+    from ..harness.run import sweep_out_dir
     from ..harness.solve import new_run_id
     from ..harness.sweep import Sweep
     from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
@@ -220,7 +225,7 @@ def regress_command(baseline_file, config_file, out, update) -> None:
 
     config = load_config(config_file)
     baseline = None if update else read_baseline(baseline_file)
-    out = out or default_out_dir(new_run_id())
+    out = sweep_out_dir(out, False, False, new_run_id(), can_resume=False, can_force=False)
     out.mkdir(parents=True, exist_ok=True)
     with progress_bar() as show:
         Sweep(config, out, jobs=1, repeats=1, resume=False, progress=show).run()

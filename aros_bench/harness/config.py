@@ -26,6 +26,7 @@ from ..problem.tomlcheck import Table, load_toml
 from ..solvers import registry
 
 MAX_SOLVES = 100_000  # a sweep or run planning more is refused unless forced
+MAX_TIME_LIMIT_S = 7 * 24 * 3600.0  # a week: a longer limit is no limit, and a hang would never end
 
 
 def solver_options(solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -115,6 +116,21 @@ def _distinct(top: Table, key: str, values: list) -> None:
         raise top.fail(key, f"names {', '.join(repeated)} more than once")
 
 
+def _scene_key(spec: ProblemSpec) -> tuple[Path, str]:
+    """The file and part a problem entry means, however it is spelled."""
+    scene = parse_problem(spec.problem)[0] if spec.problem else Path(str(spec.scene_file))
+    return scene.resolve(), spec.part
+
+
+def _distinct_solves(top: Table, key: str, meanings: list[str], spelled: list[str]) -> None:
+    """Two spellings of one problem (P1a and problems/P1.toml:a) or one grid (0.5, 0.50000000001)
+    would write the same solves twice."""
+    for i, meaning in enumerate(meanings):
+        if meaning in meanings[:i]:
+            first = spelled[meanings.index(meaning)]
+            raise top.fail(key, f"{spelled[i]} is the same as {first}")
+
+
 def load_config(path: Path) -> SweepConfig:
     path = packaged_or_given(path)
     top = Table(load_toml(path), path)
@@ -123,6 +139,7 @@ def load_config(path: Path) -> SweepConfig:
     problems = tuple(_problem(top, p, path.parent) for p in names)
     if not problems:
         raise top.fail("problems", "names no problem")
+    _distinct_solves(top, "problems", [str(_scene_key(spec)) for spec in problems], names)
     dts = top.number_list("dts", [])
     _distinct(top, "dts", list(dts))
     for dt in dts:
@@ -130,6 +147,7 @@ def load_config(path: Path) -> SweepConfig:
             time_grid(dt)
         except UserError as exc:
             raise top.fail("dts", str(exc)) from None
+    _distinct_solves(top, "dts", [str(time_grid(dt).n_steps) for dt in dts], [f"{dt:g}" for dt in dts])
     if any(p.part == "b" for p in problems) and not dts:
         raise top.fail("dts", "Pb problems need at least one Δ")
     solvers = tuple(top.strings("solvers"))
@@ -143,7 +161,7 @@ def load_config(path: Path) -> SweepConfig:
             raise top.fail("solvers", str(exc)) from None
     repeats = top.integer("repeats", 1, minimum=1)
     starts = top.integer("starts", 1, minimum=1)
-    time_limit_s = top.number("time_limit_s", 60.0, positive=True)
+    time_limit_s = top.number("time_limit_s", 60.0, positive=True, most=MAX_TIME_LIMIT_S)
     options: dict[str, dict[str, Any]] = {}
     option_table = top.table("options", required=False)
     for solver in list(option_table.data):
@@ -162,7 +180,9 @@ def load_config(path: Path) -> SweepConfig:
         if solver not in solvers:
             raise limit_table.fail(solver, "limits for a solver that the sweep does not run")
         limits[solver] = {
-            k: entry.number(k, positive=True) for k in ("time_limit_s", "pb_time_limit_s") if entry.has(k)
+            k: entry.number(k, positive=True, most=MAX_TIME_LIMIT_S)
+            for k in ("time_limit_s", "pb_time_limit_s")
+            if entry.has(k)
         }
         entry.done()
     option_table.done()

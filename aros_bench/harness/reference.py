@@ -4,6 +4,9 @@ SCENE…` (`make reference` for the packaged scenes), which stores it in the sce
 from __future__ import annotations
 
 import math
+import os
+import re
+import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib.metadata import version
@@ -98,22 +101,33 @@ def reference_table(theta_f_rad: np.ndarray, obtained: str) -> str:
     return f'[reference]\ntheta_f_deg = [{degrees}]\nobtained = "{quoted}"\n'
 
 
+# a TOML table header, [name] or [[name]], spaces and a comment allowed: what the parser accepts
+TABLE_HEADER = re.compile(r"^\s*\[\[?(?P<name>[^\[\]]+)\]\]?\s*(#.*)?$")
+
+
 def replace_reference(text: str, table: str) -> str:
     """The scene text with its [reference] table (if any) replaced by `table`, at the end."""
     lines = text.splitlines(keepends=True)
     kept, skipping = [], False
     for line in lines:
-        stripped = line.strip()
-        if stripped.startswith("["):
-            skipping = stripped == "[reference]"
+        header = TABLE_HEADER.match(line)
+        if header:
+            skipping = header["name"].strip() == "reference"
         if not skipping:
             kept.append(line)
     body = "".join(kept).rstrip() + "\n\n"
-    return body + table
+    updated = body + table
+    if tomllib.loads(updated).get("reference", {}).get("theta_f_deg") is None:
+        raise UserError("the scene's [reference] could not be replaced: write it by hand")
+    return updated
 
 
 def write_reference(path: Path) -> str:
+    """Solve the scene's Pa and write its θf into the file (the file a link points to, in place)."""
+    path = Path(path).resolve()
     scene = load_scene(path)
+    if not os.access(path, os.W_OK):
+        raise UserError(f"{scene.shown}: not writable, so its [reference] cannot be written")
     flag = (
         f"--problem {scene.name}a" if path.resolve().parent.name == "problems" else f"--scene {path} --part a"
     )

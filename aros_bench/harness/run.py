@@ -4,7 +4,6 @@ and `bench` solve, isolate and record in the same way."""
 
 from __future__ import annotations
 
-import math
 import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -16,7 +15,7 @@ from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.motion import time_grid
 from ..solvers import registry
 from ..store.records import RECORDS_CSV, RECORDS_JSONL, Record
-from .config import ProblemSpec, SweepConfig, solver_options
+from .config import MAX_TIME_LIMIT_S, ProblemSpec, SweepConfig, solver_options
 from .solve import new_run_id
 from .sweep import Sweep
 
@@ -53,7 +52,15 @@ def default_out_dir(run_id: str) -> Path:
     return Path("results") / "runs" / run_id
 
 
-def sweep_out_dir(out: Path | None, resume: bool, force: bool, run_id: str) -> Path:
+def sweep_out_dir(
+    out: Path | None,
+    resume: bool,
+    force: bool,
+    run_id: str,
+    *,
+    can_resume: bool = True,
+    can_force: bool = True,
+) -> Path:
     """Where a sweep writes: a new directory, the one --resume continues, or (--force) one that is
     started over. A directory that already holds records is never appended to by accident."""
     if resume and force:
@@ -70,10 +77,10 @@ def sweep_out_dir(out: Path | None, resume: bool, force: bool, run_id: str) -> P
     held = out / RECORDS_JSONL
     if held.is_file() and held.stat().st_size > 0:
         if not force:
-            raise UserError(
-                f"--out {out} already holds records: add --resume to continue that run, "
-                "or --force to start it over"
-            )
+            ways = ["give a new --out"]
+            ways += ["add --resume to continue that run"] if can_resume else []
+            ways += ["add --force to start it over"] if can_force else []
+            raise UserError(f"--out {out} already holds records: {', or '.join(ways)}")
         for name in (RECORDS_JSONL, RECORDS_CSV):
             (out / name).unlink(missing_ok=True)
         shutil.rmtree(out / "logs", ignore_errors=True)
@@ -88,8 +95,11 @@ def sweep_config(request: RunRequest) -> SweepConfig:
         raise UserError(f"--starts must be at least 1, got {request.starts}")
     if request.jobs < 1:
         raise UserError(f"-j must be at least 1, got {request.jobs}")
-    if not (math.isfinite(request.time_limit_s) and request.time_limit_s > 0):
-        raise UserError(f"--time-limit must be a positive number of seconds, got {request.time_limit_s}")
+    if not 0 < request.time_limit_s <= MAX_TIME_LIMIT_S:
+        raise UserError(
+            f"--time-limit must be a number of seconds in (0, {MAX_TIME_LIMIT_S:g}], "
+            f"got {request.time_limit_s}"
+        )
     for solver, overrides in request.options.items():
         if solver not in names:
             raise UserError(f"--option for {solver}, which is not among the solvers of this run")
@@ -121,7 +131,7 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> tuple[Path, 
     config = sweep_config(request)
     config.check_size(1, request.force)
     run_id = new_run_id()
-    out_dir = request.out_dir or default_out_dir(run_id)
+    out_dir = sweep_out_dir(request.out_dir, False, request.force, run_id, can_resume=False)
     out_dir.mkdir(parents=True, exist_ok=True)
     sweep = Sweep(config, out_dir, request.jobs, repeats=1, resume=False, on_record=emit, run_id=run_id)
     sweep.run()

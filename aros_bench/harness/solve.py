@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import re
 import resource
 import signal
@@ -102,9 +103,15 @@ def base_record(
     )
 
 
+MAX_LABEL = 60  # characters of a solver's name kept in its log's file name
+
+
 def log_file_name(instance_name: str, dt: float | None, solver: str, start: int, repeat: int) -> str:
-    """The name of a solve's log: safe for any solver name (`ampl:/abs/path/exe` included)."""
+    """The name of a solve's log: safe for any solver name (`ampl:/abs/path/exe` included). A name
+    that had to be cleaned up, or shortened, gets a hash of the full name, so two never share a log."""
     label = re.sub(r"[^A-Za-z0-9._-]+", "_", solver).strip("_") or "solver"
+    if label != solver or len(label) > MAX_LABEL:
+        label = f"{label[:MAX_LABEL]}-{hashlib.sha256(solver.encode()).hexdigest()[:8]}"
     grid = f"_dt{dt:g}" if dt is not None else ""
     return f"{instance_name}{grid}_{label}_s{start}_r{repeat}.log"
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.instance import Instance, bounce_posture_instance
 from ..problem.motion import TimeGrid, time_grid
@@ -42,6 +43,10 @@ BUILD_MB_PER_STEP = 738.0 / 200
 def job_key(instance: Instance, solver: str, options: dict, start: int, repeat: int) -> tuple:
     n_steps = instance.grid.n_steps if instance.grid else None
     return resume_key(instance.scene.sha256, instance.part, n_steps, solver, options, start, repeat)
+
+
+def _without_options(key: tuple) -> tuple:
+    return key[:4] + key[5:]  # resume_key's fields but the options
 
 
 @dataclass(frozen=True)
@@ -187,7 +192,9 @@ class Sweep:
         self.on_record = on_record or (lambda record: None)
         self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
         self.context = SweepContext(run_id or new_run_id(), jobs, out_dir / "logs")
-        self.done_keys = {record_key(r) for r in read_records(out_dir)} if resume else set()
+        held = read_records(out_dir) if resume else []
+        self.done_keys = {record_key(r) for r in held}
+        self.held_options = {_without_options(record_key(r)): r["options"] for r in held}
         self.counts: Counter[str] = Counter()
         self.absent: dict[str, int] = {}  # "P1b ipopt: skipped: why" → how many records say it
 
@@ -213,8 +220,16 @@ class Sweep:
             limit = self.config.time_limit(solver, instance.part)
             for start in range(self.config.starts):
                 for repeat in range(self.repeats):
-                    if job_key(instance, solver, options, start, repeat) not in self.done_keys:
-                        yield solver, options, start, repeat, limit
+                    key = job_key(instance, solver, options, start, repeat)
+                    if key in self.done_keys:
+                        continue
+                    held = self.held_options.get(_without_options(key))
+                    if held is not None:
+                        raise UserError(
+                            f"--resume: {self.out_dir} ran {instance.name} {solver} start {start} with other "
+                            f"options ({held}); continue with the same config, or start a new --out"
+                        )
+                    yield solver, options, start, repeat, limit
 
     def _skip(self, skipped: Skipped) -> None:
         """`skipped` records for every job of a Pb without θf; M and n_vars do not depend on θf, so
@@ -282,7 +297,7 @@ class Sweep:
                     self._keep(record)
                     finished += 1
                     self.progress(finished, total, f"{job.label}: {record.status}")
-        except KeyboardInterrupt:
+        except BaseException:  # Ctrl-C, SIGTERM/SIGHUP, a full disk: no worker outlives the sweep
             for worker, _ in running:
                 worker.abandon()
             raise

@@ -60,6 +60,7 @@ class Worker:
 
     def __init__(self, pid: int, pipe: int, limit_s: float, scratch: str):
         self.pid, self.pipe, self.scratch = pid, pipe, scratch
+        self.ended = False  # reaped and its pipe closed: nothing more to do with it
         self.began = time.monotonic()
         self.deadline = self.began + kill_deadline_s(limit_s)
         self._buffer = b""
@@ -89,6 +90,7 @@ class Worker:
 
     def _finish(self, status: int | None, usage: resource.struct_rusage, timed_out: bool) -> Outcome:
         wall_s = time.monotonic() - self.began
+        self.ended = True
         if not timed_out:  # a killed child's leftovers may hold the pipe open: never wait on them
             self._drain()
         os.close(self.pipe)
@@ -124,9 +126,13 @@ class Worker:
         return self._finish(status, usage, timed_out=True)
 
     def abandon(self) -> None:
-        """Kill and forget (Ctrl-C): nothing comes of this work."""
-        self._kill_group()
-        os.close(self.pipe)
+        """Kill and forget (Ctrl-C): nothing comes of this work. Safe on a child already reaped."""
+        if not self.ended:
+            self.ended = True
+            with contextlib.suppress(ChildProcessError):
+                self._kill_group()
+            with contextlib.suppress(OSError):
+                os.close(self.pipe)
         self._clean_up()
 
     def poll(self) -> Outcome | None:
@@ -141,6 +147,7 @@ def _run_child(work: Callable[[], str], write_end: int, memory_cap: int, scratch
     faulthandler.disable()  # a crashing solver is a result here, not a traceback to print
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
     code = 0
     try:
         try:
@@ -183,6 +190,6 @@ def run_isolated(work: Callable[[], str], limit_s: float, memory_cap: int) -> Ou
         while True:
             for _, outcome in wait_any([worker], timeout=0.2):
                 return outcome
-    except KeyboardInterrupt:
+    except BaseException:
         worker.abandon()
         raise

@@ -67,6 +67,8 @@ def time_grid(dt: float) -> TimeGrid:
     if not isinstance(dt, int | float) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
         raise UserError(f"--dt must be a positive number, got {dt!r}")
     ratio = DURATION_S / dt
+    if not math.isfinite(ratio):
+        raise UserError(f"--dt {dt:g} gives N_T beyond {N_T_MAX}; it must lie in 2 … {N_T_MAX}")
     n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-9 * ratio:
         raise UserError(f"--dt {dt:g} does not divide T = {DURATION_S:g} into equal steps")

@@ -84,6 +84,8 @@ class Table:
     ) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(name, f"expected a number, got {value!r}")
+        if isinstance(value, int) and abs(value) >= 1e308:  # float() of it would overflow
+            raise self.fail(name, "must be a finite number, got an integer beyond any float")
         value = float(value)
         if not math.isfinite(value):
             raise self.fail(name, f"must be a finite number, got {value!r}")

@@ -7,6 +7,7 @@ improvement; a baseline row that is now absent, or a solver version that differs
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -77,7 +78,35 @@ def read_baseline(path: Path) -> pd.DataFrame:
     missing = [c for c in BASELINE_COLUMNS if c not in frame.columns]
     if missing:
         raise UserError(f"{path}: missing column {missing[0]}")
+    if frame.empty:
+        raise UserError(f"{path}: no rows (make them with aros-bench regress --update)")
+    _check_rows(path, frame)
     return frame
+
+
+def _check_rows(path: Path, frame: pd.DataFrame) -> None:
+    """Every row must be comparable before anything is re-run: a bad one is named, line and column."""
+    for line, row in zip(range(2, len(frame) + 2), frame.itertuples(index=False), strict=True):
+        problems = []
+        if row.status_class not in CLASS_RANK:
+            problems.append(f"status_class {row.status_class!r}")
+        if not _whole(row.M):
+            problems.append(f"M {row.M!r}")
+        if not (_whole(row.N_T) or _blank(row.N_T)):
+            problems.append(f"N_T {row.N_T!r}")
+        if not (_blank(row.objective) or number_or_none(row.objective) is not None):
+            problems.append(f"objective {row.objective!r}")
+        if problems:
+            raise UserError(f"{path} line {line}: not a baseline row ({', '.join(problems)})")
+
+
+def _blank(value) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+def _whole(value) -> bool:
+    number = number_or_none(value) if not isinstance(value, str) else None
+    return number is not None and number == int(number) and number >= 0
 
 
 def _key(row) -> tuple:

@@ -77,7 +77,7 @@ def find_executable(exe: str) -> str | None:
     """The executable's path: PATH first, then the known package folders."""
     found = shutil.which(exe)
     if found:
-        return found
+        return os.path.abspath(found)  # the solver runs in a scratch folder: a relative path would break
     if os.sep in exe:
         return None
     for package, folder in KNOWN_FOLDERS:
@@ -200,6 +200,29 @@ def _last_line(path: Path | None) -> str:
     return next((line.strip() for line in reversed(tail) if line.strip()), "")
 
 
+def _ask_version(path: str) -> str | None:
+    """The first line `<exe> -v` prints; an executable that does not answer within
+    VERSION_TIMEOUT_S is killed with everything it started, and has no version."""
+    with tempfile.TemporaryFile() as out:
+        try:
+            process = subprocess.Popen(
+                [path, "-v"], stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT
+            )
+        except OSError:
+            return None
+        try:
+            process.wait(timeout=VERSION_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            _kill(process)
+            return None
+        except BaseException:
+            _kill(process)
+            raise
+        out.seek(0)
+        lines = [line.strip() for line in out.read().decode(errors="replace").splitlines() if line.strip()]
+    return lines[0] if lines else None
+
+
 def _descendants(pid: int) -> list[int]:
     """Every process below pid (Linux /proc; [] where there is none to read)."""
     found: list[int] = []
@@ -240,21 +263,7 @@ class AmplSolver(StagedNL, Solver):
         if path is None:
             return None
         if path not in _versions:
-            found = None
-            try:
-                done = subprocess.run(
-                    [path, "-v"],
-                    capture_output=True,
-                    text=True,
-                    timeout=VERSION_TIMEOUT_S,
-                    stdin=subprocess.DEVNULL,
-                    errors="replace",
-                )
-                lines = [line.strip() for line in (done.stdout or done.stderr).splitlines() if line.strip()]
-                found = lines[0] if lines else None
-            except (OSError, subprocess.SubprocessError):
-                found = None
-            _versions[path] = found
+            _versions[path] = _ask_version(path)
         return _versions[path]
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:

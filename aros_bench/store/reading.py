@@ -39,7 +39,6 @@ OPTIONAL_NUMBERS = (
 COUNTS = ("n_vars", "M", "rows_to_solver", "repeat", "start")  # required whole numbers ≥ 0
 OPTIONAL_COUNTS = ("N_T", "iterations", "jobs", "schema_version")
 JOINT_LISTS = ("x", "theta_f", "start_x")
-OPTIONAL_TABLES = ("evaluations", "dense_where", "provenance")
 STATUSES = frozenset(Status)
 
 
@@ -48,12 +47,40 @@ class BadRecord(Exception):
         super().__init__(f"{key}: {message}")
 
 
+MAX_COUNT = 10**9  # rows, variables, repeats, starts, iterations: anything larger is not a record's
+
+
 def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    return abs(value) < 1e308 if isinstance(value, int) else math.isfinite(value)
 
 
 def _count(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value <= MAX_COUNT
+
+
+def _text(value: Any) -> bool:
+    if not isinstance(value, str):
+        return False
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:  # a lone surrogate: it could not be printed
+        return False
+    return True
+
+
+def _where(value: Any) -> bool:
+    return (
+        isinstance(value, dict)
+        and _number(value.get("tau"))
+        and _count(value.get("sphere"))
+        and _text(value.get("object"))
+    )
+
+
+def _provenance(value: Any) -> bool:
+    return isinstance(value, dict) and isinstance(value.get("packages", {}), dict)
 
 
 def _joint_list(value: Any) -> bool:
@@ -62,8 +89,8 @@ def _joint_list(value: Any) -> bool:
 
 # (keys, may it be null?, test, what it must be)
 RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
-    (REQUIRED_TEXT, False, lambda v: isinstance(v, str), "a string"),
-    (OPTIONAL_TEXT, True, lambda v: isinstance(v, str), "a string"),
+    (REQUIRED_TEXT, False, _text, "a string"),
+    (OPTIONAL_TEXT, True, _text, "a string"),
     (("part",), False, lambda v: v in ("a", "b"), "'a' or 'b'"),
     (("status",), False, lambda v: v in STATUSES, "one of " + ", ".join(Status)),
     (OPTIONAL_NUMBERS, True, _number, "a finite number"),
@@ -71,7 +98,9 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
     (OPTIONAL_COUNTS, True, _count, "a whole number ≥ 0"),
     (JOINT_LISTS, True, _joint_list, f"{N_JOINTS} finite joint angles (rad)"),
     (("options",), False, lambda v: isinstance(v, dict), "a table of options"),
-    (OPTIONAL_TABLES, True, lambda v: isinstance(v, dict), "a table"),
+    (("evaluations",), True, lambda v: isinstance(v, dict), "a table"),
+    (("dense_where",), True, _where, "a table {tau, sphere, object}"),
+    (("provenance",), True, _provenance, "a table (packages a table)"),
     (("collision_free",), True, lambda v: isinstance(v, bool), "true or false"),
 )
 
@@ -82,7 +111,20 @@ def _check_values(data: dict) -> None:
             value = data.get(key)
             if (value is None and nullable) or (value is not None and test(value)):
                 continue
-            raise BadRecord(key, f"expected {what}{' or null' if nullable else ''}, got {value!r}")
+            shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+            raise BadRecord(key, f"expected {what}{' or null' if nullable else ''}, got {shown}")
+    _check_grid(data)
+
+
+def _check_grid(data: dict) -> None:
+    """A Pb record's Δ must be a time step that gives its N_T; one with a point needs its θf."""
+    if data["part"] != "b":
+        return
+    dt, n_steps = data.get("dt"), data.get("N_T")
+    if dt is None or n_steps is None or not dt > 0 or not math.isclose(1.0 / dt, n_steps, rel_tol=1e-9):
+        raise BadRecord("dt", f"a Pb record needs a time step Δ = 1/N_T, got dt {dt!r} and N_T {n_steps!r}")
+    if data.get("x") is not None and data.get("theta_f") is None:
+        raise BadRecord("theta_f", "a Pb record with a point needs the θf it moves to")
 
 
 def warn_on_stderr(message: str) -> None:
@@ -105,6 +147,8 @@ def read_records(out_dir: Path, warn: Callable[[str], None] = warn_on_stderr) ->
         except json.JSONDecodeError:
             warn(f"{path} line {number}: not a whole JSON line (a crash cut it short?); skipped")
             continue
+        except (ValueError, RecursionError) as exc:  # an integer of 4300+ digits, absurd nesting
+            raise UserError(f"{path} line {number}: not a record ({type(exc).__name__})") from None
         if not isinstance(data, dict):
             raise UserError(f"{path} line {number}: expected a record (a JSON object), got {line[:40]!r}")
         try:
