@@ -13,6 +13,11 @@ import click
 from ..errors import UserError
 
 
+def path_option(*names: str, help: str, required: bool = False):
+    """A file or folder flag (a Path, None when not given)."""
+    return click.option(*names, type=click.Path(path_type=Path), default=None, required=required, help=help)
+
+
 def problem_options(func):
     """--problem | --scene FILE --part a|b, and --dt / --theta-f-deg."""
     func = click.option(

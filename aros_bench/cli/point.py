@@ -2,35 +2,23 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from ..errors import UserError
-from .options import parse_angles, problem_options
+from .options import parse_angles, path_option, problem_options
 
 
 @click.command("verify-point")
 @problem_options
-@click.option(
-    "--sol",
-    "sol_file",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="An AMPL .sol (text format) answering the .nl of `aros-bench export`.",
-)
-@click.option(
+@path_option("--sol", "sol_file", help="An AMPL .sol (text format) answering the .nl of `aros-bench export`.")
+@path_option(
     "--col",
     "col_file",
-    type=click.Path(path_type=Path),
-    default=None,
     help="With --sol: the .col names of that .nl (default: the .sol's name with suffix .col).",
 )
-@click.option(
+@path_option(
     "--x",
     "x_file",
-    type=click.Path(path_type=Path),
-    default=None,
     help="Joint angles (rad): all 11, or the free ones (Pa 7, Pb 10) in joint order; '#' comments.",
 )
 @click.option("--solver-name", default=None, help="Record the solver as outside:NAME (default: outside).")

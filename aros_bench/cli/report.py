@@ -26,7 +26,7 @@ import click
 
 from ..errors import UserError
 from ..harness.status import Status
-from .options import parse_angles, problem_options
+from .options import parse_angles, path_option, problem_options
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
 TIME_LIMIT_S = 60.0
@@ -39,19 +39,12 @@ def _label(solver: str, status: str | None) -> str:
 @click.command("plot")
 @problem_options
 @click.option("--solver", default="ipopt", show_default=True, help="Whose point to draw.")
-@click.option(
+@path_option(
     "--run",
     "run_dir",
-    type=click.Path(path_type=Path),
-    default=None,
     help="Take the point from this run directory's record (start 0, repeat 0); else solve once.",
 )
-@click.option(
-    "--out",
-    type=click.Path(path_type=Path),
-    default=None,
-    help=f"Output directory (default {DEFAULT_FIGURES_DIR}).",
-)
+@path_option("--out", help=f"Output directory (default {DEFAULT_FIGURES_DIR}).")
 def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, out) -> None:
     """Figures of one Pb motion: the scene in 3-D, the joint angles and the hand speed (PNG and PDF)."""
     import numpy as np
@@ -116,11 +109,8 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
 
 @click.command("report")
 @click.argument("run_dir", type=click.Path(path_type=Path))
-@click.option(
-    "--out",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="The Markdown page (default RUN/report.md); the HTML and <stem>-figures/ go beside it.",
+@path_option(
+    "--out", help="The Markdown page (default RUN/report.md); the HTML and <stem>-figures/ go beside it."
 )
 def report_command(run_dir, out) -> None:
     """One Markdown page (and HTML) with Tables 1–2, performance profiles and motion figures."""

@@ -11,7 +11,7 @@ import click
 from ..errors import UserError
 from ..harness.config import MAX_SOLVES
 from ..harness.worker import kill_deadline_s
-from .options import parse_angles, problem_options
+from .options import parse_angles, path_option, problem_options
 from .output import emit_table
 
 RUN_COLUMNS = [
@@ -49,12 +49,7 @@ def _cell(record: dict, key: str) -> str | None:
 @click.option(
     "--time-limit", "time_limit", type=float, default=60.0, show_default=True, help="Per solve, seconds."
 )
-@click.option(
-    "--out",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output directory (default results/runs/<UTC timestamp>).",
-)
+@path_option("--out", help="Output directory (default results/runs/<UTC timestamp>).")
 @click.option("--json", "as_json", is_flag=True, help="One JSON record per solve on stdout.")
 @click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
 @click.option(
@@ -123,19 +118,8 @@ def _end(sweep) -> None:
 
 
 @click.command("bench")
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(path_type=Path),
-    required=True,
-    help="Sweep config, e.g. configs/paper.toml.",
-)
-@click.option(
-    "--out",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output directory (default results/runs/<UTC timestamp>).",
-)
+@path_option("--config", "config_file", help="Sweep config, e.g. configs/paper.toml.", required=True)
+@path_option("--out", help="Output directory (default results/runs/<UTC timestamp>).")
 @click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
 @click.option("--resume", is_flag=True, help="Continue --out DIR, skipping what it already holds.")
 @click.option("--repeats", type=int, default=None, help="Repeats per solve (overrides the config).")
@@ -206,12 +190,7 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     default=Path("configs/ci.toml"),
     show_default=True,
 )
-@click.option(
-    "--out",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Where the re-run's records go (default results/runs/<UTC timestamp>).",
-)
+@path_option("--out", help="Where the re-run's records go (default results/runs/<UTC timestamp>).")
 @click.option("--update", is_flag=True, help="Rewrite the baseline from this run, on purpose.")
 def regress_command(baseline_file, config_file, out, update) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
