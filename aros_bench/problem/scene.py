@@ -145,8 +145,7 @@ def load_scene(path: Path | str) -> Scene:
     robot = load_robot(found)
     distance = float(np.linalg.norm(np.array(target.position_mm) - robot.shoulder_mm))
     if distance >= robot.reach_mm:
-        objects = (target, *obstacles)
-        metres = max(abs(v) for o in objects for v in (*o.position_mm, *o.half_size_mm)) < METRE_LIKE_MM
+        metres = looks_like_metres((target, *obstacles))
         hint = " (scene files are in mm: these values look like metres)" if metres else ""
         raise top.fail(
             "target.position",
@@ -174,6 +173,11 @@ class SceneWarning(UserWarning):
     """A scene that loads but is probably not what its author meant."""
 
 
+def looks_like_metres(objects: tuple[SceneObject, ...]) -> bool:
+    """Every position and semi-axis below METRE_LIKE_MM: a scene written in m, not mm."""
+    return max(abs(v) for obj in objects for v in (*obj.position_mm, *obj.half_size_mm)) < METRE_LIKE_MM
+
+
 def scene_warnings(scene: Scene) -> list[str]:
     """What looks wrong in a valid scene: an obstacle that surely overlaps the target (their centres
     are closer than the sum of their smallest semi-axes), or values that look like metres."""
@@ -183,9 +187,7 @@ def scene_warnings(scene: Scene) -> list[str]:
         gap = float(np.linalg.norm(np.subtract(obstacle.position_mm, target.position_mm)))
         if gap < min(obstacle.half_size_mm) + min(target.half_size_mm):
             found.append(f"{scene.shown}: obstacle {obstacle.name} overlaps the target {target.name}")
-    objects = (target, *scene.obstacles)
-    values = [abs(v) for obj in objects for v in (*obj.position_mm, *obj.half_size_mm)]
-    if max(values) < METRE_LIKE_MM:
+    if looks_like_metres((target, *scene.obstacles)):
         found.append(
             f"{scene.shown}: every position and half_size is below {METRE_LIKE_MM:g}: "
             "scene files are in mm, these look like metres"
