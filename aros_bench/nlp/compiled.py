@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -138,6 +139,9 @@ class CompiledNLP:
     callbacks: Callbacks = field(repr=False)
     M: int  # rows of the model before presolve
     source: pyo.ConcreteModel | None = field(default=None, repr=False)
+    make_source: Callable[[], pyo.ConcreteModel] | None = field(default=None, repr=False)  # built when needed
+    lam_g0: np.ndarray | None = None  # multipliers to warm-start from (a re-solve with rows added),
+    lam_x0: np.ndarray | None = None  # for solvers that take them; None: a cold start
     _nl_files: dict[bytes, tuple[tempfile.TemporaryDirectory[str], float]] = field(
         default_factory=dict, repr=False
     )  # shared by copies that differ only in x0 (dataclasses.replace passes it on)
@@ -154,6 +158,8 @@ class CompiledNLP:
     # --- the same reduced problem as an AMPL .nl, for solvers that read files ----------------
     def write_nl(self, path: Path) -> Path:
         """Write the reduced problem (rows = m, bounds = lbx/ubx, start = x0) with .row/.col names."""
+        if self.source is None and self.make_source is not None:
+            self.source = self.make_source()
         if self.source is None:
             raise ValueError("this NLP was not compiled from a Pyomo model")
         with deep_recursion():

@@ -8,18 +8,14 @@ hand, else the flat SX translation (one line says why); `AROS_BENCH_ENGINE=sx` f
 
 from __future__ import annotations
 
-import functools
 import hashlib
-import math
 import os
 import warnings
-from dataclasses import dataclass
 from importlib.metadata import version as dist_version
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import pyomo.environ as pyo
 
 from ..errors import UserError
 from ..models import geometry, rows
@@ -28,35 +24,24 @@ from ..problem import instance as instance_module
 from ..problem import motion
 from ..robot import data as robot_data
 from ..robot import frames, kinematics
-from ..robot.data import N_JOINTS, Robot
+from ..robot.data import Robot
 from . import cache, point
-from .compiled import Callbacks, CompiledNLP, Expressions, compile_model
+from .assembly import Assembly, CompiledPoint, assemble, assembly
+from .compiled import CompiledNLP, compile_model
 from .point import (
     FUNCTION_NAMES,
     PointFunctions,
     PointShape,
-    fixed_inputs,
-    instants,
     point_functions,
     robot_key,
 )
-from .presolve import RawRow, RowFacts, decide, symbolic_facts
 
 ENGINE_ENV = "AROS_BENCH_ENGINE"
 SELF_CHECK_TOL = 1e-12
-SHARED_INPUTS = [0, 1, 2, 4, 5]  # θb, θ0, θf, objects, clearance: the same at every instant
 
 
 class EngineWarning(UserWarning):
     """The compiled engine is not available; the flat SX path runs instead."""
-
-
-@dataclass(frozen=True)
-class CompiledPoint:
-    shape: PointShape
-    rows: ca.Function
-    jac: ca.Function
-    hess: ca.Function
 
 
 _LOADED: dict[tuple[str, int], CompiledPoint] = {}
@@ -169,157 +154,22 @@ def compile_instance(problem: ProblemModel) -> CompiledNLP:
     return compile_model(problem.model, instance.name)
 
 
-@dataclass(frozen=True)
-class _Layout:
-    """Where each of the model's rows comes from: instant t (0-based) and point row r, or the tail."""
-
-    n_instants: int
-    n_rows: int  # per instant
-    n_limit: int  # joint-limit rows per instant (they come first, for every instant)
-
-    def full_index(self) -> np.ndarray:
-        """For each mapped entry L = t·R + r, its position among the model's rows."""
-        t, r = np.divmod(np.arange(self.n_instants * self.n_rows), self.n_rows)
-        limit = r < self.n_limit
-        clear_rows = self.n_rows - self.n_limit
-        return np.where(
-            limit, t * self.n_limit + r, self.n_instants * self.n_limit + t * clear_rows + r - self.n_limit
-        )
-
-
-def _bound(value: float | None, infinite: float) -> float:
-    return infinite if value is None else float(value)
-
-
 def engine_nlp(problem: ProblemModel) -> CompiledNLP:
-    instance, model = problem.instance, problem.model
-    scene = instance.scene
-    compiled = compiled_point(scene.robot, len(scene.obstacles) + 1)
-    shape = compiled.shape
-    grid = instance.bounce_grid
-    taus = np.array([grid.tau(t) for t in grid.interior], dtype=float)
-    layout = _Layout(len(taus), shape.n_rows, shape.n_limit_rows)
-    theta0, theta_f, objects, clearance = fixed_inputs(instance)
-    shared_after = [ca.DM(objects), ca.DM(clearance)]
-    at = ca.DM(instants(taus))
+    scene = problem.instance.scene
+    return assemble(assembly(problem, compiled_point(scene.robot, len(scene.obstacles) + 1)), [])
 
-    variables = [v for v in model.component_data_objects(pyo.Var) if not v.fixed]
-    free = [j - 1 for j in instance.free_joints]
-    n = len(free)
-    start = np.asarray(instance.start_rad, dtype=float)
-    fixed_part = start.copy()
-    fixed_part[free] = 0.0
-    placement = ca.DM.zeros(N_JOINTS, n)
-    for i, j in enumerate(free):
-        placement[j, i] = 1.0
-    x = ca.MX.sym("x", n)
-    theta_b = ca.mtimes(placement, x) + ca.DM(fixed_part)
 
-    def mapped(fn: ca.Function, reduce: list[int]) -> ca.Function:
-        return fn.map(f"{fn.name()}_map", "serial", layout.n_instants, SHARED_INPUTS, reduce)
-
-    rows_map, jac_map, hess_map = (
-        mapped(compiled.rows, []),
-        mapped(compiled.jac, []),
-        mapped(compiled.hess, [0]),
-    )
-    shared = (ca.DM(theta0), ca.DM(theta_f), at, *shared_after)
-
-    # the tail rows (coupling, bounds of θb) in x, as the flat path would write them
-    constraints = list(model.component_data_objects(pyo.Constraint, active=True))
-    n_points = layout.n_instants * layout.n_rows
-    xs = ca.SX.sym("x", n)
-    theta_sx = [xs[free.index(j)] if j in free else float(start[j]) for j in range(N_JOINTS)]
-    tail_rows = rows.bounce_tail_rows(instance, theta_sx)
-    if len(constraints) != n_points + len(tail_rows):
-        raise AssertionError(
-            f"the engine lays out {n_points + len(tail_rows)} rows, the model has {len(constraints)}"
-        )
-    tail = [
-        RawRow(
-            constraints[n_points + k].name,
-            ca.SX(r.body),
-            _bound(r.lower, -math.inf),
-            _bound(r.upper, math.inf),
-        )
-        for k, r in enumerate(tail_rows)
-    ]
-    tail_body = ca.vertcat(*[r.body for r in tail])
-
-    # presolve, from the point rows at x = 0 and the tail's symbols
-    zero_theta = ca.DM(fixed_part)
-    values0 = np.asarray(rows_map(zero_theta, *shared)).ravel(order="F")
-    slopes0 = np.asarray(ca.densify(jac_map(zero_theta, *shared)))
-    full = layout.full_index()
-    order = np.argsort(full)  # mapped entries in the model's order
-    free_of = {j: i for i, j in enumerate(free)}
-    depends, linear = shape.depends, shape.linear
-    facts: list[RowFacts] = []
-
-    def name(e: int) -> str:
-        return str(constraints[int(full[e])].name)
-
-    def value(e: int) -> float:
-        return float(values0[e])
-
-    def slope(e: int, joint: int) -> float:
-        return float(slopes0[joint, e])
-
-    for entry in order:
-        r = int(entry % layout.n_rows)
-        joints = [j for j in depends[r] if j in free_of]
-        lower, upper = shape.bounds[r]
-        facts.append(
-            RowFacts(
-                name=functools.partial(name, int(entry)),
-                lower=_bound(lower, -math.inf),
-                upper=_bound(upper, math.inf),
-                columns=[free_of[j] for j in joints],
-                linear=bool(linear[r]),
-                value=functools.partial(value, int(entry)),
-                slope=functools.partial(slope, int(entry), joints[0] if joints else 0),
-            )
-        )
-    facts.extend(symbolic_facts(tail, xs))
-    lbx = np.array([-math.inf if v.lb is None else float(v.lb) for v in variables])
-    ubx = np.array([math.inf if v.ub is None else float(v.ub) for v in variables])
-    kept, lbx, ubx = decide(facts, lbx, ubx, [v.name for v in variables])
-
-    point_kept = np.array([order[i] for i in kept if i < n_points], dtype=int)  # mapped entries
-    tail_kept = [i - n_points for i in kept if i >= n_points]
-    m = len(kept)
-
-    body = ca.vec(rows_map(theta_b, *shared))
-    tail_fn = ca.Function("tail", [xs], [tail_body])
-    g = ca.vertcat(body[point_kept.tolist()], tail_fn(x)[tail_kept])
-    jac_t = jac_map(theta_b, *shared)[free, point_kept.tolist()]
-    tail_jac = ca.Function("tail_jac", [xs], [ca.jacobian(tail_body, xs)])(x)[tail_kept, :]
-    jac = ca.vertcat(jac_t.T, tail_jac)
-
-    sigma, lam = ca.MX.sym("sigma"), ca.MX.sym("lam", m)
-    scatter = ca.DM(ca.Sparsity.triplet(n_points, m, point_kept.tolist(), list(range(len(point_kept)))), 1.0)
-    lam_points = ca.reshape(ca.mtimes(scatter, lam), layout.n_rows, layout.n_instants)
-    hess_points = hess_map(theta_b, *shared[:3], *shared_after, lam_points)
-    lam_tail_sx = ca.SX.sym("lam_tail", len(tail_kept))
-    tail_lagrangian = ca.dot(lam_tail_sx, tail_body[tail_kept]) if tail_kept else ca.SX(0)
-    tail_hess = ca.Function("tail_hess", [xs, lam_tail_sx], [ca.tril(ca.hessian(tail_lagrangian, xs)[0])])
-    f = ca.sumsqr(ca.DM(theta0) - theta_b)
-    hess = ca.tril(
-        hess_points[free, free] + tail_hess(x, lam[len(point_kept) :]) + ca.hessian(sigma * f, x)[0]
-    )
-    expressions = Expressions(x, f, g, ca.gradient(f, x), jac, hess, sigma, lam)
-    return CompiledNLP(
-        name=instance.name,
-        n=n,
-        m=m,
-        x0=start[free].copy(),
-        lbx=lbx,
-        ubx=ubx,
-        lbg=np.array([facts[i].lower for i in kept], dtype=float),
-        ubg=np.array([facts[i].upper for i in kept], dtype=float),
-        row_names=[constraints[i].name for i in kept],
-        var_names=[v.name for v in variables],
-        callbacks=Callbacks(expressions, "c"),
-        M=len(facts),
-        source=model,
+def instance_assembly(problem: ProblemModel) -> Assembly:
+    """A Pb laid out on its one-point functions, for NLPs with rows beyond the grid's (the adaptive
+    working set): compiled when it can be, else the SX functions themselves (engine "sx")."""
+    scene = problem.instance.scene
+    n_objects = len(scene.obstacles) + 1
+    if wanted_engine() == "c":
+        try:
+            return assembly(problem, compiled_point(scene.robot, n_objects), "c")
+        except (cache.EngineUnavailable, OSError, RuntimeError, KeyError, ValueError, AssertionError):
+            pass  # compile_instance has said why, once
+    functions = point_functions(scene.robot, n_objects)
+    return assembly(
+        problem, CompiledPoint(functions.shape, functions.rows, functions.jac, functions.hess), "sx"
     )
