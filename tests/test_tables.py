@@ -71,11 +71,18 @@ def record(**overrides) -> dict:
             "packages": {},
             "git_commit": None,
         },
-        "schema_version": 3,
+        "schema_version": 4,
         "check_s": 0.01,
         "eval_s": 0.2,
         "solver_s": 0.8,
         "engine": "c",
+        "grid": "fixed",
+        "certified": None,
+        "certified_min_margin": None,
+        "rounds": None,
+        "working_set": None,
+        "instants": None,
+        "rows_final": None,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown
@@ -393,7 +400,7 @@ def test_no_records_and_bad_arguments():
     assert "No Pa records." in render([], table=1)
     assert "No Pb records." in render([], table=2, fmt="latex")
     assert tuple(pd.read_csv(io.StringIO(render([], fmt="csv"))).columns) == CSV_COLUMNS
-    for kwargs in ({"table": 3}, {"fmt": "html"}, {"starts": "all"}):
+    for kwargs in ({"table": 4}, {"fmt": "html"}, {"starts": "all"}):
         with pytest.raises(ValueError):
             render([record()], **kwargs)
 
@@ -421,3 +428,20 @@ def test_scenes_sharing_a_problem_name_stay_apart():
     assert "P1a (P1.toml aaaaaaaa)" in text
     assert "P1a (variant.toml bbbbbbbb)" in text
     assert "1.000000" in text and "5.000000" in text
+
+
+def test_tables_1_2_take_fixed_grids_only_and_table_3_shows_both():
+    fixed = record(problem="P1b", solver="ipopt", objective=0.5)
+    adaptive = record(
+        problem="P1b", solver="ipopt", objective=0.25, grid="adaptive", certified=True, rounds=4,
+        working_set=[[0.5, 16, "column"]], instants=[0.5], rows_final=400,
+    )  # fmt: skip
+    both = render([fixed, adaptive], table=2, fmt="csv")
+    assert "0.25" not in both and "0.5" in both
+    markdown = render([fixed, adaptive], table=3)
+    lines = [line for line in markdown.splitlines() if line.startswith("| ipopt")]
+    assert len(lines) == 2 and "adaptive from Δ=0.1 (4 rounds)" in lines[1] and "yes" in lines[1]
+    assert lines[0].split("|")[-2].strip() == "–"  # certificate not asked on the fixed grid
+    csv_text = render([fixed, adaptive], table=3, fmt="csv")
+    assert csv_text.splitlines()[0].startswith("problem,solver,grid,dt,N_T,status,objective")
+    assert render([fixed, adaptive], table=3, fmt="latex").count(r"\\") >= 3

@@ -109,7 +109,13 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
 
 @cli.command("table")
 @click.argument("run_dir", type=click.Path(path_type=Path))
-@click.option("--table", "which", type=click.Choice(["1", "2"]), default=None, help="Default: both.")
+@click.option(
+    "--table",
+    "which",
+    type=click.Choice(["1", "2", "3"]),
+    default=None,
+    help="Default: 1 and 2; 3 = continuous time.",
+)
 @click.option(
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
 )
@@ -121,7 +127,7 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
     help="Start 0 only, or each solver's best verified start.",
 )
 def table_command(run_dir, which, fmt, starts) -> None:
-    """Tables 1–2 of the paper from a run directory's records."""
+    """Tables 1–2 of the paper (and Table 3, Pb in continuous time) from a run directory's records."""
     from ..report.tables import render
     from ..store.reading import read_run_records
 

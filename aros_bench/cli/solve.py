@@ -27,6 +27,8 @@ RUN_COLUMNS = [
     "collision_free",
 ]
 
+CONTINUOUS_COLUMNS = ["grid", "rounds", "rows_final", "check_s", "certified"]
+
 
 def _cell(record: dict, key: str) -> str | None:
     value = record.get(key)
@@ -34,7 +36,7 @@ def _cell(record: dict, key: str) -> str | None:
         return None
     if key == "objective":
         return f"{value:.6f}"
-    if key == "cpu_s":
+    if key in ("cpu_s", "check_s"):
         return f"{value:.3f}"
     if key == "max_violation":
         return f"{value:.1e}"
@@ -57,6 +59,19 @@ def _cell(record: dict, key: str) -> str | None:
     is_flag=True,
     help=f"Start --out DIR over when it holds records; run more than {MAX_SOLVES:,} solves.",
 )
+@click.option(
+    "--grid",
+    default="fixed",
+    show_default=True,
+    help="Pb: fixed (rows at the grid's instants) or adaptive (rows wherever needed, certified in "
+    "continuous time; --dt is the starting grid, default 0.1).",
+)
+@click.option(
+    "--max-rounds", "max_rounds", type=int, default=30, show_default=True, help="Adaptive round limit."
+)
+@click.option(
+    "--certify", is_flag=True, help="Pb on a fixed grid: also prove (or refute) it in continuous time."
+)
 def run_command(
     problem,
     scene_file,
@@ -71,6 +86,9 @@ def run_command(
     as_json,
     jobs,
     force,
+    grid,
+    max_rounds,
+    certify,
 ) -> None:
     """Solve one problem with one or more solvers; every answer is checked independently."""
     from ..harness.run import RunRequest, execute
@@ -89,6 +107,9 @@ def run_command(
         out_dir=out,
         jobs=jobs,
         force=force,
+        grid=grid,
+        max_rounds=max_rounds,
+        certify=certify,
     )
     shown: list[dict] = []
 
@@ -103,7 +124,10 @@ def run_command(
         click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
     out_dir, sweep = execute(request, emit)
     if not as_json:
-        emit_table([{k: _cell(r, k) for k in RUN_COLUMNS} for r in shown], RUN_COLUMNS)
+        columns = RUN_COLUMNS + (
+            CONTINUOUS_COLUMNS if any(r.get("certified") is not None for r in shown) else []
+        )
+        emit_table([{k: _cell(r, k) for k in columns} for r in shown], columns)
     click.echo(f"records: {out_dir}", err=True)
     _end(sweep)
 

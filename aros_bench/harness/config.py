@@ -2,6 +2,10 @@
 
 problems = ["P1a", "P1b", "path/to/scene.toml:b"]   # names, or scene files with :a / :b
 dts = [0.1, 0.05, 0.025]                           # for Pb only
+grids = ["fixed", "adaptive"]                      # fixed × every Δ; adaptive once, from adaptive_dt
+adaptive_dt = 0.1                                  # the adaptive loop's starting grid
+max_rounds = 30                                    # the adaptive loop's round limit
+certify = false                                    # the continuous-time certificate on fixed grids too
 solvers = ["ipopt", "snopt"]
 repeats = 1
 starts = 1
@@ -24,8 +28,12 @@ from ..models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
 from ..problem.motion import time_grid
 from ..problem.tomlcheck import Table, load_toml
 from ..solvers import registry
+from ..store.records import GRIDS
 
 MAX_SOLVES = 100_000  # a sweep or run planning more is refused unless forced
+ADAPTIVE_DT = 0.1
+MAX_ROUNDS = 30
+MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
 MAX_TIME_LIMIT_S = 7 * 24 * 3600.0  # a week: a longer limit is no limit, and a hang would never end
 
 
@@ -57,6 +65,22 @@ class SweepConfig:
     time_limit_s: float = 60.0
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
     limits: dict[str, dict[str, float]] = field(default_factory=dict)
+    grids: tuple[str, ...] = ("fixed",)
+    adaptive_dt: float = ADAPTIVE_DT
+    max_rounds: int = MAX_ROUNDS
+    certify: bool = False
+
+    def grids_of(self, part: str) -> list[tuple[str, float | None]]:
+        """(grid, Δ) of every instance a problem of this part gets: Pa once; Pb fixed × every Δ
+        and adaptive once, from adaptive_dt."""
+        if part == "a":
+            return [("fixed", None)]
+        found: list[tuple[str, float | None]] = []
+        if "fixed" in self.grids:
+            found.extend(("fixed", dt) for dt in self.dts)
+        if "adaptive" in self.grids:
+            found.append(("adaptive", self.adaptive_dt))
+        return found
 
     def options_for(self, solver: str) -> dict[str, Any]:
         return solver_options(solver, self.options.get(solver, {}))
@@ -74,10 +98,10 @@ class SweepConfig:
         cells = []
         for spec in self.problems:
             name = spec.problem or f"{spec.scene_file}:{spec.part}"
-            grids: tuple[float | None, ...] = self.dts if spec.part == "b" else (None,)
-            for dt in grids:
+            for grid, dt in self.grids_of(spec.part):
+                shown = name if grid == "fixed" else f"{name} adaptive"
                 for solver in self.solvers:
-                    cells.append((name, dt, solver, per_cell, self.time_limit(solver, spec.part)))
+                    cells.append((shown, dt, solver, per_cell, self.time_limit(solver, spec.part)))
         return cells
 
     def check_size(self, repeats: int | None, force: bool) -> int:
@@ -131,6 +155,26 @@ def _distinct_solves(top: Table, key: str, meanings: list[str], spelled: list[st
             raise top.fail(key, f"{spelled[i]} is the same as {first}")
 
 
+def _continuous_keys(top: Table) -> tuple[tuple[str, ...], float, int]:
+    """grids, adaptive_dt and max_rounds (docs/continuous.md)."""
+    grids = tuple(top.strings("grids", ["fixed"]))
+    _distinct(top, "grids", list(grids))
+    for grid in grids:
+        if grid not in GRIDS:
+            raise top.fail("grids", f"{grid!r} is not a grid: use fixed or adaptive")
+    if not grids:
+        raise top.fail("grids", "names no grid")
+    adaptive_dt = top.number("adaptive_dt", ADAPTIVE_DT, positive=True)
+    try:
+        time_grid(adaptive_dt)
+    except UserError as exc:
+        raise top.fail("adaptive_dt", str(exc)) from None
+    max_rounds = top.integer("max_rounds", MAX_ROUNDS, minimum=1)
+    if max_rounds > MAX_ROUNDS_LIMIT:
+        raise top.fail("max_rounds", f"{max_rounds} is not a round limit (at most {MAX_ROUNDS_LIMIT})")
+    return grids, adaptive_dt, max_rounds
+
+
 def load_config(path: Path) -> SweepConfig:
     path = packaged_or_given(path)
     top = Table(load_toml(path), path)
@@ -148,7 +192,9 @@ def load_config(path: Path) -> SweepConfig:
         except UserError as exc:
             raise top.fail("dts", str(exc)) from None
     _distinct_solves(top, "dts", [str(time_grid(dt).n_steps) for dt in dts], [f"{dt:g}" for dt in dts])
-    if any(p.part == "b" for p in problems) and not dts:
+    grids, adaptive_dt, max_rounds = _continuous_keys(top)
+    certify = top.boolean("certify", False)
+    if any(p.part == "b" for p in problems) and not dts and "fixed" in grids:
         raise top.fail("dts", "Pb problems need at least one Δ")
     solvers = tuple(top.strings("solvers"))
     if not solvers:
@@ -188,4 +234,18 @@ def load_config(path: Path) -> SweepConfig:
     option_table.done()
     limit_table.done()
     top.done()
-    return SweepConfig(path, problems, dts, solvers, repeats, starts, time_limit_s, options, limits)
+    return SweepConfig(
+        path,
+        problems,
+        dts if "fixed" in grids else (),
+        solvers,
+        repeats,
+        starts,
+        time_limit_s,
+        options,
+        limits,
+        grids,
+        adaptive_dt,
+        max_rounds,
+        certify,
+    )

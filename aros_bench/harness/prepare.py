@@ -5,14 +5,15 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import qmc
 
 from ..models.pyomo_model import ProblemModel, build_model
+from ..nlp.assembly import Assembly
 from ..nlp.compiled import CompiledNLP
-from ..nlp.engine import compile_instance
+from ..nlp.engine import compile_instance, instance_assembly
 from ..problem.instance import Instance
 
 
@@ -24,6 +25,15 @@ class Prepared:
     problem: ProblemModel
     nlp: CompiledNLP
     build_s: float
+    _assembly: Assembly | None = field(default=None, repr=False)
+
+    @property
+    def assembly(self) -> Assembly:
+        """The instance on its one-point functions, for NLPs with extra rows (adaptive); built once,
+        before a sweep forks its workers."""
+        if self._assembly is None:
+            self._assembly = instance_assembly(self.problem)
+        return self._assembly
 
 
 def prepare(instance: Instance) -> Prepared:

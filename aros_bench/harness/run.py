@@ -4,6 +4,7 @@ and `bench` solve, isolate and record in the same way."""
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -14,8 +15,16 @@ from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.motion import time_grid
 from ..solvers import registry
-from ..store.records import RECORDS_CSV, RECORDS_JSONL, Record
-from .config import MAX_TIME_LIMIT_S, ProblemSpec, SweepConfig, solver_options
+from ..store.records import GRIDS, RECORDS_CSV, RECORDS_JSONL, Record
+from .config import (
+    ADAPTIVE_DT,
+    MAX_ROUNDS,
+    MAX_ROUNDS_LIMIT,
+    MAX_TIME_LIMIT_S,
+    ProblemSpec,
+    SweepConfig,
+    solver_options,
+)
 from .solve import new_run_id
 from .sweep import Sweep
 
@@ -34,6 +43,9 @@ class RunRequest:
     out_dir: Path | None
     jobs: int = 1
     force: bool = False
+    grid: str = "fixed"
+    max_rounds: int = MAX_ROUNDS
+    certify: bool = False
 
 
 def solver_names(requested: Sequence[str]) -> list[str]:
@@ -106,7 +118,20 @@ def sweep_config(request: RunRequest) -> SweepConfig:
         solver_options(solver, overrides)
     if request.out_dir is not None and request.out_dir.exists() and not request.out_dir.is_dir():
         raise UserError(f"--out {request.out_dir} exists and is not a directory")
+    if request.grid not in GRIDS:
+        raise UserError(f"--grid must be fixed or adaptive, got {request.grid!r}")
+    if not 1 <= request.max_rounds <= MAX_ROUNDS_LIMIT:
+        raise UserError(
+            f"--max-rounds must be a whole number in 1 … {MAX_ROUNDS_LIMIT}, got {request.max_rounds}"
+        )
     scene, part = resolve_scene(request.problem, request.scene_file, request.part)
+    adaptive = request.grid == "adaptive"
+    if adaptive and part == "a":
+        raise UserError(f"--grid adaptive is for a Pb (the trajectory); {scene.name}a has no time grid")
+    if request.certify and part == "a":
+        raise UserError(f"--certify is for a Pb (the trajectory); {scene.name}a has no time grid")
+    if adaptive and request.dt is None:
+        request = dataclasses.replace(request, dt=ADAPTIVE_DT)
     theta_f_deg = tuple(request.theta_f_deg) if request.theta_f_deg is not None else None
     if part == "a" or theta_f_deg is not None or scene.reference is not None:
         resolve_instance(scene, part, request.dt, theta_f_deg)  # checks Δ and θf
@@ -118,11 +143,15 @@ def sweep_config(request: RunRequest) -> SweepConfig:
     return SweepConfig(
         file=None,
         problems=(spec,),
-        dts=(request.dt,) if part == "b" and request.dt is not None else (),
+        dts=(request.dt,) if part == "b" and request.dt is not None and not adaptive else (),
         solvers=tuple(names),
         starts=request.starts,
         time_limit_s=request.time_limit_s,
         options={k: dict(v) for k, v in request.options.items()},
+        grids=(request.grid,),
+        adaptive_dt=request.dt if adaptive and request.dt is not None else ADAPTIVE_DT,
+        max_rounds=request.max_rounds,
+        certify=request.certify,
     )
 
 

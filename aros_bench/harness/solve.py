@@ -17,16 +17,19 @@ from typing import Any
 
 import numpy as np
 
+from ..models.certificate import certify
 from ..models.feasibility import FEAS_TOL
+from ..models.margins import RowKey
 from ..nlp.compiled import EvalClock
 from ..problem.scene import scene_file_label
 from ..solvers import registry
-from ..solvers.base import Claim, Limits, SolveResult
+from ..solvers.base import Claim, Limits, Solver, SolveResult
 from ..store.records import Record, provenance
-from .config import solver_options
+from .adaptive import Loop
+from .config import MAX_ROUNDS, solver_options
 from .prepare import Prepared, full_x
 from .status import Status, classify
-from .verify import verify_point
+from .verify import ends_violated, verify_point
 
 
 def new_run_id() -> str:
@@ -54,11 +57,12 @@ def base_record(
     options: dict | None = None,
     status: Status = Status.SKIPPED,
     message: str | None = None,
+    grid: str = "fixed",
 ) -> Record:
     """A record with everything known before the solve; status and results filled in after."""
     instance = prepared.instance
     scene = instance.scene
-    grid = instance.grid
+    steps = instance.grid
     theta_f = instance.theta_f_rad
     return Record(
         run_id=run_id,
@@ -68,8 +72,8 @@ def base_record(
         scene_file=scene_file_label(scene.file),
         scene_sha256=scene.sha256,
         part=instance.part,
-        dt=grid.dt if grid else None,
-        N_T=grid.n_steps if grid else None,
+        dt=steps.dt if steps else None,
+        N_T=steps.n_steps if steps else None,
         n_vars=prepared.problem.n_vars,
         M=prepared.problem.M,
         rows_to_solver=prepared.nlp.m,
@@ -101,20 +105,24 @@ def base_record(
         start_x=list(full_x(instance, start_x)) if start_x is not None else None,
         jobs=jobs,
         provenance=provenance(),
+        grid=grid,
     )
 
 
 MAX_LABEL = 60  # characters of a solver's name kept in its log's file name
 
 
-def log_file_name(instance_name: str, dt: float | None, solver: str, start: int, repeat: int) -> str:
+def log_file_name(
+    instance_name: str, dt: float | None, solver: str, start: int, repeat: int, grid: str = "fixed"
+) -> str:
     """The name of a solve's log: safe for any solver name (`ampl:/abs/path/exe` included). A name
     that had to be cleaned up, or shortened, gets a hash of the full name, so two never share a log."""
     label = re.sub(r"[^A-Za-z0-9._-]+", "_", solver).strip("_") or "solver"
     if label != solver or len(label) > MAX_LABEL:
         label = f"{label[:MAX_LABEL]}-{hashlib.sha256(solver.encode()).hexdigest()[:8]}"
-    grid = f"_dt{dt:g}" if dt is not None else ""
-    return f"{instance_name}{grid}_{label}_s{start}_r{repeat}.log"
+    steps = f"_dt{dt:g}" if dt is not None else ""
+    steps += "_adaptive" if grid == "adaptive" else ""
+    return f"{instance_name}{steps}_{label}_s{start}_r{repeat}.log"
 
 
 def solve_one(
@@ -129,8 +137,12 @@ def solve_one(
     repeat: int = 0,
     jobs: int = 1,
     log_dir: Path | None = None,
+    grid: str = "fixed",
+    max_rounds: int = MAX_ROUNDS,
+    certify_fixed: bool = False,
 ) -> Record:
-    """Run one solver from one start, then judge the answer ourselves. `options` are overrides of
+    """Run one solver from one start (on a fixed grid, or the adaptive loop from that grid), then
+    judge the answer ourselves. `options` are overrides of
     the plugin's defaults (None: the defaults), checked and merged here as everywhere
     (harness.config.solver_options; merging options that are already merged changes nothing)."""
     solver = registry.get(solver_name)
@@ -147,6 +159,7 @@ def solve_one(
         start_x=start_free,
         jobs=jobs,
         options=options,
+        grid=grid,
     )
     ok, reason = solver.available()
     if not ok:
@@ -156,12 +169,14 @@ def solve_one(
     log_path = None
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-        grid = prepared.instance.grid
+        steps = prepared.instance.grid
         log_path = log_dir / log_file_name(
-            prepared.instance.name, grid.dt if grid else None, solver_name, start, repeat
+            prepared.instance.name, steps.dt if steps else None, solver_name, start, repeat, grid
         )
-    nlp = dataclasses.replace(prepared.nlp, x0=np.asarray(start_free, dtype=float).copy())
     limits = Limits(time_s=time_limit_s, log_path=log_path)
+    if grid == "adaptive":
+        return solve_adaptive(prepared, record, solver, options, limits, start_free, max_rounds)
+    nlp = dataclasses.replace(prepared.nlp, x0=np.asarray(start_free, dtype=float).copy())
     try:
         with interrupts_reraised():
             prepaid_s = solver.prepare(nlp)  # a sweep's parent may have paid it already
@@ -178,7 +193,67 @@ def solve_one(
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
     split_cpu(record, result, nlp.clock, nlp.engine)
-    return judge(prepared, record, result)
+    judge(prepared, record, result)
+    if certify_fixed and prepared.instance.part == "b" and record.x is not None:
+        check0 = _cpu()
+        grid_taus = (
+            np.array([steps.tau(i) for i in steps.interior]) if (steps := prepared.instance.grid) else None
+        )
+        certificate = certify(prepared.instance, np.array(record.x), grid_taus)
+        record.check_s = (record.check_s or 0.0) + _cpu() - check0
+        record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin
+    return record
+
+
+def solve_adaptive(
+    prepared: Prepared,
+    record: Record,
+    solver: Solver,
+    options: dict[str, Any],
+    limits: Limits,
+    start_free: np.ndarray,
+    max_rounds: int,
+) -> Record:
+    """The exchange method (harness/adaptive.py) around the plugin, then our own judgement of its
+    final point: every grid and working-set row, the dense check and the certificate."""
+    instance = prepared.instance
+    unreachable = ends_violated(instance)
+    if unreachable:
+        record.status, record.message = Status.SKIPPED, unreachable
+        return record
+    try:
+        with interrupts_reraised():
+            rounds = Loop(prepared, solver, options, limits, max_rounds).run(start_free)
+    except Exception as exc:
+        record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
+        return record
+    record.build_s = prepared.build_s + rounds.build_s
+    record.cpu_s, record.wall_s = rounds.cpu_s, rounds.wall_s
+    record.rounds, record.rows_final = rounds.rounds, rounds.rows_final
+    record.rows_to_solver, record.M = rounds.rows_final, prepared.problem.M + len(rounds.keys)
+    record.working_set = [k.to_json() for k in rounds.keys]
+    record.instants = sorted({*prepared.assembly.taus.tolist(), *(k.tau for k in rounds.keys)})
+    if rounds.eval_s is not None:
+        record.eval_s = min(rounds.eval_s, rounds.cpu_s)
+        record.solver_s, record.engine = rounds.cpu_s - record.eval_s, rounds.engine
+    if rounds.result is None:
+        record.status, record.message = Status.ERROR, "the adaptive loop solved nothing"
+        return record
+    judge(prepared, record, dataclasses.replace(rounds.result, x=rounds.x), working=rounds.keys)
+    record.check_s = (record.check_s or 0.0) + rounds.check_s
+    if record.x is None:
+        return record
+    check0 = _cpu()
+    certificate = certify(instance, np.array(record.x), np.array(record.instants))
+    record.check_s += _cpu() - check0
+    record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin
+    if not certificate.certified and record.status == Status.OPTIMAL:
+        # the solver converged on its rows, but the loop ran out: an outer iteration limit
+        record.status = Status.FEASIBLE
+        record.message = f"{rounds.stop or 'the loop ended'}; {certificate.reason}"
+    elif not certificate.certified:
+        record.message = "; ".join(m for m in (record.message, rounds.stop, certificate.reason) if m)
+    return record
 
 
 def split_cpu(record: Record, result: SolveResult, clock: EvalClock, engine: str) -> None:
@@ -215,8 +290,11 @@ def interrupts_reraised() -> Iterator[None]:
         raise KeyboardInterrupt
 
 
-def judge(prepared: Prepared, record: Record, result: SolveResult) -> Record:
-    """Fill a record from a solver's result and our own verification of its point."""
+def judge(
+    prepared: Prepared, record: Record, result: SolveResult, working: list[RowKey] | None = None
+) -> Record:
+    """Fill a record from a solver's result and our own verification of its point (with the rows of
+    an adaptive working set, when there is one)."""
     record.solver_status = result.solver_status
     record.message = result.message or None
     record.iterations = result.iterations
@@ -229,7 +307,7 @@ def judge(prepared: Prepared, record: Record, result: SolveResult) -> Record:
         return record
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))
     check0 = _cpu()
-    check = verify_point(prepared.instance, theta)
+    check = verify_point(prepared.instance, theta, working)
     record.check_s = _cpu() - check0
     record.x = list(theta)
     if prepared.instance.part == "a":

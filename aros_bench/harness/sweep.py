@@ -28,7 +28,7 @@ from ..solvers import registry
 from ..solvers.base import Solver
 from ..store.reading import read_records
 from ..store.records import RECORDS_JSONL, Record, append_record, record_key, resume_key, write_csv
-from .config import ProblemSpec, SweepConfig
+from .config import MAX_ROUNDS, ProblemSpec, SweepConfig
 from .prepare import Prepared, prepare, start_points
 from .reference import reference_theta_f
 from .solve import base_record, new_run_id, solve_one
@@ -43,9 +43,11 @@ BUILD_S_PER_STEP = 2.1 / 200  # P4b at N_T = 200 on the compiled engine (bench/e
 BUILD_MB_PER_STEP = 282.0 / 200
 
 
-def job_key(instance: Instance, solver: str, options: dict, start: int, repeat: int) -> tuple:
+def job_key(
+    instance: Instance, solver: str, options: dict, start: int, repeat: int, grid: str = "fixed"
+) -> tuple:
     n_steps = instance.grid.n_steps if instance.grid else None
-    return resume_key(instance.scene.sha256, instance.part, n_steps, solver, options, start, repeat)
+    return resume_key(instance.scene.sha256, instance.part, n_steps, solver, options, start, repeat, grid)
 
 
 def _without_options(key: tuple) -> tuple:
@@ -63,14 +65,16 @@ class Job:
     start: int
     repeat: int
     time_limit_s: float
+    grid: str = "fixed"
 
     @property
     def key(self) -> tuple:
-        return job_key(self.prepared.instance, self.solver, self.options, self.start, self.repeat)
+        return job_key(self.prepared.instance, self.solver, self.options, self.start, self.repeat, self.grid)
 
     @property
     def label(self) -> str:
-        return f"{self.prepared.instance.name} {self.solver} s{self.start} r{self.repeat}"
+        grid = " adaptive" if self.grid == "adaptive" else ""
+        return f"{self.prepared.instance.name}{grid} {self.solver} s{self.start} r{self.repeat}"
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,8 @@ class SweepContext:
     run_id: str
     jobs: int
     log_dir: Path | None
+    max_rounds: int = MAX_ROUNDS
+    certify: bool = False
 
 
 def _solve(job: Job, context: SweepContext) -> Record:
@@ -95,6 +101,9 @@ def _solve(job: Job, context: SweepContext) -> Record:
         repeat=job.repeat,
         jobs=context.jobs,
         log_dir=context.log_dir,
+        grid=job.grid,
+        max_rounds=context.max_rounds,
+        certify_fixed=context.certify,
     )
 
 
@@ -148,6 +157,7 @@ def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
         options=job.options,
         status=status,
         message=message,
+        grid=job.grid,
     )
     record.solver_version = registry.get(job.solver).version()
     record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
@@ -171,23 +181,38 @@ class Skipped:
     reason: str
 
 
-def planned_instances(spec: ProblemSpec, config: SweepConfig, run_id: str) -> Iterator[Instance | Skipped]:
-    """The instances of one problem of a sweep: Pa once; Pb at every Δ, with θf from the spec, the
-    scene's [reference], or else the reference Pa solve (run once for all Δ)."""
+def _grids_by_step(config: SweepConfig, part: str) -> list[tuple[float | None, tuple[str, ...]]]:
+    """Each Δ a problem is built at, once, with the grids (fixed, adaptive) that start from it."""
+    by_steps: dict[int | None, tuple[float | None, list[str]]] = {}
+    for grid, dt in config.grids_of(part):
+        steps = time_grid(dt).n_steps if dt is not None else None
+        by_steps.setdefault(steps, (dt, []))[1].append(grid)
+    return [(dt, tuple(grids)) for dt, grids in by_steps.values()]
+
+
+def planned_instances(
+    spec: ProblemSpec, config: SweepConfig, run_id: str
+) -> Iterator[tuple[Instance | Skipped, tuple[str, ...]]]:
+    """The instances of one problem of a sweep, each with the grids solved on it: Pa once; Pb at
+    every Δ, with θf from the spec, the scene's [reference], or else the reference Pa solve (run
+    once for all Δ)."""
     scene, part = resolve_scene(spec.problem, spec.scene_file, None if spec.problem else spec.part)
     if part == "a":
-        yield resolve_instance(scene, "a", None)
+        yield resolve_instance(scene, "a", None), ("fixed",)
         return
+    steps = _grids_by_step(config, "b")
     if spec.theta_f_deg is not None or scene.reference is not None:
-        for dt in config.dts:
-            yield resolve_instance(scene, "b", dt, spec.theta_f_deg)
+        for dt, grids in steps:
+            yield resolve_instance(scene, "b", dt, spec.theta_f_deg), grids
         return
     theta_f, reason = reference_theta_f(scene, run_id, config.time_limit_s)
-    for dt in config.dts:
+    for dt, grids in steps:
+        assert dt is not None
         grid = time_grid(dt)
-        yield (
+        instance = (
             Skipped(scene, grid, reason) if theta_f is None else bounce_posture_instance(scene, grid, theta_f)
         )
+        yield instance, grids
 
 
 class Sweep:
@@ -209,7 +234,9 @@ class Sweep:
         self.progress = progress or (lambda done, total, label: None)
         self.on_record = on_record or (lambda record: None)
         self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
-        self.context = SweepContext(run_id or new_run_id(), jobs, out_dir / "logs")
+        self.context = SweepContext(
+            run_id or new_run_id(), jobs, out_dir / "logs", config.max_rounds, config.certify
+        )
         held = read_records(out_dir) if resume else []
         self.done_keys = {record_key(r) for r in held}
         self.held_options = {_without_options(record_key(r)): r["options"] for r in held}
@@ -231,14 +258,17 @@ class Sweep:
         total = sum(self.counts.values())
         return total > 0 and sum(self.absent.values()) == total
 
-    def _work(self, instance: Instance) -> Iterator[tuple[str, dict[str, Any], int, int, float]]:
-        """(solver, options, start, repeat, time limit) of every solve of an instance not yet done."""
-        for solver in self.config.solvers:
+    def _work(
+        self, instance: Instance, grids: tuple[str, ...]
+    ) -> Iterator[tuple[str, dict[str, Any], int, int, float, str]]:
+        """(solver, options, start, repeat, time limit, grid) of every solve of an instance not yet
+        done."""
+        for grid, solver in ((g, s) for g in grids for s in self.config.solvers):
             options = self.config.options_for(solver)
             limit = self.config.time_limit(solver, instance.part)
             for start in range(self.config.starts):
                 for repeat in range(self.repeats):
-                    key = job_key(instance, solver, options, start, repeat)
+                    key = job_key(instance, solver, options, start, repeat, grid)
                     if key in self.done_keys:
                         continue
                     held = self.held_options.get(_without_options(key))
@@ -247,18 +277,18 @@ class Sweep:
                             f"--resume: {self.out_dir} ran {instance.name} {solver} start {start} with other "
                             f"options ({held}); continue with the same config, or start a new --out"
                         )
-                    yield solver, options, start, repeat, limit
+                    yield solver, options, start, repeat, limit, grid
 
-    def _skip(self, skipped: Skipped) -> None:
+    def _skip(self, skipped: Skipped, grids: tuple[str, ...]) -> None:
         """`skipped` records for every job of a Pb without θf; M and n_vars do not depend on θf, so
         they are counted on a model that moves to θ0."""
         scene = skipped.scene
         instance = bounce_posture_instance(scene, skipped.grid, scene.robot.theta_home_rad)
-        work = list(self._work(instance))
+        work = list(self._work(instance, grids))
         if not work:
             return
         prepared = prepare(instance)
-        for solver, options, start, repeat, _ in work:
+        for solver, options, start, repeat, _, grid in work:
             record = base_record(
                 prepared,
                 solver,
@@ -268,6 +298,7 @@ class Sweep:
                 jobs=self.context.jobs,
                 options=options,
                 message=skipped.reason,
+                grid=grid,
             )
             record.theta_f = None
             self._keep(record)
@@ -300,14 +331,16 @@ class Sweep:
         """Every job not yet done; each instance is prepared once, and only if it has work left."""
         planned: list[Job] = []
         for spec in self.config.problems:
-            for instance in planned_instances(spec, self.config, self.context.run_id):
+            for instance, grids in planned_instances(spec, self.config, self.context.run_id):
                 if isinstance(instance, Skipped):
-                    self._skip(instance)
+                    self._skip(instance, grids)
                     continue
-                work = list(self._work(instance))
+                work = list(self._work(instance, grids))
                 if work:
                     self._say_cost(instance)
                     prepared = prepare(instance)
+                    if any(item[-1] == "adaptive" for item in work):
+                        prepared.assembly  # noqa: B018 (built here, so that every forked worker inherits it)
                     planned.extend(Job(prepared, *item) for item in work)
         return planned
 

@@ -8,8 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models.feasibility import FEAS_TOL, objective_value, row_violations
+from ..models.certificate import CERTIFY_TOL
+from ..models.feasibility import FEAS_TOL, objective_value, row_violations, violation
 from ..models.geometry import ellipsoid_margin
+from ..models.margins import RowKey, joint_slacks, margins_at, object_names, row_values, theta_at
+from ..models.rows import WORKING_MARGIN
 from ..problem.instance import Instance
 from ..problem.motion import posture_at
 from ..robot.kinematics import NUMPY, Posture, posture
@@ -86,12 +89,57 @@ def dense_check(instance: Instance, theta_b: np.ndarray) -> DenseCheck:
     )
 
 
-def verify_point(instance: Instance, x: np.ndarray) -> Verification:
-    """Rows, objective and (Pb) the dense check at x. A wild x overflows quietly to inf/NaN
-    margins, which the checks then find infeasible; numpy's warnings would only be noise."""
+def working_violations(instance: Instance, x: np.ndarray, working: list[RowKey]) -> tuple[float, str]:
+    """Largest scaled violation of an adaptive working set's rows at x, recomputed with numpy: a
+    clearance row asks for margin ≥ 1 + WORKING_MARGIN, a joint row for slack ≥ 0."""
+    values = row_values(instance, working, x)
+    robot = instance.scene.robot
+    worst, name = 0.0, ""
+    for key, value in zip(working, values, strict=True):
+        if key.is_joint:
+            limits = robot.theta_min_rad if key.object == "joint_low" else robot.theta_max_rad
+            excess = violation(float(value), 0.0, None) / max(1.0, abs(float(limits[key.sphere - 1])))
+        else:
+            excess = violation(float(value), 1.0 + WORKING_MARGIN, None)
+        if excess > worst:
+            worst, name = excess, f"working[τ={key.tau:.6f}, {key.sphere}, {key.object}]"
+    return worst, name
+
+
+def ends_violated(instance: Instance) -> str:
+    """Why no θb can make Pb hold in continuous time, or "": θ(0) = θ0 and θ(1) = θf whatever θb
+    is, so a row broken there is broken near there too."""
+    ends = np.array([0.0, 1.0])
+    theta_b = instance.start_rad
+    margins = margins_at(instance, ends, theta_b)
+    slacks = joint_slacks(instance, theta_at(instance, ends, theta_b))
+    names = object_names(instance)
+    for k, tau in enumerate(ends):
+        o, s = np.unravel_index(int(np.argmin(margins[..., k])), margins.shape[:2])
+        if margins[o, s, k] < 1.0 - CERTIFY_TOL:
+            posture = "θ0" if tau == 0 else "θf"
+            return (
+                f"the continuous-time problem has no solution: at τ = {tau:g} (θ = {posture}, whatever θb) "
+                f"sphere {s + 1} is within the clearance of {names[o]} (margin {margins[o, s, k]:.6g} < 1)"
+            )
+        if slacks[..., k].min() < -CERTIFY_TOL:
+            return (
+                f"the continuous-time problem has no solution: a joint is outside its limits at τ = {tau:g}"
+            )
+    return ""
+
+
+def verify_point(instance: Instance, x: np.ndarray, working: list[RowKey] | None = None) -> Verification:
+    """Rows (and an adaptive working set's), objective and (Pb) the dense check at x. A wild x
+    overflows quietly to inf/NaN margins, which the checks then find infeasible; numpy's warnings
+    would only be noise."""
     x = np.asarray(x, dtype=float)
     with np.errstate(all="ignore"):
         worst, name = row_violations(instance, x)
+        if working:
+            extra, extra_name = working_violations(instance, x, working)
+            if extra > worst:
+                worst, name = extra, extra_name
         dense = dense_check(instance, x) if instance.part == "b" else None
     return Verification(
         objective=objective_value(instance, x),

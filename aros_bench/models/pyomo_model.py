@@ -17,7 +17,7 @@ import pyomo.environ as pyo
 
 from ..problem.instance import JOINTS, Instance
 from ..robot.frames import Scalar, is_number
-from .rows import Row, model_rows
+from .rows import Row, model_rows, working_rows
 
 KEPT = {"frame": "frame", "sphere": "sphere_center", "theta": "theta"}
 DEEP_RECURSION = 20000  # kinematic chains nest named Expressions a few hundred levels deep
@@ -117,3 +117,14 @@ def build_model(instance: Instance) -> ProblemModel:
         expr=sum((float(theta0[j - 1]) - variable[j]) ** 2 for j in JOINTS), sense=pyo.minimize
     )
     return ProblemModel(instance=instance, model=model, variable=variable)
+
+
+def with_working_rows(problem: ProblemModel, keys: list[tuple[float, int, str]]) -> pyo.ConcreteModel:
+    """A copy of a Pb's model with the adaptive working set's rows added (block `working`): what a
+    solver that reads a .nl file gets in an adaptive round."""
+    with deep_recursion():
+        model = problem.model.clone()
+    variable = model.component(problem.variable.local_name)
+    theta = [variable[j] for j in JOINTS]
+    _add_rows(model, working_rows(problem.instance, keys, theta, PyomoOps(model)))
+    return model

@@ -128,3 +128,32 @@ def model_rows(instance: Instance, x: Sequence[Scalar], ops: MathOps) -> list[Ro
     if instance.part == "a":
         return final_posture_rows(instance, x, ops)
     return bounce_posture_rows(instance, x, ops)
+
+
+WORKING_MARGIN = 1e-4  # an adaptive working-set row asks for margin ≥ 1 + this (docs/continuous.md §1)
+
+
+def working_row_index(instance: Instance, sphere: int, object_name: str) -> int:
+    """Where the row of (sphere or joint, object or joint side) sits among `bounce_point_rows`'
+    rows at one instant (joint limits, then objects × spheres)."""
+    if object_name in ("joint_low", "joint_high"):
+        return 2 * LIMITED_JOINTS.index(sphere) + (object_name == "joint_high")
+    names = [*(obj.name for obj in instance.scene.obstacles), instance.scene.target.name]
+    n_spheres = len(instance.scene.robot.arm_spheres) + 3 * len(instance.scene.robot.finger_spheres)
+    return 2 * len(LIMITED_JOINTS) + names.index(object_name) * n_spheres + sphere - 1
+
+
+def working_rows(
+    instance: Instance, keys: Sequence[tuple[float, int, str]], theta_b: Sequence[Scalar], ops: MathOps
+) -> list[Row]:
+    """The adaptive working set's rows: for each (τ, sphere, object), that row of Pb at τ, a
+    clearance row asking for 1 + WORKING_MARGIN (block "working", index k = 1, 2, …)."""
+    found = []
+    for k, (tau, sphere, object_name) in enumerate(keys, start=1):
+        at = ops.at(("working", k))
+        theta = trajectory_point(instance, tau, theta_b, at)
+        limits, clear = bounce_point_rows(instance, tau, theta, at)
+        row = [*limits, *clear][working_row_index(instance, sphere, object_name)]
+        lower = 1.0 + WORKING_MARGIN if row.block == "obstacle" else row.lower
+        found.append(Row("working", (k,), row.body, lower, row.upper))
+    return found

@@ -139,6 +139,12 @@ class Table:
             raise self.fail(name, f"expected a whole number ≥ {minimum}, got {value!r}")
         return value
 
+    def boolean(self, name: str, default: bool) -> bool:
+        value = self._get(name, default, False)
+        if not isinstance(value, bool):
+            raise self.fail(name, f"expected true or false, got {value!r}")
+        return value
+
     def table(self, name: str, *, required: bool = True) -> Table:
         value = self._get(name, {} if not required else None, required)
         return Table(value, self.file, self.key(name))

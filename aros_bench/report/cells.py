@@ -247,7 +247,7 @@ def check_request(table: int | str | None, starts: str) -> int | None:
         except (TypeError, ValueError):
             table = 0
         if table not in TABLES:
-            raise ValueError("table must be 1, 2 or None (both)")
+            raise ValueError("table must be 1, 2, 3 or None (1 and 2)")
     if starts not in STARTS:
         raise ValueError(f"unknown starts {starts!r}: use first or best")
     return table
@@ -276,10 +276,15 @@ def distinguish_scenes(records: list[dict]) -> list[dict]:
     return relabelled
 
 
+def paper_records(records: list[dict]) -> list[dict]:
+    """What Tables 1–2 are made of: fixed grids (a record without `grid` is fixed)."""
+    return [r for r in records if (r.get("grid") or "fixed") == "fixed"]
+
+
 def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:
     """Tables 1 and 2 as cells (see the module docstring for the rules)."""
     check_request(None, starts)
-    records = distinguish_scenes(records)
+    records = distinguish_scenes(paper_records(records))
     parts = {1: "a", 2: "b"}
     tables = {}
     for number, part in parts.items():

@@ -1,8 +1,9 @@
 """`aros-bench regress`: re-run a config and compare with results/baseline.csv (docs/harness.md).
 
-Rows are keyed on (problem, N_T, solver). A worse status class, a changed M, or an objective
-that moved by more than 1e−6 + 1e−4·|f_ref| (either way) fails; a better status class is an
-improvement; a baseline row that is now absent, or a solver version that differs, is a warning.
+Rows are keyed on (problem, N_T, grid, solver); a baseline without `grid` is all fixed grids.
+A worse status class, a changed M, or an objective that moved by more than 1e−6 + 1e−4·|f_ref|
+(either way) fails; a better status class is an improvement; a baseline row that is now absent, or
+a solver version that differs, is a warning.
 Objectives are compared only where the baseline row and the run evaluated on the same engine
 (`engine`, "c" or "sx"): the two round differently, and fragile solves reach other local optima
 (issue 11); across engines a moved objective is a warning, a worse status class still fails.
@@ -33,8 +34,9 @@ BASELINE_COLUMNS = [
     "M",
     "solver_version",
     "engine",
+    "grid",
 ]
-OPTIONAL_COLUMNS = ("engine",)  # baselines written before issue 11 have no engine
+OPTIONAL_COLUMNS = ("engine", "grid")  # baselines written before issues 11 and 12
 ABS_TOL = 1e-6
 REL_TOL = 1e-4
 
@@ -61,12 +63,13 @@ def baseline_rows(records: list[dict]) -> pd.DataFrame:
             "M": r["M"],
             "solver_version": r["solver_version"],
             "engine": r.get("engine"),
+            "grid": r.get("grid") or "fixed",
         }
         for r in records
         if r["start"] == 0 and r["repeat"] == 0
     ]
     frame = pd.DataFrame(rows, columns=BASELINE_COLUMNS)
-    return frame.sort_values(["problem", "N_T", "solver"], na_position="first").reset_index(drop=True)
+    return frame.sort_values(["problem", "N_T", "grid", "solver"], na_position="first").reset_index(drop=True)
 
 
 def write_baseline(frame: pd.DataFrame, path: Path) -> None:
@@ -79,7 +82,8 @@ def read_baseline(path: Path) -> pd.DataFrame:
         raise UserError(f"no baseline file {path} (make one with aros-bench regress --update)")
     try:
         frame = pd.read_csv(
-            path, dtype={"solver_version": str, "status": str, "status_class": str, "engine": str}
+            path,
+            dtype={"solver_version": str, "status": str, "status_class": str, "engine": str, "grid": str},
         )
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise UserError(f"{path}: not a baseline CSV: {exc}") from None
@@ -88,6 +92,9 @@ def read_baseline(path: Path) -> pd.DataFrame:
         raise UserError(f"{path}: missing column {missing[0]}")
     if frame.empty:
         raise UserError(f"{path}: no rows (make them with aros-bench regress --update)")
+    if "grid" not in frame.columns:
+        frame["grid"] = "fixed"
+    frame["grid"] = frame["grid"].fillna("fixed")
     _check_rows(path, frame)
     return frame
 
@@ -119,11 +126,18 @@ def _whole(value) -> bool:
 
 def _key(row) -> tuple:
     n = row["N_T"]
+    grid = row.get("grid")
     return (
         row["problem"],
         None if number_or_none(n) is None else int(n),
         row["solver"],
+        grid if isinstance(grid, str) and grid else "fixed",
     )
+
+
+def _label(key: tuple) -> str:
+    grid = " adaptive" if key[3] == "adaptive" else ""
+    return f"{key[0]} N_T={key[1] if key[1] is not None else '-'}{grid} {key[2]}"
 
 
 def _value(x):
@@ -135,12 +149,12 @@ def compare(baseline: pd.DataFrame, current: pd.DataFrame) -> Comparison:
     now = {_key(row): row for _, row in current.iterrows()}
     if len(now) < len(current):
         result.warnings.append(
-            "several rows share a (problem, N_T, solver) key — scene files with the same "
+            "several rows share a (problem, N_T, grid, solver) key — scene files with the same "
             "name? — and only the last of each is compared"
         )
     for _, ref in baseline.iterrows():
         key = _key(ref)
-        label = f"{key[0]} N_T={key[1] if key[1] is not None else '-'} {key[2]}"
+        label = _label(key)
         row = now.get(key)
         if row is None:
             result.warnings.append(f"{label}: in the baseline but not in this run")
@@ -185,7 +199,7 @@ def compare(baseline: pd.DataFrame, current: pd.DataFrame) -> Comparison:
     known = {_key(row) for _, row in baseline.iterrows()}
     for key in now:
         if key not in known:
-            result.warnings.append(f"{key[0]} N_T={key[1]} {key[2]}: new, not in the baseline")
+            result.warnings.append(f"{_label(key)}: new, not in the baseline")
     return result
 
 

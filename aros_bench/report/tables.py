@@ -287,9 +287,13 @@ def _latex(table: Table) -> str:
 def render(
     records: list[dict], table: int | None = None, fmt: str = "markdown", starts: str = "first"
 ) -> str:
-    """Table 1 and/or Table 2 (None = both, Table 1 first) as markdown, csv or latex."""
+    """Table 1 and/or Table 2 (None = both, Table 1 first), or Table 3, as markdown, csv or latex."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
+    if table == 3:
+        from . import table3
+
+        return {"markdown": table3.markdown, "csv": table3.csv, "latex": table3.latex}[fmt](records)
     table = check_request(table, starts)
     if fmt == "csv":
         return cells(records, starts, table).to_csv(index=False, lineterminator="\n")

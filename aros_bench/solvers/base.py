@@ -55,6 +55,8 @@ class SolveResult:
     dual_bound: float | None = None
     gap: float | None = None
     eval_s: float | None = None  # the solver's own statistic of CPU in function evaluations
+    lam_g: np.ndarray | None = None  # multipliers of the rows and of the bounds, where reported
+    lam_x: np.ndarray | None = None  # (a warm start for a re-solve: CompiledNLP.lam_g0, lam_x0)
 
     def __post_init__(self) -> None:
         self.claim = Claim(self.claim)  # ValueError for anything that is not a claim

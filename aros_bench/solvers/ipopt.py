@@ -22,6 +22,9 @@ the log) or, for a linear solver it cannot load, with Invalid_Option. The compla
 IPOPT's own line with its range or valid settings. An option naming a file (output_file) is written
 by the probe too.
 
+A re-solve that carries multipliers (CompiledNLP.lam_g0, the adaptive loop's rounds 2 …) is
+warm-started with them and WARM_START's settings, each unless the options set it.
+
 The time limit goes to IPOPT's max_wall_time. Status map (IPOPT return_status → claim):
 Solve_Succeeded → converged; Solved_To_Acceptable_Level, Feasible_Point_Found → acceptable;
 Infeasible_Problem_Detected → infeasible; Maximum_Iterations_Exceeded → iteration_limit;
@@ -68,6 +71,17 @@ PROBE_TIME_S = 1.0
 CASADI_KINDS = (('"is_int()"', int), ('"is_double()"', float), ('"is_string()"', str))
 RANGE = re.compile(r"^\S+ <=? \(.*\) <=? \S+$")  # IPOPT's "0 <= (3000) <= +inf"
 INT32 = 2**31
+# A re-solve with rows added (the adaptive loop) starts from the last point and its multipliers,
+# close to the barrier's end, unless the options say otherwise (docs/continuous.md §1).
+WARM_START = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-6,
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+}
 
 
 def complaint(log: str) -> str:
@@ -182,6 +196,9 @@ class Ipopt(Solver):
         settings["ipopt.max_wall_time"] = float(limits.time_s)
         if self.limited_memory:
             settings["ipopt.hessian_approximation"] = "limited-memory"
+        if nlp.lam_g0 is not None:
+            for key, value in WARM_START.items():
+                settings.setdefault(f"ipopt.{key}", value)
         settings["print_time"] = False
         with solver_output_to(limits.log_path):
             problem, derivatives = nlp.casadi_problem()
@@ -194,8 +211,9 @@ class Ipopt(Solver):
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         built = getattr(self, "_built", None)
         solver = built[1] if built and built[0] is nlp.callbacks else self._build(nlp, options, limits)
+        warm: dict[str, Any] = {"lam_g0": nlp.lam_g0, "lam_x0": nlp.lam_x0} if nlp.lam_g0 is not None else {}
         with solver_output_to(limits.log_path):
-            solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+            solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg, **warm)
         stats = solver.stats()
         status = stats.get("return_status", "unknown")
         evaluations = {
@@ -210,4 +228,6 @@ class Ipopt(Solver):
             iterations=int(stats.get("iter_count", 0)),
             evaluations=evaluations,
             eval_s=casadi_eval_s(stats),
+            lam_g=np.asarray(solution["lam_g"], dtype=float).ravel(),
+            lam_x=np.asarray(solution["lam_x"], dtype=float).ravel(),
         )

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
-from .records import RECORDS_JSONL, Status, record_key
+from .records import GRIDS, RECORDS_JSONL, Status, record_key
 
 N_JOINTS = 11
 REQUIRED_TEXT = ("run_id", "problem", "scene", "scene_file", "scene_sha256", "solver")
@@ -38,9 +38,10 @@ OPTIONAL_NUMBERS = (
     "primal_bound",
     "dual_bound",
     "gap",
+    "certified_min_margin",
 )
 COUNTS = ("n_vars", "M", "rows_to_solver", "repeat", "start")  # required whole numbers ≥ 0
-OPTIONAL_COUNTS = ("N_T", "iterations", "jobs", "schema_version")
+OPTIONAL_COUNTS = ("N_T", "iterations", "jobs", "schema_version", "rounds", "rows_final")
 JOINT_LISTS = ("x", "theta_f", "start_x")
 STATUSES = frozenset(Status)
 
@@ -82,6 +83,16 @@ def _where(value: Any) -> bool:
     )
 
 
+def _working_row(value: Any) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 3
+        and _number(value[0])
+        and _count(value[1])
+        and _text(value[2])
+    )
+
+
 def _provenance(value: Any) -> bool:
     return isinstance(value, dict) and isinstance(value.get("packages", {}), dict)
 
@@ -104,7 +115,15 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
     (("evaluations",), True, lambda v: isinstance(v, dict), "a table"),
     (("dense_where",), True, _where, "a table {tau, sphere, object}"),
     (("provenance",), True, _provenance, "a table (packages a table)"),
-    (("collision_free",), True, lambda v: isinstance(v, bool), "true or false"),
+    (("collision_free", "certified"), True, lambda v: isinstance(v, bool), "true or false"),
+    (("grid",), True, lambda v: v in GRIDS, "'fixed' or 'adaptive'"),
+    (
+        ("working_set",),
+        True,
+        lambda v: isinstance(v, list) and all(_working_row(r) for r in v),
+        "[[τ, sphere, object], …]",
+    ),
+    (("instants",), True, lambda v: isinstance(v, list) and all(_number(t) for t in v), "a list of instants"),
 )
 
 

@@ -21,8 +21,10 @@ from .files import append_line_atomic, write_text_atomic
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 3  # bumped when record keys change (1: the first build; 2: + schema_version;
-# 3: + check_s, eval_s, solver_s, engine)
+SCHEMA_VERSION = 4  # bumped when record keys change (1: the first build; 2: + schema_version;
+# 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
+# working_set, instants, rows_final)
+GRIDS = ("fixed", "adaptive")
 PACKAGES = (
     "aros-bench",
     "pyomo",
@@ -55,10 +57,17 @@ class Status(StrEnum):
 
 
 def resume_key(
-    scene_sha256: str, part: str, n_steps: int | None, solver: str, options: dict, start: int, repeat: int
+    scene_sha256: str,
+    part: str,
+    n_steps: int | None,
+    solver: str,
+    options: dict,
+    start: int,
+    repeat: int,
+    grid: str = "fixed",
 ) -> tuple:
     """What makes two solves the same solve: `bench --resume` skips one that is done."""
-    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat)
+    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat, grid)
 
 
 def record_key(record: dict) -> tuple:
@@ -70,6 +79,7 @@ def record_key(record: dict) -> tuple:
         record["options"],
         record["start"],
         record["repeat"],
+        record.get("grid") or "fixed",
     )
 
 
@@ -120,6 +130,13 @@ class Record:
     eval_s: float | None = None  # CPU inside our callbacks, or the solver's evaluation statistic
     solver_s: float | None = None  # cpu_s − eval_s
     engine: str | None = None  # "c" | "sx": what evaluated the solver's functions (null: a .nl)
+    grid: str = "fixed"  # "fixed" | "adaptive" (dt, N_T: the starting grid's)
+    certified: bool | None = None  # every Pb row proven to hold on [0, 1] (null: not asked)
+    certified_min_margin: float | None = None  # the certificate's bound (or the worst value found)
+    rounds: int | None = None  # adaptive: solves of the working-set loop
+    working_set: list | None = None  # adaptive: [[τ, sphere, object], …] of the final round
+    instants: list[float] | None = None  # adaptive: every τ at which rows were imposed
+    rows_final: int | None = None  # adaptive: rows the solver saw in the final round
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)

@@ -1,0 +1,263 @@
+"""`--grid adaptive`: Pb as the semi-infinite program it is, solved by an exchange method around
+any solver plugin (docs/continuous.md §1).
+
+Round 1 solves the starting grid. After each round the rows are scanned in τ (the one-point
+functions on τ = j/1000 and every instant in use), each local minimum of each row that is violated
+or nearly active is located precisely (golden section), and those (τ, sphere, object) rows join a
+working set that only grows; the next round re-solves, warm-started from the last point. The loop
+stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails,
+when nothing new is found, or at `max_rounds`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..models.certificate import CERTIFY_TOL, Certificate, certify
+from ..models.margins import Evaluate, RowKey, local_minima, object_names
+from ..models.pyomo_model import with_working_rows
+from ..models.rows import WORKING_MARGIN, working_row_index
+from ..nlp.assembly import Extra, assemble, grid_rows
+from ..solvers.base import Claim, Limits, Solver, SolveResult
+from .prepare import Prepared, full_x
+
+SCAN_POINTS = 1000  # τ = j/1000 between the instants in use
+NEAR_MARGIN = 3e-2  # a local minimum below 1 + this is nearly active: worth a row …
+NEAR_SLACK_RAD = 1e-3
+SPACING = 1e-2  # … unless the working set holds that row within this distance in τ
+HOLE = 0.3  # a clearance row below 1 − this is a hole to fill, not a dip to pin
+SAME_TAU = 1e-9  # a row this close to one already held is that row
+NEIGHBOURS: tuple[float, ...] = (2e-3,)  # a drifting row gets twins this far either side
+
+
+@dataclass
+class Rounds:
+    """What the loop did: the final round's result and the totals over all rounds."""
+
+    result: SolveResult | None
+    x: np.ndarray | None  # free variables of the final round
+    keys: list[RowKey]
+    rounds: int
+    rows_final: int
+    engine: str
+    cpu_s: float = 0.0
+    wall_s: float = 0.0
+    build_s: float = 0.0
+    check_s: float = 0.0
+    eval_s: float | None = None
+    certificate: Certificate | None = None
+    stop: str = ""  # why the loop ended, when it was not a certificate
+    errors: list[str] = field(default_factory=list)
+
+
+def extras(prepared: Prepared, keys: list[RowKey]) -> list[Extra]:
+    """The working set as extra rows of the NLP (clearances at 1 + WORKING_MARGIN)."""
+    instance = prepared.instance
+    found = []
+    for k, key in enumerate(keys, start=1):
+        row = working_row_index(instance, key.sphere, key.object)
+        if key.is_joint:
+            limit = instance.scene.robot.theta_min_rad if key.object == "joint_low" else None
+            low = float(limit[key.sphere - 1]) if limit is not None else -np.inf
+            high = np.inf if limit is not None else float(instance.scene.robot.theta_max_rad[key.sphere - 1])
+        else:
+            low, high = 1.0 + WORKING_MARGIN, np.inf
+        found.append(Extra(key.tau, row, low, high, f"working[{k}]"))
+    return found
+
+
+def _held(keys: list[RowKey], key: RowKey, within: float) -> bool:
+    return any(
+        k.sphere == key.sphere and k.object == key.object and abs(k.tau - key.tau) < within for k in keys
+    )
+
+
+def new_rows(found: list[tuple[RowKey, float]], keys: list[RowKey]) -> list[RowKey]:
+    """The rows to add: each local minimum where a row is violated (beyond what the certificate
+    accepts), or nearly active where the working set has no such row close by; never one held."""
+    chosen: list[RowKey] = []
+    for key, value in found:
+        if key.is_joint:
+            broken, near = value < -CERTIFY_TOL, value < NEAR_SLACK_RAD
+        else:
+            broken, near = value < 1.0 - CERTIFY_TOL, value < 1.0 + NEAR_MARGIN
+        held = [*keys, *chosen]
+        if _held(held, key, SAME_TAU):
+            continue
+        if broken or (near and not _held(held, key, SPACING)):
+            chosen.append(key)
+            drifting = _held(keys, key, SPACING)  # its minimum moved from a row held close by
+            for offset in NEIGHBOURS if drifting else ():
+                for tau in (key.tau - offset, key.tau + offset):
+                    twin = RowKey(tau, key.sphere, key.object)
+                    if 0.0 < tau < 1.0 and not _held([*keys, *chosen], twin, SAME_TAU):
+                        chosen.append(twin)
+    return chosen
+
+
+def fill_holes(
+    instance, evaluate: Evaluate, taus: np.ndarray, found: list[tuple[RowKey, float]], held: list[RowKey]
+) -> list[RowKey]:
+    """Rows across each hole: where a clearance row is violated by more than HOLE, its minimum
+    would only move within the hole, so rows go in every SPACING over the stretch of τ where the
+    row is below 1 (one exchange instead of a round per move)."""
+    margins, _ = evaluate(taus)
+    names = object_names(instance)
+    chosen: list[RowKey] = []
+    for key, value in found:
+        if key.is_joint or value >= 1.0 - HOLE:
+            continue
+        row = margins[names.index(key.object), key.sphere - 1]
+        below = row < 1.0
+        centre = int(np.searchsorted(taus, key.tau).clip(0, taus.size - 1))
+        low = high = centre
+        while low > 0 and below[low - 1]:
+            low -= 1
+        while high < taus.size - 1 and below[high + 1]:
+            high += 1
+        for tau in np.arange(taus[low], taus[high] + 1e-12, SPACING):
+            twin = RowKey(float(tau), key.sphere, key.object)
+            if 0.0 < tau < 1.0 and not _held([*held, *chosen], twin, SPACING / 2):
+                chosen.append(twin)
+    return chosen
+
+
+def _violated(found: list[tuple[RowKey, float]]) -> bool:
+    return any((v < -CERTIFY_TOL) if k.is_joint else (v < 1.0 - CERTIFY_TOL) for k, v in found)
+
+
+def scan_taus(prepared: Prepared, keys: list[RowKey], base_taus: np.ndarray) -> np.ndarray:
+    dense = np.arange(SCAN_POINTS + 1) / SCAN_POINTS
+    return np.unique(np.concatenate([dense, base_taus, [k.tau for k in keys]]))
+
+
+def _cpu() -> float:
+    return time.process_time()
+
+
+class Loop:
+    """The exchange method for one solver, start and instance."""
+
+    def __init__(
+        self,
+        prepared: Prepared,
+        solver: Solver,
+        options: dict,
+        limits: Limits,
+        max_rounds: int,
+        on_round: Callable[[int, Rounds], None] | None = None,
+    ):
+        self.prepared = prepared
+        self.base = prepared.assembly
+        self.solver = solver
+        self.options = options
+        self.limits = limits
+        self.max_rounds = max_rounds
+        self.on_round = on_round or (lambda k, rounds: None)
+
+    def _nlp(self, keys: list[RowKey], x0: np.ndarray, last: SolveResult | None = None):
+        """The round's NLP from x0; the last round's multipliers carried over (its rows are a prefix
+        of this round's; the new rows start at 0) for solvers that warm-start from them."""
+        frozen = [(k.tau, k.sphere, k.object) for k in keys]
+        problem = self.prepared.problem
+        nlp = assemble(self.base, extras(self.prepared, keys), lambda: with_working_rows(problem, frozen))
+        lam_g0 = lam_x0 = None
+        lam_g, lam_x = (last.lam_g, last.lam_x) if last is not None else (None, None)
+        if lam_g is not None and lam_x is not None and len(lam_x) == nlp.n:
+            lam_g0 = np.zeros(nlp.m)
+            lam_g0[: len(lam_g)] = lam_g[: nlp.m]
+            lam_x0 = np.asarray(lam_x, dtype=float).copy()
+        return dataclasses.replace(nlp, x0=np.asarray(x0, dtype=float).copy(), lam_g0=lam_g0, lam_x0=lam_x0)
+
+    def _limits(self, round_no: int, began: float) -> Limits:
+        log = self.limits.log_path
+        if log is not None:
+            log = Path(log).with_name(f"{Path(log).stem}_round{round_no}{Path(log).suffix}")
+        return Limits(time_s=max(self.limits.time_s - (time.perf_counter() - began), 1e-3), log_path=log)
+
+    def _solve_round(self, rounds: Rounds, nlp, round_no: int, began: float) -> SolveResult:
+        build0 = _cpu()
+        self.solver.prepare(nlp)
+        limits = self._limits(round_no, began)
+        self.solver.setup(nlp, self.options, limits)
+        rounds.build_s += _cpu() - build0
+        nlp.clock.reset()
+        cpu0 = _cpu()
+        try:
+            result = self.solver.solve(nlp, self.options, limits)
+        finally:
+            rounds.cpu_s += _cpu() - cpu0
+        spent = result.eval_s if result.eval_s is not None else (nlp.clock.cpu_s if nlp.clock.calls else None)
+        if spent is not None:
+            rounds.eval_s = (rounds.eval_s or 0.0) + spent
+        return result
+
+    def run(self, start_free: np.ndarray) -> Rounds:
+        began = time.perf_counter()
+        build0 = _cpu()
+        keys: list[RowKey] = []
+        nlp = self._nlp(keys, start_free)
+        rounds = Rounds(None, None, keys, 0, nlp.m, self.base.engine, build_s=_cpu() - build0)
+        while True:
+            rounds.rounds += 1
+            result = self._solve_round(rounds, nlp, rounds.rounds, began)
+            rounds.result, rounds.rows_final = result, nlp.m
+            x = result.x
+            if x is None or len(x) != nlp.n or not np.all(np.isfinite(x)):
+                rounds.stop = f"round {rounds.rounds} gave no usable point"
+                break
+            rounds.x = np.asarray(x, dtype=float)
+            if result.claim != Claim.CONVERGED:
+                rounds.stop = f"round {rounds.rounds} did not converge ({result.solver_status})"
+                break
+            check0 = _cpu()
+            added = self._exchange(rounds, keys)
+            rounds.check_s += _cpu() - check0
+            self.on_round(rounds.rounds, rounds)
+            if rounds.certificate is not None and rounds.certificate.certified:
+                break
+            if not added:
+                rounds.stop = f"round {rounds.rounds} found no row to add, and the certificate fails"
+                break
+            if rounds.rounds >= self.max_rounds:
+                rounds.stop = f"not certified after {rounds.rounds} rounds (the round limit)"
+                break
+            if time.perf_counter() - began >= self.limits.time_s:
+                rounds.stop = "time limit"
+                break
+            keys.extend(added)
+            build0 = _cpu()
+            nlp = self._nlp(keys, rounds.x, result)
+            rounds.build_s += _cpu() - build0
+        rounds.wall_s = time.perf_counter() - began
+        return rounds
+
+    def _exchange(self, rounds: Rounds, keys: list[RowKey]) -> list[RowKey]:
+        """The rows the next round needs (none when the point is certified)."""
+        assert rounds.x is not None
+        theta_b = full_x(self.prepared.instance, rounds.x)
+        evaluate: Evaluate = grid_rows(self.base, theta_b)
+        taus = scan_taus(self.prepared, keys, self.base.taus)
+        found = local_minima(self.prepared.instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD)
+        added = new_rows(found, keys)
+        added += fill_holes(self.prepared.instance, evaluate, taus, found, [*keys, *added])
+        rounds.certificate = None
+        if not _violated(found):
+            hints = np.concatenate([self.base.taus, [k.tau for k in keys]])
+            rounds.certificate = certify(self.prepared.instance, theta_b, hints)
+            if rounds.certificate.certified:
+                return []
+            if not added:
+                where = rounds.certificate.where
+                near = np.clip(where.tau + np.array([-1e-3, 0.0, 1e-3]), 0.0, 1.0)
+                found = local_minima(self.prepared.instance, evaluate, np.unique(near), np.inf, np.inf)
+                added = new_rows(
+                    [(k, v) for k, v in found if k.object == where.object and k.sphere == where.sphere], keys
+                )
+        return added

@@ -1,0 +1,178 @@
+"""Pb's rows as functions of τ, evaluated with numpy at many instants at once: the clearance
+margins (obstacles with ε_obs, the target with ε(τ) = ε0(1 − τ)) and the joint-limit slacks, and
+the precise local minima of each in τ (docs/continuous.md §1).
+
+A row is named by a `RowKey` (τ, sphere, object): `sphere` is 1 … 21 and `object` an object's name
+for a clearance row; for a joint-limit row `sphere` is the joint (1 … 11) and `object` is
+"joint_low" or "joint_high" (its slack θ − θmin or θmax − θ, rad, must be ≥ 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.motion import posture_at
+from ..robot.kinematics import NUMPY, posture
+from .geometry import ellipsoid_margin
+
+JOINT_LOW, JOINT_HIGH = "joint_low", "joint_high"
+GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+REFINE_STEPS = 32  # golden-section steps: a bracket of 2e-3 shrinks below 1e-9
+
+
+@dataclass(frozen=True)
+class RowKey:
+    tau: float
+    sphere: int  # 1 … 21, or the joint for a joint-limit row
+    object: str  # an object's name, or JOINT_LOW / JOINT_HIGH
+
+    @property
+    def is_joint(self) -> bool:
+        return self.object in (JOINT_LOW, JOINT_HIGH)
+
+    def to_json(self) -> list:
+        return [self.tau, self.sphere, self.object]
+
+
+def object_names(instance: Instance) -> list[str]:
+    """Obstacles in the scene's order, then the target (the order of Pb's rows)."""
+    return [*(obj.name for obj in instance.scene.obstacles), instance.scene.target.name]
+
+
+def theta_at(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
+    """θ(τ), 11 × len(τ) (rad)."""
+    theta0 = instance.scene.robot.theta_home_rad
+    values = posture_at(taus, theta0, instance.final_posture_rad, np.asarray(theta_b, dtype=float))
+    return np.array([np.broadcast_to(v, taus.shape) for v in values], dtype=float)
+
+
+def clearances_mm(instance: Instance, taus: np.ndarray) -> np.ndarray:
+    """Each object's clearance at each τ: ε_obs for obstacles, ε0(1 − τ) for the target
+    (objects × len(τ))."""
+    scene = instance.scene
+    rows = [np.full(taus.shape, scene.obstacle_clearance_mm) for _ in scene.obstacles]
+    rows.append(scene.target_clearance0_mm * (1.0 - taus))
+    return np.array(rows)
+
+
+def margins_at(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> np.ndarray:
+    """The clearance rows Σ(...)² at each τ with the model's clearances: objects × spheres × len(τ)."""
+    taus = np.asarray(taus, dtype=float)
+    body = posture(instance.scene.robot, list(theta_at(instance, taus, theta_b)), NUMPY)
+    eps = clearances_mm(instance, taus)
+    objects = [*instance.scene.obstacles, instance.scene.target]
+    return np.array(
+        [
+            [np.broadcast_to(ellipsoid_margin(c, r, obj, eps[o]), taus.shape) for c, r in body.spheres]
+            for o, obj in enumerate(objects)
+        ]
+    )
+
+
+def joint_slacks(instance: Instance, theta: np.ndarray) -> np.ndarray:
+    """θ − θmin and θmax − θ of the limited joints (2 × 10 × len(τ), rad), given θ (11 × len(τ))."""
+    robot = instance.scene.robot
+    rows = [j - 1 for j in LIMITED_JOINTS]
+    return np.array(
+        [theta[rows] - robot.theta_min_rad[rows, None], robot.theta_max_rad[rows, None] - theta[rows]]
+    )
+
+
+def row_values(instance: Instance, keys: list[RowKey], theta_b: np.ndarray) -> np.ndarray:
+    """The value of each keyed row at its own τ (margin, or joint slack in rad)."""
+    if not keys:
+        return np.zeros(0)
+    taus = np.array([k.tau for k in keys])
+    names = object_names(instance)
+    values = np.empty(len(keys))
+    margins = margins_at(instance, taus, theta_b)
+    theta = theta_at(instance, taus, theta_b)
+    robot = instance.scene.robot
+    for i, key in enumerate(keys):
+        if key.object == JOINT_LOW:
+            values[i] = theta[key.sphere - 1, i] - robot.theta_min_rad[key.sphere - 1]
+        elif key.object == JOINT_HIGH:
+            values[i] = robot.theta_max_rad[key.sphere - 1] - theta[key.sphere - 1, i]
+        else:
+            values[i] = margins[names.index(key.object), key.sphere - 1, i]
+    return values
+
+
+Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]  # τ ↦ (margins, joint slacks)
+
+
+def numpy_rows(instance: Instance, theta_b: np.ndarray) -> Evaluate:
+    """Pb's rows at θb as functions of τ, by the numpy kinematics."""
+
+    def evaluate(taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return margins_at(instance, taus, theta_b), joint_slacks(instance, theta_at(instance, taus, theta_b))
+
+    return evaluate
+
+
+def _pair_values(evaluate: Evaluate, taus: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Values of many rows, row r at taus[r]: rows[r] = (kind, i, j), kind 0 for margin[i, j], 1 for
+    joint slack[i, j] (the arrays' own indices)."""
+    margins, slacks = evaluate(taus)
+    k = np.arange(taus.size)
+    return np.where(
+        rows[:, 0] == 0,
+        margins[rows[:, 1] % margins.shape[0], rows[:, 2] % margins.shape[1], k],
+        slacks[rows[:, 1] % 2, rows[:, 2] % slacks.shape[1], k],
+    )
+
+
+def local_minima(
+    instance: Instance, evaluate: Evaluate, taus: np.ndarray, below_margin: float, below_slack_rad: float
+) -> list[tuple[RowKey, float]]:
+    """Every local minimum in τ of every row that is below the given level on the sample `taus`
+    (sorted, inside [0, 1]), refined by golden section between its neighbours: (row, its value)."""
+    margins, slacks = evaluate(taus)
+    candidates = []  # (kind, i, j, sample index)
+    for kind, values, level in ((0, margins, below_margin), (1, slacks, below_slack_rad)):
+        inner = values[..., 1:-1]
+        is_min = (inner <= values[..., :-2]) & (inner <= values[..., 2:]) & (inner < level)
+        for i, j, t in zip(*np.nonzero(is_min), strict=True):
+            candidates.append((kind, int(i), int(j), int(t) + 1))
+    if not candidates:
+        return []
+    rows = np.array([c[:3] for c in candidates])
+    low = taus[[c[3] - 1 for c in candidates]]
+    high = taus[[c[3] + 1 for c in candidates]]
+    best_tau, best = _golden(evaluate, rows, low, high)
+    names = object_names(instance)
+    found = []
+    for (kind, i, j, _), tau, value in zip(candidates, best_tau, best, strict=True):
+        if kind == 0:
+            key = RowKey(float(tau), j + 1, names[i])
+        else:
+            key = RowKey(float(tau), LIMITED_JOINTS[j], JOINT_LOW if i == 0 else JOINT_HIGH)
+        found.append((key, float(value)))
+    return found
+
+
+def _golden(
+    evaluate: Evaluate, rows: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Golden-section search of every row on its own bracket at once; the best τ seen and its value."""
+    a, b = low.copy(), high.copy()
+    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
+    fc, fd = _pair_values(evaluate, c, rows), _pair_values(evaluate, d, rows)
+    for _ in range(REFINE_STEPS):
+        left = fc < fd  # the minimum lies in [a, d]: d becomes the new b
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        c_new = np.where(left, b - GOLDEN * (b - a), d)
+        d_new = np.where(left, c, a + GOLDEN * (b - a))
+        values = _pair_values(evaluate, np.where(left, c_new, d_new), rows)
+        fc, fd = np.where(left, values, fd), np.where(left, fc, values)
+        c, d = c_new, d_new
+    ends = np.vstack([low, high, c, d])
+    values = np.vstack([_pair_values(evaluate, low, rows), _pair_values(evaluate, high, rows), fc, fd])
+    pick = np.argmin(values, axis=0)
+    k = np.arange(rows.shape[0])
+    return ends[pick, k], values[pick, k]

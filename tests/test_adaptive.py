@@ -1,0 +1,145 @@
+"""`--grid adaptive` and `--certify` from the command line and in sweeps: records, bad input, a
+scene whose continuous problem has no solution, resume across grids."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aros_bench.harness.config import load_config
+from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.models.certificate import CERTIFY_TOL
+from aros_bench.models.margins import RowKey, margins_at, row_values
+from aros_bench.robot.kinematics import NUMPY, posture
+from aros_bench.store.reading import read_records
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "aros_bench", *args], capture_output=True, text=True, timeout=timeout, cwd=REPO
+    )
+
+
+def one_line_error(result: subprocess.CompletedProcess, words: str) -> None:
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert words in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--problem", "P1b", "--grid", "wavy"], "--grid must be fixed or adaptive"),
+        (["--problem", "P1a", "--grid", "adaptive"], "--grid adaptive is for a Pb"),
+        (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "0"], "--max-rounds"),
+        (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "1000000"], "--max-rounds"),
+        (["--problem", "P1a", "--certify"], "--certify is for a Pb"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
+    one_line_error(cli("run", *args, "--out", str(tmp_path / "out")), words)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ('grids = ["fixed", "curvy"]', "'curvy' is not a grid"),
+        ('grids = ["adaptive"]\nmax_rounds = 0', "max_rounds"),
+        ('grids = ["adaptive"]\nmax_rounds = 5000', "max_rounds"),
+        ('grids = ["adaptive"]\nadaptive_dt = 0.3', "adaptive_dt"),
+        ('grids = ["adaptive"]\ncertify = "yes"', "certify"),
+    ],
+)
+def test_bad_config_keys_are_one_line_and_exit_2(tmp_path, text, words):
+    config = tmp_path / "c.toml"
+    config.write_text(f'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\n{text}\n')
+    one_line_error(cli("bench", "--config", str(config), "--out", str(tmp_path / "out")), words)
+
+
+def test_config_plans_fixed_at_every_dt_and_adaptive_once(tmp_path):
+    config = tmp_path / "c.toml"
+    config.write_text(
+        'problems = ["P1a", "P1b"]\ndts = [0.1, 0.05]\nsolvers = ["uno-filtersqp"]\n'
+        'grids = ["fixed", "adaptive"]\nadaptive_dt = 0.05\nmax_rounds = 12\ncertify = true\n'
+    )
+    loaded = load_config(config)
+    cells = [(name, dt) for name, dt, *_ in loaded.planned()]
+    assert cells == [("P1a", None), ("P1b", 0.1), ("P1b", 0.05), ("P1b adaptive", 0.05)]
+    assert loaded.max_rounds == 12 and loaded.certify
+
+
+def test_run_adaptive_writes_the_records_the_spec_names(tmp_path):
+    out = tmp_path / "run"
+    result = cli(
+        "run", "--problem", "P2b", "--grid", "adaptive", "--solver", "nlopt-slsqp", "--out", str(out)
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    (record,) = read_records(out)
+    assert record["grid"] == "adaptive" and record["dt"] == 0.1 and record["N_T"] == 10
+    assert record["status"] == "optimal" and record["certified"] is True
+    assert record["certified_min_margin"] >= 1 - CERTIFY_TOL
+    assert record["rounds"] >= 2 and record["rows_final"] == record["rows_to_solver"]
+    assert record["M"] > 768  # the paper's M at Δ = 0.1 plus the working set
+    assert record["check_s"] > 0 and record["cpu_s"] > 0
+    # the working set's rows, recomputed here, hold at the final point
+    instance = resolve_instance(resolve_scene("P2b", None, None)[0], "b", 0.1)
+    keys = [RowKey(*row) for row in record["working_set"]]
+    values = row_values(instance, keys, np.array(record["x"]))
+    clear = np.array([not k.is_joint for k in keys])
+    assert np.all(values[clear] >= 1 - 1e-6) and np.all(values[~clear] >= -1e-6)
+    assert "certified" in result.stdout.splitlines()[0]  # the table shows the verdict
+
+
+def test_a_scene_whose_start_posture_touches_an_obstacle_gets_a_clear_status(tmp_path):
+    """θ(0) = θ0 whatever θb is: an obstacle within ε of the start posture makes the continuous
+    problem infeasible (no grid point of a fixed Pb sits at τ = 0), and the loop says so instead
+    of running. (A [reference] θf within ε of an obstacle is refused when the scene loads.)"""
+    scene, _ = resolve_scene("P1b", None, None)
+    instance = resolve_instance(scene, "b", 0.1)
+    body = posture(scene.robot, list(scene.robot.theta_home_rad), NUMPY)
+    elbow = np.array(body.spheres[1][0], dtype=float)  # sphere 2 (the elbow) at θ0
+    text = (REPO / "problems" / "P1.toml").read_text()
+    block = (
+        f'\n[[obstacles]]\nname = "post"\n'
+        f"position = [{float(elbow[0])!r}, {float(elbow[1])!r}, {float(elbow[2]) + 80.0!r}]\n"
+        "rpy = [0.0, 0.0, 0.0]\nhalf_size = [10.0, 10.0, 10.0]\n"
+    )
+    head, _, tail = text.partition("\n[reference]")
+    scene_file = tmp_path / "touching.toml"
+    scene_file.write_text(head + block + "\n[reference]" + tail)
+    touching = resolve_instance(resolve_scene(None, scene_file, "b")[0], "b", 0.1)
+    assert margins_at(touching, np.array([0.0]), instance.final_posture_rad).min() < 1 - CERTIFY_TOL
+    out = tmp_path / "run"
+    result = cli(
+        "run", "--scene", str(scene_file), "--part", "b", "--grid", "adaptive", "--solver", "uno-filtersqp",
+        "--out", str(out), timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 1  # nothing was solved
+    (record,) = read_records(out)
+    assert record["status"] == "skipped"
+    assert "no solution" in record["message"] and "τ = 0" in record["message"]
+
+
+def test_a_sweep_resumes_across_grids_without_duplicates(tmp_path):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\ngrids = ["fixed"]\n')
+    out = tmp_path / "sweep"
+    assert cli("bench", "--config", str(config), "--out", str(out)).returncode == 0
+    config.write_text(
+        'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\ngrids = ["fixed", "adaptive"]\n'
+    )
+    result = cli("bench", "--config", str(config), "--out", str(out), "--resume")
+    assert result.returncode == 0, result.stderr
+    records = read_records(out)
+    assert sorted(r["grid"] for r in records) == ["adaptive", "fixed"]
+    fixed = next(r for r in records if r["grid"] == "fixed")
+    assert fixed["certified"] is None and fixed["rounds"] is None
+    lines = (out / "records.jsonl").read_text().splitlines()
+    assert len(lines) == 2 and all(json.loads(line)["N_T"] == 10 for line in lines)

@@ -1,0 +1,152 @@
+"""The continuous-time certificate against brute force, and against a sphere that grazes an
+object between every instant a sampled check looks at."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from aros_bench.harness.prepare import prepare
+from aros_bench.harness.solve import solve_one
+from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.models.certificate import CERTIFY_TOL, certify, joint_rate_bounds
+from aros_bench.models.margins import joint_slacks, margins_at, row_values, theta_at
+from aros_bench.problem.scene import SceneObject
+from aros_bench.robot.kinematics import NUMPY, posture
+from aros_bench.robot.levers import sphere_motion_bounds
+
+BRUTE_POINTS = 100_000
+
+
+def instance_of(problem: str, dt: float = 0.1):
+    scene, _ = resolve_scene(problem, None, None)
+    return resolve_instance(scene, "b", dt)
+
+
+def brute_minimum(instance, theta_b: np.ndarray) -> tuple[float, float]:
+    """(smallest margin, smallest joint slack) over 10⁵ + 1 instants of [0, 1], in chunks."""
+    least_margin, least_slack = np.inf, np.inf
+    for chunk in np.array_split(np.linspace(0.0, 1.0, BRUTE_POINTS + 1), 20):
+        least_margin = min(least_margin, float(margins_at(instance, chunk, theta_b).min()))
+        slacks = joint_slacks(instance, theta_at(instance, chunk, theta_b))
+        least_slack = min(least_slack, float(slacks.min()))
+    return least_margin, least_slack
+
+
+@pytest.fixture(scope="module")
+def certified_p1b():
+    """P1b's adaptive answer (uno-filtersqp from Δ = 0.1): certified by the loop."""
+    prepared = prepare(instance_of("P1b"))
+    record = solve_one(prepared, "uno-filtersqp", None, 60.0, "test", grid="adaptive")
+    assert record.status == "optimal" and record.certified, record.message
+    return prepared.instance, np.array(record.x), record
+
+
+def test_the_adaptive_answer_is_certified_and_brute_force_agrees(certified_p1b):
+    instance, theta_b, record = certified_p1b
+    margin, slack = brute_minimum(instance, theta_b)
+    assert margin >= 1 - CERTIFY_TOL
+    assert margin >= record.certified_min_margin - 1e-12  # the bound is a lower bound
+    assert slack >= -CERTIFY_TOL
+    assert record.collision_free  # clearance 0 is weaker than the model's clearances
+    assert record.rounds >= 2 and record.working_set
+    grid = {round(i / instance.bounce_grid.n_steps, 12) for i in instance.bounce_grid.interior}
+    assert grid <= {round(t, 12) for t in record.instants}
+    assert record.rows_final == record.rows_to_solver
+
+
+@pytest.mark.parametrize("problem", ["P1b", "P2b", "P3b", "P4b"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_certificate_verdicts_hold_under_brute_force(problem, seed):
+    """θb at θ0 or random within its bounds: whatever the verdict, brute force confirms it."""
+    instance = instance_of(problem)
+    robot = instance.scene.robot
+    rng = np.random.default_rng(seed)
+    theta_b = robot.theta_home_rad + rng.uniform(-0.05, 0.05, 11) * seed
+    theta_b[7] = 0.0
+    certificate = certify(instance, theta_b)
+    margin, slack = brute_minimum(instance, theta_b)
+    if certificate.certified:
+        assert margin >= certificate.min_margin - 1e-12 and margin >= 1 - CERTIFY_TOL
+        assert slack >= -CERTIFY_TOL
+    else:
+        assert certificate.reason.startswith("violated"), certificate.reason
+        (value,) = row_values(instance, [certificate.where], theta_b)  # the counterexample is real
+        assert value < (0.0 if certificate.where.is_joint else 1.0) - CERTIFY_TOL / 2
+        assert margin < 1 - CERTIFY_TOL or slack < -CERTIFY_TOL
+
+
+def test_a_sphere_grazing_an_object_between_checked_instants_is_caught(certified_p1b):
+    """A 1 mm obstacle placed so that a fingertip dips inside its clearance only for about 1e-4 of
+    τ, between the instants j/1000 and off the certificate's starting samples: every sampled check
+    passes, the certificate does not."""
+    instance, theta_b, _ = certified_p1b
+    tau_star = 0.4004  # not j/1000, not k/256
+    robot = instance.scene.robot
+    sphere = len(robot.arm_spheres) + len(robot.finger_spheres) - 1  # finger 1's tip sphere (0-based)
+
+    def centre(tau: float) -> np.ndarray:
+        body = posture(robot, list(theta_at(instance, np.array([tau]), theta_b)), NUMPY)
+        return np.array([float(np.ravel(v)[0]) for v in body.spheres[sphere][0]])
+
+    radius = body_radius = posture(robot, list(theta_b), NUMPY).spheres[sphere][1]
+    velocity = (centre(tau_star + 1e-6) - centre(tau_star - 1e-6)) / 2e-6
+    body = posture(robot, list(theta_at(instance, np.array([tau_star]), theta_b)), NUMPY)
+    palm = np.array([float(np.ravel(v)[0]) for v in body.hand.p])
+    away = centre(tau_star) - palm  # outwards from the hand, across the tip's path
+    normal = away - velocity * (away @ velocity) / (velocity @ velocity)
+    normal /= np.linalg.norm(normal)
+    half = 1.0
+    reach = half + radius + instance.scene.obstacle_clearance_mm
+    placed = centre(tau_star) + normal * reach * (1 - 2e-5)  # margin 1 − 4e-5 at τ*
+    graze = SceneObject("graze", tuple(placed), (0.0, 0.0, 0.0), (half, half, half))
+    scene = dataclasses.replace(instance.scene, obstacles=(*instance.scene.obstacles, graze))
+    grazed = dataclasses.replace(instance, scene=scene)
+    assert body_radius > 0
+
+    sampled = margins_at(grazed, np.arange(1, 1000) / 1000, theta_b)
+    assert sampled.min() >= 1 - CERTIFY_TOL  # the dense grid misses it
+    window = margins_at(grazed, tau_star + np.linspace(-1e-3, 1e-3, 20001), theta_b)
+    assert window.min() < 1 - CERTIFY_TOL  # but it is there
+    grazing = window[len(scene.obstacles) - 1, sphere]
+    assert np.mean(grazing < 1 - CERTIFY_TOL) * 2e-3 < 1e-3  # and brief: shorter than 1/1000
+
+    certificate = certify(grazed, theta_b)
+    assert not certificate.certified
+    assert certificate.where.object == "graze"
+    assert abs(certificate.where.tau - tau_star) < 1e-3
+
+
+def test_sphere_motion_bounds_hold(robot):
+    """Finite-difference speed and acceleration of every sphere centre stay within the bounds, on
+    random motions and intervals."""
+    scene, _ = resolve_scene("P2b", None, None)
+    instance = resolve_instance(scene, "b", 0.1)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        theta_b = rng.uniform(robot.theta_min_rad, robot.theta_max_rad)
+        a = rng.uniform(0, 0.9)
+        b = a + rng.uniform(0.01, 0.1)
+        taus = np.linspace(a, b, 2001)
+        h = taus[1] - taus[0]
+        theta = theta_at(instance, taus, theta_b)
+        body = posture(robot, list(theta), NUMPY)
+        centres = np.array([[np.broadcast_to(v, taus.shape) for v in c] for c, _ in body.spheres])
+        speed = np.linalg.norm(np.diff(centres, axis=2), axis=1) / h
+        accel = np.linalg.norm(np.diff(centres, 2, axis=2), axis=1) / h**2
+        joint_speed, joint_accel = joint_rate_bounds(instance, theta_b, np.array([a]), np.array([b]))
+        v_bound, a_bound = sphere_motion_bounds(robot, joint_speed, joint_accel)
+        assert np.all(speed.max(axis=1) <= v_bound[:, 0] * (1 + 1e-6))
+        assert np.all(accel.max(axis=1) <= a_bound[:, 0] * (1 + 1e-3))
+
+
+def test_the_certificate_of_a_fixed_grid_is_recorded(certified_p1b):
+    instance, _, _ = certified_p1b
+    prepared = prepare(instance)
+    record = solve_one(prepared, "uno-filtersqp", None, 60.0, "test", certify_fixed=True)
+    assert record.grid == "fixed" and record.certified is not None
+    margin, slack = brute_minimum(instance, np.array(record.x))
+    if record.certified:
+        assert margin >= 1 - CERTIFY_TOL and slack >= -CERTIFY_TOL
+    else:
+        assert record.certified_min_margin < 1 - CERTIFY_TOL
