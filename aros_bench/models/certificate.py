@@ -20,11 +20,12 @@ import numpy as np
 from ..problem.instance import LIMITED_JOINTS, Instance
 from ..problem.motion import BOUNCE_TIME, bounce_exponent
 from ..robot.kinematics import NUMPY, posture
-from ..robot.levers import sphere_motion_bounds
+from ..robot.levers import sphere_motion_bounds, sphere_radii
 from .margins import JOINT_HIGH, JOINT_LOW, RowKey, joint_slacks, object_names, theta_at
 
 CERTIFY_TOL = 1e-6  # a row holds when margin ≥ 1 − this, a joint slack ≥ −this·max(1, |bound|)
 INITIAL_INTERVALS = 256
+SPLIT = 4  # an interval not yet proven is cut into this many
 MAX_POINTS = 400_000  # instants evaluated before the verdict is "undecided"
 MIN_WIDTH = 1e-10
 S_DDOT_MAX = 10.0 / math.sqrt(3.0)  # max |s̈| of 10τ³ − 15τ⁴ + 6τ⁵, at τ = (3 ± √3)/6
@@ -105,15 +106,16 @@ class _Samples:
         bounds = _limit_scale(instance)
         return cls(taus, margins, along, joint_slacks(instance, theta) / bounds[..., None])
 
-    def merged(self, other: _Samples) -> _Samples:
-        order = np.argsort(np.concatenate([self.taus, other.taus]), kind="stable")
-        join = lambda x, y: np.concatenate([x, y], axis=-1)[..., order]  # noqa: E731
+    def take(self, index: np.ndarray) -> _Samples:
+        """The samples at these positions (along the last axis)."""
         return _Samples(
-            join(self.taus, other.taus),
-            join(self.margins, other.margins),
-            join(self.along, other.along),
-            join(self.slacks, other.slacks),
+            self.taus[index], self.margins[..., index], self.along[..., index], self.slacks[..., index]
         )
+
+    @staticmethod
+    def join(parts: list[_Samples]) -> _Samples:
+        cat = lambda key: np.concatenate([getattr(p, key) for p in parts], axis=-1)  # noqa: E731
+        return _Samples(cat("taus"), cat("margins"), cat("along"), cat("slacks"))
 
 
 def _limit_scale(instance: Instance) -> np.ndarray:
@@ -128,19 +130,17 @@ def _limit_scale(instance: Instance) -> np.ndarray:
 
 
 def _interval_bounds(
-    instance: Instance, theta_b: np.ndarray, samples: _Samples
+    instance: Instance, theta_b: np.ndarray, left: _Samples, right: _Samples
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Proven lower bounds on each interval between consecutive samples: margins (O × S × I) and
+    """Proven lower bounds on each interval [left.taus[i], right.taus[i]]: margins (O × S × I) and
     scaled joint slacks (2 × 10 × I)."""
     scene = instance.scene
-    a, b = samples.taus[:-1], samples.taus[1:]
+    a, b = left.taus, right.taus
     width = b - a
     speed, accel = joint_rate_bounds(instance, theta_b, a, b)
     velocity, acceleration = sphere_motion_bounds(scene.robot, speed, accel)  # S × I
     objects = [*scene.obstacles, scene.target]
-    radii = np.array([spec.radius_mm for spec in scene.robot.arm_spheres] + [
-        spec.radius_mm for _ in (1, 2, 3) for spec in scene.robot.finger_spheres
-    ])  # fmt: skip
+    radii = np.array([r for r in sphere_radii(scene.robot)])
     half = np.array([obj.half_size_mm for obj in objects])  # O × 3
     shrink = np.array([0.0] * len(scene.obstacles) + [scene.target_clearance0_mm])  # −dε/dτ
     eps_low = np.vstack(
@@ -150,18 +150,16 @@ def _interval_bounds(
         ]
     )  # O × I
     scale = half[:, None, :, None] + radii[None, :, None, None] + eps_low[:, None, None, :]  # O × S × 3 × I
-    n_max = (
-        np.abs(samples.along[..., :-1]) + np.abs(samples.along[..., 1:]) + velocity[None, :, None, :] * width
-    ) / 2
+    n_max = (np.abs(left.along) + np.abs(right.along) + velocity[None, :, None, :] * width) / 2
     e = shrink[:, None, None, None]
     a_max = n_max / scale
     a1_max = (velocity[None, :, None, :] + a_max * e) / scale
     a2_max = (acceleration[None, :, None, :] + 2 * e * a1_max) / scale
     curvature = 2 * np.sum(a1_max**2 + a_max * a2_max, axis=2)  # O × S × I
-    margin_low = np.minimum(samples.margins[..., :-1], samples.margins[..., 1:]) - curvature * width**2 / 8
+    margin_low = np.minimum(left.margins, right.margins) - curvature * width**2 / 8
     rows = [j - 1 for j in LIMITED_JOINTS]
     joint_curvature = accel[rows][None] / _limit_scale(instance)[..., None]
-    slack_low = np.minimum(samples.slacks[..., :-1], samples.slacks[..., 1:]) - joint_curvature * width**2 / 8
+    slack_low = np.minimum(left.slacks, right.slacks) - joint_curvature * width**2 / 8
     return margin_low, slack_low
 
 
@@ -175,7 +173,8 @@ def _key(instance: Instance, index: tuple, tau: float, joint: bool) -> RowKey:
 
 def certify(instance: Instance, theta_b: np.ndarray, hints: np.ndarray | None = None) -> Certificate:
     """Prove (or refute) that every row of Pb holds on [0, 1] at θb; `hints` are instants worth
-    sampling from the start (a solve's grid and working set)."""
+    sampling from the start (a solve's grid and working set). Only the intervals not yet proven
+    are carried from one pass to the next; each is cut into SPLIT parts."""
     if not math.isclose(bounce_exponent(BOUNCE_TIME), 1.0):
         raise ValueError("the certificate's profile bounds assume t_b = T/2 (ϑ = 1)")
     theta_b = np.asarray(theta_b, dtype=float)
@@ -184,23 +183,43 @@ def certify(instance: Instance, theta_b: np.ndarray, hints: np.ndarray | None = 
         taus = np.unique(np.concatenate([taus, np.clip(np.asarray(hints, dtype=float), 0.0, 1.0)]))
     with np.errstate(all="ignore"):
         samples = _Samples.at(instance, taus, theta_b)
+        points = taus.size
+        worst = _worst_sample(instance, samples, points)
+        if worst is not None:
+            return worst
+        left, right = samples.take(np.arange(taus.size - 1)), samples.take(np.arange(1, taus.size))
+        proven = (np.inf, None, np.inf)  # lowest bound so far: (margin, where, joint slack)
         while True:
-            worst = _worst_sample(instance, samples)
-            if worst is not None:
-                return worst
-            margin_low, slack_low = _interval_bounds(instance, theta_b, samples)
+            margin_low, slack_low = _interval_bounds(instance, theta_b, left, right)
             short = np.any(margin_low < 1 - CERTIFY_TOL, axis=(0, 1)) | np.any(
                 slack_low < -CERTIFY_TOL, axis=(0, 1)
             )
+            done = ~short
+            if done.any():
+                proven = _lowest(instance, left, right, margin_low, slack_low, done, proven)
             if not short.any():
-                return _proof(instance, samples, margin_low, slack_low)
-            a, b = samples.taus[:-1][short], samples.taus[1:][short]
-            if samples.taus.size + a.size > MAX_POINTS or np.min(b - a) < MIN_WIDTH:
-                return _undecided(instance, samples, margin_low, slack_low)
-            samples = samples.merged(_Samples.at(instance, (a + b) / 2, theta_b))
+                assert proven[1] is not None  # some interval was proven
+                return Certificate(True, proven[0], proven[1], proven[2], points, "")
+            left, right = left.take(np.flatnonzero(short)), right.take(np.flatnonzero(short))
+            width = right.taus - left.taus
+            if points + (SPLIT - 1) * width.size > MAX_POINTS or width.min() < MIN_WIDTH * SPLIT:
+                low = _lowest(
+                    instance, left, right, margin_low[..., short], slack_low[..., short], None, proven
+                )
+                return _undecided(low, points)
+            inner = (left.taus[:, None] + width[:, None] * np.arange(1, SPLIT)[None] / SPLIT).ravel()
+            fresh = _Samples.at(instance, inner, theta_b)
+            points += inner.size
+            worst = _worst_sample(instance, fresh, points)
+            if worst is not None:
+                return worst
+            cut = [
+                fresh.take(np.arange(k, inner.size, SPLIT - 1)) for k in range(SPLIT - 1)
+            ]  # k-th inner point
+            left, right = _Samples.join([left, *cut]), _Samples.join([*cut, right])
 
 
-def _worst_sample(instance: Instance, samples: _Samples) -> Certificate | None:
+def _worst_sample(instance: Instance, samples: _Samples, points: int) -> Certificate | None:
     """A counterexample: an instant where a row itself is violated (or not a number)."""
     margins = np.where(np.isfinite(samples.margins), samples.margins, -np.inf)
     slacks = np.where(np.isfinite(samples.slacks), samples.slacks, -np.inf)
@@ -214,27 +233,27 @@ def _worst_sample(instance: Instance, samples: _Samples) -> Certificate | None:
     else:
         where = _key(instance, (side, j), float(samples.taus[kj]), True)
         why = f"joint {where.sphere} passes its limit at τ = {where.tau:.6f}"
-    return Certificate(
-        False, float(margins.min()), where, float(slacks.min()), samples.taus.size,
-        f"violated: {why} (margin {margins.min():.6g}, joint slack {slacks.min():.3g})",
-    )  # fmt: skip
+    why = f"violated: {why} (margin {margins.min():.6g}, joint slack {slacks.min():.3g})"
+    return Certificate(False, float(margins.min()), where, float(slacks.min()), points, why)
 
 
-def _lowest(instance: Instance, samples: _Samples, margin_low: np.ndarray, slack_low: np.ndarray):
+def _lowest(instance, left, right, margin_low, slack_low, among, proven):
+    """The lowest bound over the intervals `among` (all when None), against `proven` so far."""
+    if among is not None:
+        margin_low, slack_low = margin_low[..., among], slack_low[..., among]
+        left, right = left.take(np.flatnonzero(among)), right.take(np.flatnonzero(among))
     o, s, i = np.unravel_index(int(np.argmin(margin_low)), margin_low.shape)
-    tau = float((samples.taus[i] + samples.taus[i + 1]) / 2)
-    return float(margin_low.min()), _key(instance, (o, s), tau, False), float(slack_low.min())
+    low, slack = float(margin_low.min()), min(float(slack_low.min()), proven[2])
+    if low >= proven[0]:
+        return proven[0], proven[1], slack
+    tau = float((left.taus[i] + right.taus[i]) / 2)
+    return low, _key(instance, (o, s), tau, False), slack
 
 
-def _proof(instance, samples, margin_low, slack_low) -> Certificate:
-    low, where, slack = _lowest(instance, samples, margin_low, slack_low)
-    return Certificate(True, low, where, slack, samples.taus.size, "")
-
-
-def _undecided(instance, samples, margin_low, slack_low) -> Certificate:
-    low, where, slack = _lowest(instance, samples, margin_low, slack_low)
+def _undecided(low: tuple, points: int) -> Certificate:
+    margin, where, slack = low
     why = (
-        f"undecided: no violation found at {samples.taus.size} instants, but the bound near "
-        f"τ = {where.tau:.6f} ({where.object}, sphere {where.sphere}) stays at {low:.6g}"
+        f"undecided: no violation found at {points} instants, but the bound near "
+        f"τ = {where.tau:.6f} ({where.object}, sphere {where.sphere}) stays at {margin:.6g}"
     )
-    return Certificate(False, low, where, slack, samples.taus.size, why)
+    return Certificate(False, margin, where, slack, points, why)

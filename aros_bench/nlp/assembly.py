@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -23,6 +23,7 @@ from .point import PointShape, fixed_inputs, instants
 from .presolve import RawRow, RowFacts, decide, symbolic_facts
 
 SHARED_INPUTS = [0, 1, 2, 4, 5]  # θb, θ0, θf, objects, clearance: the same at every instant
+SCAN_BUCKET = 64  # scans pad their instants to a multiple of this
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,32 @@ class Extra:
     name: str
 
 
+class _Mapped:
+    """The one-point rows mapped over K instants, called through preallocated buffers (casadi's
+    DM conversions cost more than the evaluation at the sizes a scan uses); the shared inputs
+    (θb, θ0, θf, objects, clearance) are set before each use."""
+
+    def __init__(self, fn: ca.Function, k: int):
+        self.k = k
+        self.fixed: list[np.ndarray] | None = None
+        self.fn = fn.map(k)
+        self.arrays = [np.zeros(self.fn.nnz_in(i)) for i in range(self.fn.n_in())]
+        self.output = np.zeros(self.fn.nnz_out(0))
+        self.buffer, self.run = self.fn.buffer()
+        for i, array in enumerate(self.arrays):
+            self.buffer.set_arg(i, array.data)  # type: ignore[call-arg]
+        self.buffer.set_res(0, self.output.data)  # type: ignore[call-arg]
+
+    def __call__(self, fixed: list[np.ndarray], at: np.ndarray) -> np.ndarray:
+        if fixed is not self.fixed:  # a new θb (one scan calls many times with the same)
+            for slot, value in zip((0, 1, 2, 4, 5), fixed, strict=True):
+                self.arrays[slot][:] = np.tile(value, self.k)
+            self.fixed = fixed
+        self.arrays[3][:] = at.ravel(order="F")
+        self.run()
+        return self.output
+
+
 @dataclass
 class Assembly:
     """A Pb instance laid out on the one-point functions, its grid's rows presolved: what every NLP
@@ -94,6 +121,7 @@ class Assembly:
     row_names: list[str]
     var_names: list[str]
     M: int
+    scanners: dict[int, _Mapped] = field(default_factory=dict, repr=False)  # by padded size
 
 
 def assembly(problem: ProblemModel, compiled: CompiledPoint, engine: str = "c") -> Assembly:
@@ -275,36 +303,6 @@ def assemble(
     )
 
 
-class _Mapped:
-    """The one-point rows mapped over K instants, called through preallocated buffers (casadi's
-    DM conversions cost more than the evaluation at the sizes a scan uses)."""
-
-    def __init__(self, fn: ca.Function, k: int, fixed: list[np.ndarray]):
-        self.fn = fn.map(k)
-        self.inputs = [
-            np.ascontiguousarray(np.tile(v.reshape(-1, 1), (1, k)).ravel(order="F")) for v in fixed
-        ]
-        self.instant = np.zeros(3 * k)
-        self.output = np.zeros(self.fn.nnz_out(0))
-        self.buffer, self.run = self.fn.buffer()
-        arrays = [
-            self.inputs[0],
-            self.inputs[1],
-            self.inputs[2],
-            self.instant,
-            self.inputs[3],
-            self.inputs[4],
-        ]
-        for i, array in enumerate(arrays):
-            self.buffer.set_arg(i, array.data)  # type: ignore[call-arg]
-        self.buffer.set_res(0, self.output.data)  # type: ignore[call-arg]
-
-    def __call__(self, at: np.ndarray) -> np.ndarray:
-        self.instant[:] = at.ravel(order="F")
-        self.run()
-        return self.output
-
-
 def grid_rows(base: Assembly, theta_b: np.ndarray) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """Pb's rows at θb as functions of τ (models/margins.Evaluate), by the one-point functions:
     (margins objects × spheres × len(τ), joint slacks 2 × joints × len(τ))."""
@@ -318,13 +316,15 @@ def grid_rows(base: Assembly, theta_b: np.ndarray) -> Callable[[np.ndarray], tup
         base.theta_f,
         *(np.asarray(v, dtype=float).ravel() for v in base.shared_after),
     ]
-    mapped: dict[int, _Mapped] = {}
 
     def evaluate(taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         taus = np.asarray(taus, dtype=float)
-        if taus.size not in mapped:
-            mapped[taus.size] = _Mapped(base.compiled.rows, taus.size, fixed)
-        out = mapped[taus.size](instants(taus)).reshape(shape.n_rows, -1, order="F")
+        size = -(-taus.size // SCAN_BUCKET) * SCAN_BUCKET  # a few map sizes serve every call
+        if size not in base.scanners:
+            base.scanners[size] = _Mapped(base.compiled.rows, size)
+        padded = np.concatenate([taus, np.full(size - taus.size, 0.5)])
+        out = base.scanners[size](fixed, instants(padded)).reshape(shape.n_rows, -1, order="F")
+        out = out[:, : taus.size]
         limits = out[: shape.n_limit_rows]
         slacks = np.array([limits[0::2] - lows[:, None], highs[:, None] - limits[1::2]])
         margins = out[shape.n_limit_rows :].reshape(shape.n_objects, shape.n_spheres, -1)

@@ -67,27 +67,67 @@ def point_chain(robot: Robot, point: str, finger: int | None = None) -> list[Rot
     return finger_chain(robot, finger, point)
 
 
-def _point_bounds(
-    chain: list[Rotation], speed: np.ndarray, accel: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(|Q̇|, |Q̈|) bounds for arrays of joint-rate bounds speed[j], accel[j] (11 × intervals)."""
-    omega = [abs(rot.rate) * speed[rot.joint] for rot in chain]
-    omega_dot = [abs(rot.rate) * accel[rot.joint] for rot in chain]
-    velocity = sum((w * rot.lever_mm for w, rot in zip(omega, chain, strict=True)), np.zeros_like(speed[0]))
-    tail = np.zeros_like(speed[0])  # Σ_{k≥i} |ω_k| L_k, built from the end
-    tails = []
-    for w, rot in zip(reversed(omega), reversed(chain), strict=True):
-        tail = tail + w * rot.lever_mm
-        tails.append(tail)
-    tails.reverse()
-    acceleration = np.zeros_like(speed[0])
-    before = np.zeros_like(speed[0])
-    for i, rot in enumerate(chain):
-        acceleration = (
-            acceleration + omega_dot[i] * rot.lever_mm + omega[i] * (2 * before * rot.lever_mm + tails[i])
+@dataclass(frozen=True)
+class Chain:
+    """A point's rotations as arrays: driving joint, |rate| and lever (mm), in chain order."""
+
+    joints: np.ndarray
+    rates: np.ndarray
+    levers: np.ndarray
+
+    @classmethod
+    def of(cls, rotations: list[Rotation]) -> Chain:
+        return cls(
+            np.array([r.joint for r in rotations], dtype=int),
+            np.abs(np.array([r.rate for r in rotations], dtype=float)),
+            np.array([r.lever_mm for r in rotations], dtype=float),
         )
-        before = before + omega[i]
-    return velocity, acceleration
+
+    def bounds(self, speed: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(|Q̇|, |Q̈|) bounds, given joint-rate bounds speed[j], accel[j] (11 × intervals)."""
+        omega = self.rates[:, None] * speed[self.joints]  # rotations × intervals
+        omega_dot = self.rates[:, None] * accel[self.joints]
+        moment = omega * self.levers[:, None]
+        velocity = moment.sum(axis=0)
+        tails = np.cumsum(moment[::-1], axis=0)[::-1]  # Σ_{k≥i} |ω_k| L_k
+        before = np.cumsum(omega, axis=0) - omega  # Σ_{k<i} |ω_k|
+        acceleration = np.sum(
+            omega_dot * self.levers[:, None] + omega * (2 * before * self.levers[:, None] + tails), axis=0
+        )
+        return velocity, acceleration
+
+
+Layout = tuple[tuple[Chain, ...], tuple[tuple[int, int, float], ...]]
+_LAYOUTS: dict[int, tuple[Robot, Layout]] = {}
+
+
+def _layout(robot: Robot) -> Layout:
+    """The robot's distinct point chains, and per sphere (its two end points' chains, where between
+    them it sits); built once per robot object."""
+    held = _LAYOUTS.get(id(robot))
+    if held is None or held[0] is not robot:
+        points: dict[tuple[str, int | None], int] = {}
+        chains: list[Chain] = []
+        spheres = []
+        specs: list[tuple[SphereSpec, int | None]] = [(spec, None) for spec in robot.arm_spheres]
+        specs += [(spec, k) for k in (1, 2, 3) for spec in robot.finger_spheres]
+        for spec, finger in specs:
+            ends = []
+            for point in (spec.point_from, spec.point_to):
+                if (point, finger) not in points:
+                    points[(point, finger)] = len(chains)
+                    chains.append(Chain.of(point_chain(robot, point, finger)))
+                ends.append(points[(point, finger)])
+            spheres.append((ends[0], ends[1], spec.at))
+        _LAYOUTS[id(robot)] = (robot, (tuple(chains), tuple(spheres)))
+    return _LAYOUTS[id(robot)][1]
+
+
+def sphere_radii(robot: Robot) -> list[float]:
+    """Radii (mm) in the robot's sphere order (arm, then fingers 1–3)."""
+    return [spec.radius_mm for spec in robot.arm_spheres] + [
+        spec.radius_mm for _ in (1, 2, 3) for spec in robot.finger_spheres
+    ]
 
 
 def sphere_motion_bounds(robot: Robot, speed: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,17 +135,8 @@ def sphere_motion_bounds(robot: Robot, speed: np.ndarray, accel: np.ndarray) -> 
     bounds on |θ̇_j| and |θ̈_j| (11 × intervals); rows in the robot's sphere order (arm, then the
     fingers 1–3)."""
     speed, accel = np.atleast_2d(speed), np.atleast_2d(accel)
-    velocity, acceleration = [], []
-    specs: list[tuple[SphereSpec, int | None]] = [(spec, None) for spec in robot.arm_spheres]
-    specs += [(spec, k) for k in (1, 2, 3) for spec in robot.finger_spheres]
-    cache: dict[tuple[str, int | None], tuple[np.ndarray, np.ndarray]] = {}
-    for spec, finger in specs:
-        ends = []
-        for point in (spec.point_from, spec.point_to):
-            if (point, finger) not in cache:
-                cache[(point, finger)] = _point_bounds(point_chain(robot, point, finger), speed, accel)
-            ends.append(cache[(point, finger)])
-        (v0, a0), (v1, a1) = ends
-        velocity.append((1 - spec.at) * v0 + spec.at * v1)
-        acceleration.append((1 - spec.at) * a0 + spec.at * a1)
+    chains, spheres = _layout(robot)
+    moved = [chain.bounds(speed, accel) for chain in chains]
+    velocity = [(1 - at) * moved[i][0] + at * moved[k][0] for i, k, at in spheres]
+    acceleration = [(1 - at) * moved[i][1] + at * moved[k][1] for i, k, at in spheres]
     return np.array(velocity), np.array(acceleration)
