@@ -91,6 +91,9 @@ def test_run_adaptive_writes_the_records_the_spec_names(tmp_path):
     # the working set's rows, recomputed here, hold at the final point
     instance = resolve_instance(resolve_scene("P2b", None, None)[0], "b", 0.1)
     keys = [RowKey(*row) for row in record["working_set"]]
+    assert len(set(keys)) == len(keys)  # no row twice (the set only grows, never repeats)
+    assert record["instants"] == sorted(record["instants"])
+    assert {round(k.tau, 12) for k in keys} <= {round(t, 12) for t in record["instants"]}
     values = row_values(instance, keys, np.array(record["x"]))
     clear = np.array([not k.is_joint for k in keys])
     assert np.all(values[clear] >= 1 - 1e-6) and np.all(values[~clear] >= -1e-6)
@@ -143,3 +146,46 @@ def test_a_sweep_resumes_across_grids_without_duplicates(tmp_path):
     assert fixed["certified"] is None and fixed["rounds"] is None
     lines = (out / "records.jsonl").read_text().splitlines()
     assert len(lines) == 2 and all(json.loads(line)["N_T"] == 10 for line in lines)
+
+
+def test_plot_and_report_show_an_adaptive_record(tmp_path):
+    out = tmp_path / "run"
+    assert (
+        cli(
+            "run", "--problem", "P1b", "--grid", "adaptive", "--solver", "uno-filtersqp", "--out", str(out)
+        ).returncode
+        == 0
+    )
+    figs = tmp_path / "figs"
+    result = cli(
+        "plot",
+        "--problem",
+        "P1b",
+        "--grid",
+        "adaptive",
+        "--solver",
+        "uno-filtersqp",
+        "--run",
+        str(out),
+        "--out",
+        str(figs),
+    )
+    assert result.returncode == 0, result.stderr
+    names = sorted(p.name for p in figs.glob("*.png"))
+    assert names == [
+        f"P1b_dt0.1_adaptive_uno-filtersqp_{k}.png" for k in ("joints", "margins", "scene", "speed")
+    ]
+    assert cli("report", str(out)).returncode == 0
+    page = (out / "report.md").read_text()
+    assert "## Table 3: Pb in continuous time" in page and "adaptive from Δ=0.1" in page
+    assert "No Pb records." in page  # Tables 1–2 take fixed grids only; this run has none
+    assert "report-figures/P1b_dt0.1_adaptive_uno-filtersqp_margins.png" in page
+    # verify recomputes the working set's rows and the certificate from the record alone
+    verified = cli("verify", str(out))
+    assert verified.returncode == 0, verified.stdout + verified.stderr
+    lines = (out / "records.jsonl").read_text().splitlines()
+    tampered = json.loads(lines[0])
+    tampered["certified"] = False
+    (out / "records.jsonl").write_text(json.dumps(tampered) + "\n")
+    verified = cli("verify", str(out))
+    assert verified.returncode == 1 and "certified False → True" in verified.stdout + verified.stderr

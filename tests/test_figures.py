@@ -141,7 +141,7 @@ def test_motion_numbers(p1b):
 def test_motion_figures_are_valid_images(p1b, tmp_path):
     instance, theta_b = p1b
     paths = figures.motion_figures(instance, theta_b, "test-solver", tmp_path)
-    assert set(paths) == {"scene", "joints", "speed"}
+    assert set(paths) == {"scene", "joints", "speed", "margins"}
     for png, pdf in paths.values():
         assert png.name.startswith("P1b_dt0.1_test-solver_")
         assert_png(png)
@@ -186,7 +186,7 @@ def test_report_links_only_images_that_exist(tiny_run, tmp_path):
     assert "P3b, Δ = 0.1" in text
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     links = re.findall(r"(?<!!)\[PDF\]\(([^)]+)\)", text)
-    assert len(images) == 2 + 3  # profile, objective, and the one Pb motion
+    assert len(images) == 2 + 4  # profile, objective, and the one Pb motion (4 figures)
     for link in images + links:
         assert not link.startswith("/"), link  # relative, so page and folder move together
         assert (page.parent / link).is_file(), link

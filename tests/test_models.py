@@ -143,3 +143,26 @@ def test_trajectory_ends(scenes):
     np.testing.assert_allclose(posture_at(0.0, theta0, theta_f, theta_b), theta0, atol=1e-15)
     np.testing.assert_allclose(posture_at(1.0, theta0, theta_f, theta_b), theta_f, atol=1e-12)
     np.testing.assert_allclose(posture_at(0.5, theta0, theta_f, theta_b), theta0 + 0.05 - 0.2, atol=1e-12)
+
+
+@pytest.mark.parametrize("problem", ["P1b", "P2b", "P3b", "P4b"])
+def test_pb_violations_at_once_equal_the_rows_one_by_one(problem):
+    """row_violations evaluates Pb's rows for every instant at once; the rows of models/rows.py,
+    one by one, give the same largest violation and the same worst row's name."""
+    from aros_bench.models.catalog import resolve_instance, resolve_scene
+    from aros_bench.models.feasibility import _each_row, row_violations
+
+    rng = np.random.default_rng(11)
+    for dt in (0.1, 0.05):
+        instance = resolve_instance(resolve_scene(problem, None, None)[0], "b", dt)
+        robot = instance.scene.robot
+        for k in range(12):
+            if k % 3:
+                x = rng.uniform(robot.theta_min_rad - 0.3, robot.theta_max_rad + 0.3)
+            else:
+                x = instance.start_rad + rng.normal(0.0, 0.02, 11)
+            if k % 4 == 0:
+                x[7], x[9] = 0.0, x[8]  # the fixed spread and the coupling held: other rows decide
+            want, got = _each_row(instance, x), row_violations(instance, x)
+            assert got[1] == want[1]
+            assert abs(got[0] - want[0]) <= 1e-12 * max(1.0, want[0])

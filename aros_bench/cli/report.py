@@ -4,7 +4,8 @@
   [--out DIR] [--theta-f-deg ...]`: the three motion figures of figures.py (scene in 3-D from two
   viewpoints, joint angles, hand speed), PNG and PDF each, into --out (default `results/figures/`,
   beside the git-ignored runs; the directory is made if missing). File names:
-  `<problem>_dt<Δ>_<solver>_{scene,joints,speed}.{png,pdf}`.
+  `<problem>_dt<Δ>_[adaptive_]<solver>_{scene,joints,speed,margins}.{png,pdf}`. `--grid adaptive`
+  draws an adaptive record (or solve), its working set's instants marked on the margins.
   With --run DIR the point is that of DIR's record of (problem, Δ, solver) at start 0, repeat 0, made
   with the same scene file (sha256); its θf is the record's, so --theta-f-deg is refused there.
   Without --run the problem is solved once, as `aros-bench run` would (θf from --theta-f-deg or the
@@ -45,14 +46,22 @@ def _label(solver: str, status: str | None) -> str:
     help="Take the point from this run directory's record (start 0, repeat 0); else solve once.",
 )
 @path_option("--out", help=f"Output directory (default {DEFAULT_FIGURES_DIR}).")
-def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, out) -> None:
-    """Figures of one Pb motion: the scene in 3-D, the joint angles and the hand speed (PNG and PDF)."""
+@click.option(
+    "--grid",
+    type=click.Choice(["fixed", "adaptive"]),
+    default="fixed",
+    show_default=True,
+    help="The record's (or the solve's) grid; adaptive starts from --dt (default 0.1).",
+)
+def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, out, grid) -> None:
+    """Figures of one Pb motion: the scene in 3-D, the joint angles, the hand speed and the clearance
+    margins over τ (PNG and PDF)."""
     import numpy as np
 
     from ..models.catalog import resolve_scene
     from ..models.feasibility import objective_value
     from ..problem.motion import time_grid
-    from ..report.figures import motion_figures
+    from ..report.figures import figure_stem, motion_figures
     from ..report.motion import dense_summary, motion
 
     if out is not None and out.exists() and not out.is_dir():
@@ -62,6 +71,8 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     scene, part = resolve_scene(problem, scene_file, part)
     if part != "b":
         raise UserError(f"plot draws a Pb motion; {scene.name}a has none (use {scene.name}b or --part b)")
+    if dt is None and grid == "adaptive":
+        dt = 0.1
     if dt is None:
         raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
     time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
@@ -73,9 +84,9 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
         records = read_run_records(run_dir)
-        found = find_record(records, f"{scene.name}b", scene.sha256, dt, solver)
+        found = find_record(records, f"{scene.name}b", scene.sha256, dt, solver, grid)
         instance, theta_b = record_instance(found)
-        status = found.get("status")
+        status, working = found.get("status"), found.get("working_set")
     else:
         from ..harness.prepare import prepare
         from ..harness.reference import problem_instance
@@ -86,7 +97,9 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
         instance = problem_instance(scene, "b", dt, parse_angles(theta_f_deg))
         prepared = prepare(instance)
         with tempfile.TemporaryDirectory(prefix="aros-bench-plot-") as logs:
-            record = solve_one(prepared, solver, None, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs))
+            record = solve_one(
+                prepared, solver, None, TIME_LIMIT_S, new_run_id(), log_dir=Path(logs), grid=grid
+            )
         if record.status == Status.NOT_INSTALLED:
             raise UserError(f"solver {solver} is not available here: {record.message}")
         if record.x is None:
@@ -95,10 +108,15 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
                 f"(status {record.status}{': ' + record.message if record.message else ''})"
             )
         theta_b = np.asarray(record.x, dtype=float)
-        status = record.status
+        status, working = record.status, record.working_set
 
     data = motion(instance, theta_b)
-    paths = motion_figures(instance, theta_b, _label(solver, status), out or DEFAULT_FIGURES_DIR, data=data)
+    label = _label(solver, status)
+    stem = figure_stem(instance, f"adaptive_{label}" if grid == "adaptive" else label)
+    label += " (adaptive grid)" if grid == "adaptive" else ""
+    paths = motion_figures(
+        instance, theta_b, label, out or DEFAULT_FIGURES_DIR, stem=stem, data=data, working=working
+    )
     objective = objective_value(instance, theta_b)
     summary = dense_summary(data.dense)
     click.echo(f"{instance.name} Δ={dt:g} {solver}: {status}, objective {objective:.6f}; {summary}", err=True)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..models.certificate import CERTIFY_TOL, Certificate, certify
+from ..models.feasibility import FEAS_TOL
 from ..models.margins import Evaluate, RowKey, local_minima, object_names
 from ..models.pyomo_model import with_working_rows
 from ..models.rows import WORKING_MARGIN, working_row_index
@@ -137,6 +138,35 @@ def scan_taus(prepared: Prepared, keys: list[RowKey], base_taus: np.ndarray) -> 
     return np.unique(np.concatenate([dense, base_taus, [k.tau for k in keys]]))
 
 
+def unusable(result: SolveResult, nlp) -> str:
+    """Why a round's answer cannot be built on ("" when it can): no finite point, or neither a
+    convergence claim nor a point that meets the round's own rows (an iteration limit or a
+    solver's vague failure with a feasible point goes on; time limits and infeasibility do not)."""
+    x = result.x
+    if x is None or len(x) != nlp.n or not np.all(np.isfinite(x)):
+        return "no usable point"
+    if result.claim == Claim.CONVERGED:
+        return ""
+    if result.claim in (Claim.ACCEPTABLE, Claim.ITERATION_LIMIT, Claim.FAILED) and meets_rows(nlp, x):
+        return ""
+    return f"did not converge ({result.solver_status})"
+
+
+def meets_rows(nlp, x: np.ndarray) -> bool:
+    """The round's rows and bounds hold at x within FEAS_TOL (scaled as the records scale them)."""
+    g = nlp.g(np.asarray(x, dtype=float))
+    excess = np.concatenate(
+        [
+            (nlp.lbg - g) / np.maximum(1.0, np.abs(nlp.lbg)),
+            (g - nlp.ubg) / np.maximum(1.0, np.abs(nlp.ubg)),
+            (nlp.lbx - x) / np.maximum(1.0, np.abs(nlp.lbx)),
+            (x - nlp.ubx) / np.maximum(1.0, np.abs(nlp.ubx)),
+        ]
+    )
+    with np.errstate(invalid="ignore"):
+        return bool(np.all(np.nan_to_num(excess, nan=0.0, neginf=0.0) <= FEAS_TOL))
+
+
 def _cpu() -> float:
     return time.process_time()
 
@@ -207,36 +237,45 @@ class Loop:
         while True:
             rounds.rounds += 1
             result = self._solve_round(rounds, nlp, rounds.rounds, began)
+            why = unusable(result, nlp)
+            if why and rounds.rounds > 1 and result.claim != Claim.TIME_LIMIT:
+                # once: the same rows from the job's own start, cold (a warm start can strand a solver)
+                nlp = self._nlp(keys, start_free)
+                result = self._solve_round(rounds, nlp, rounds.rounds, began)
+                why = unusable(result, nlp) and f"{why}, and again from the start"
             rounds.result, rounds.rows_final = result, nlp.m
-            x = result.x
-            if x is None or len(x) != nlp.n or not np.all(np.isfinite(x)):
-                rounds.stop = f"round {rounds.rounds} gave no usable point"
-                break
-            rounds.x = np.asarray(x, dtype=float)
-            if result.claim != Claim.CONVERGED:
-                rounds.stop = f"round {rounds.rounds} did not converge ({result.solver_status})"
+            if result.x is not None and len(result.x) == nlp.n and np.all(np.isfinite(result.x)):
+                rounds.x = np.asarray(result.x, dtype=float)
+            if why:
+                rounds.stop = f"round {rounds.rounds}: {why}"
                 break
             check0 = _cpu()
             added = self._exchange(rounds, keys)
             rounds.check_s += _cpu() - check0
             self.on_round(rounds.rounds, rounds)
-            if rounds.certificate is not None and rounds.certificate.certified:
-                break
-            if not added:
-                rounds.stop = f"round {rounds.rounds} found no row to add, and the certificate fails"
-                break
-            if rounds.rounds >= self.max_rounds:
-                rounds.stop = f"not certified after {rounds.rounds} rounds (the round limit)"
-                break
-            if time.perf_counter() - began >= self.limits.time_s:
-                rounds.stop = "time limit"
+            stop = self._stop(rounds, added, began)
+            if stop is None or stop:
+                rounds.stop = stop or ""
                 break
             keys.extend(added)
             build0 = _cpu()
+            assert rounds.x is not None  # a usable round has a point
             nlp = self._nlp(keys, rounds.x, result)
             rounds.build_s += _cpu() - build0
         rounds.wall_s = time.perf_counter() - began
         return rounds
+
+    def _stop(self, rounds: Rounds, added: list[RowKey], began: float) -> str | None:
+        """None: certified; "": go on; else why the loop ends uncertified."""
+        if rounds.certificate is not None and rounds.certificate.certified:
+            return None
+        if not added:
+            return f"round {rounds.rounds} found no row to add, and the certificate fails"
+        if rounds.rounds >= self.max_rounds:
+            return f"not certified after {rounds.rounds} rounds (the round limit)"
+        if time.perf_counter() - began >= self.limits.time_s:
+            return "time limit"
+        return ""
 
     def _exchange(self, rounds: Rounds, keys: list[RowKey]) -> list[RowKey]:
         """The rows the next round needs (none when the point is certified)."""

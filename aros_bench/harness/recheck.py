@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..models.catalog import resolve_scene
+from ..models.certificate import certify
+from ..models.margins import RowKey
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
@@ -30,6 +32,7 @@ def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 
 def recheck_record(record: dict) -> list[str]:
     """What today's checks say differently about one record (empty: they agree)."""
     grid = f" dt={record['dt']:g}" if record["part"] == "b" and record.get("dt") is not None else ""
+    grid += " adaptive" if record.get("grid") == "adaptive" else ""
     label = f"{record['problem']}{grid} {record['solver']} start {record['start']} repeat {record['repeat']}"
     path = scene_file_path(record["scene_file"])
     if not path.is_file():
@@ -49,7 +52,9 @@ def recheck_record(record: dict) -> list[str]:
         instance = final_posture_instance(scene)
     else:
         instance = bounce_posture_instance(scene, time_grid(record["dt"]), np.array(record["theta_f"]))
-    check = verify_point(instance, np.array(record["x"], dtype=float))
+    x = np.array(record["x"], dtype=float)
+    working = [RowKey(float(t), int(sphere), str(obj)) for t, sphere, obj in record.get("working_set") or []]
+    check = verify_point(instance, x, working)
     problems = []
     if _differs(check.objective, record["objective"]):
         problems.append(f"objective {record['objective']} → {check.objective}")
@@ -60,12 +65,39 @@ def recheck_record(record: dict) -> list[str]:
         problems.append(f"status {status} but the point is not feasible now")
     if status in NEEDS_INFEASIBLE and check.feasible:
         problems.append(f"status {status} but the point is feasible now")
-    if check.dense is not None:
-        if check.dense.collision_free != record["collision_free"]:
-            problems.append(f"collision_free {record['collision_free']} → {check.dense.collision_free}")
-        if _differs(check.dense.min_margin, record["dense_min_margin"], rel=1e-9):
-            problems.append(f"dense_min_margin {record['dense_min_margin']} → {check.dense.min_margin}")
+    problems += _recheck_dense(record, check.dense)
+    if record.get("certified") is not None:
+        problems += _recheck_certificate(record, instance, x)
     return [f"{label}: {p}" for p in problems]
+
+
+def _recheck_dense(record: dict, dense) -> list[str]:
+    if dense is None:
+        return []
+    problems = []
+    if dense.collision_free != record["collision_free"]:
+        problems.append(f"collision_free {record['collision_free']} → {dense.collision_free}")
+    if _differs(dense.min_margin, record["dense_min_margin"], rel=1e-9):
+        problems.append(f"dense_min_margin {record['dense_min_margin']} → {dense.min_margin}")
+    return problems
+
+
+def _recheck_certificate(record: dict, instance, x: np.ndarray) -> list[str]:
+    """The certificate again, from the same instants the record's was started from."""
+    if record.get("grid") == "adaptive":
+        hints = np.array(record.get("instants") or [], dtype=float)
+    else:
+        grid = instance.bounce_grid
+        hints = np.array([grid.tau(i) for i in grid.interior])
+    certificate = certify(instance, x, hints)
+    problems = []
+    if certificate.certified != record["certified"]:
+        problems.append(f"certified {record['certified']} → {certificate.certified}")
+    if _differs(certificate.min_margin, record.get("certified_min_margin"), rel=1e-9):
+        problems.append(
+            f"certified_min_margin {record.get('certified_min_margin')} → {certificate.min_margin}"
+        )
+    return problems
 
 
 def recheck_run(out_dir: Path, on_start: Callable[[int], None] = lambda count: None) -> tuple[int, list[str]]:

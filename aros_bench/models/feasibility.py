@@ -8,8 +8,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..problem.instance import Instance
+from ..problem.instance import LIMITED_JOINTS, Instance
 from ..robot.kinematics import NUMPY
+from .margins import margins_at, object_names, theta_at
 from .rows import model_rows
 
 FEAS_TOL = 1e-6  # a point is feasible when its largest scaled violation is at most this
@@ -34,7 +35,14 @@ def row_label(block: str, index: tuple) -> str:
 
 def row_violations(instance: Instance, x: Sequence[float] | np.ndarray) -> tuple[float, str]:
     """Largest scaled violation over every model row and every fixed joint, and that row's name
-    ("" when nothing is violated)."""
+    ("" when nothing is violated). Pb's rows are evaluated for all instants at once."""
+    if instance.part == "b":
+        return bounce_violations(instance, np.asarray(x, dtype=float))
+    return _each_row(instance, x)
+
+
+def _each_row(instance: Instance, x: Sequence[float] | np.ndarray) -> tuple[float, str]:
+    """row_violations row by row, from models/rows.py's rows (any part)."""
     worst, name = 0.0, ""
     for row in model_rows(instance, list(x), NUMPY):
         excess = violation(float(row.body), row.lower, row.upper)
@@ -50,3 +58,60 @@ def row_violations(instance: Instance, x: Sequence[float] | np.ndarray) -> tuple
 def objective_value(instance: Instance, x: Sequence[float] | np.ndarray) -> float:
     """Σ λ_k (θ0,k − x_k)², λ = 1, over all 11 joints (fixed finger terms included)."""
     return float(np.sum((instance.scene.robot.theta_home_rad - np.asarray(x, dtype=float)) ** 2))
+
+
+def _scaled(values: np.ndarray, lower: np.ndarray | None, upper: np.ndarray | None) -> np.ndarray:
+    """`violation` for arrays of values and bounds (broadcast); not a number counts as infinite."""
+    worst = np.zeros(np.shape(values))
+    if lower is not None:
+        worst = np.maximum(worst, (lower - values) / np.maximum(1.0, np.abs(lower)))
+    if upper is not None:
+        worst = np.maximum(worst, (values - upper) / np.maximum(1.0, np.abs(upper)))
+    return np.where(np.isfinite(values), worst, np.inf)
+
+
+def bounce_violations(instance: Instance, x: np.ndarray) -> tuple[float, str]:
+    """Pb's row_violations with every instant at once: the same rows, in the same order (so the
+    first worst row wins as it does row by row), the same scaling and names."""
+    grid = instance.bounce_grid
+    steps = np.array(grid.interior)
+    taus = np.array([grid.tau(t) for t in steps], dtype=float)
+    robot = instance.scene.robot
+    limited = [j - 1 for j in LIMITED_JOINTS]
+    with np.errstate(all="ignore"):
+        theta = theta_at(instance, taus, x)[limited]  # joints × instants
+        low = _scaled(theta.T, robot.theta_min_rad[limited], None)  # instants × joints
+        high = _scaled(theta.T, None, robot.theta_max_rad[limited])
+        margins = margins_at(instance, taus, x)  # objects × spheres × instants
+        clear = _scaled(np.moveaxis(margins, -1, 0), np.ones(1), None)  # instants × objects × spheres
+        coupling = _scaled(np.array([x[8] - x[9]]), np.zeros(1), np.zeros(1))
+        bounds = np.stack(
+            [
+                _scaled(x[limited], robot.theta_min_rad[limited], None),
+                _scaled(x[limited], None, robot.theta_max_rad[limited]),
+            ],
+            axis=1,
+        ).ravel()  # the bounds of θb, low then high per joint
+        tail = [coupling, bounds]
+    blocks = [np.stack([low, high], axis=2).ravel(), clear.ravel(), *tail]
+    flat = np.concatenate(blocks)
+    fixed = [(j, abs(x[j - 1] - v) / max(1.0, abs(v))) for j, v in instance.fixed.items()]
+    k = int(np.argmax(flat))
+    worst = float(flat[k])
+    best_fixed = max(fixed, key=lambda item: item[1], default=(0, 0.0))
+    if best_fixed[1] > worst:
+        return float(best_fixed[1]), f"fixed theta{best_fixed[0]}"
+    if worst <= 0.0:
+        return 0.0, ""
+    names = object_names(instance)
+    n_limits, n_clear = low.size * 2, clear.size
+    if k < n_limits:
+        t, j, side = np.unravel_index(k, (taus.size, len(limited), 2))
+        return worst, row_label("joint_limit", (int(steps[t]), LIMITED_JOINTS[j], ("low", "high")[side]))
+    if k < n_limits + n_clear:
+        t, o, s = np.unravel_index(k - n_limits, clear.shape)
+        return worst, row_label("obstacle", (int(steps[t]), names[o], int(s) + 1))
+    if k == n_limits + n_clear:
+        return worst, "finger_coupling"
+    j, side = np.unravel_index(k - n_limits - n_clear - 1, (len(limited), 2))
+    return worst, row_label("bounce_limit", (LIMITED_JOINTS[j], ("low", "high")[side]))

@@ -21,7 +21,7 @@ from .geometry import ellipsoid_margin
 
 JOINT_LOW, JOINT_HIGH = "joint_low", "joint_high"
 GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
-REFINE_STEPS = 32  # golden-section steps: a bracket of 2e-3 shrinks below 1e-9
+REFINE_STEPS = 26  # golden-section steps: a bracket of 2e-3 shrinks below 1e-8
 
 
 @dataclass(frozen=True)

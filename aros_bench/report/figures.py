@@ -375,8 +375,12 @@ def motion_figures(
     out_dir: Path,
     stem: str | None = None,
     data: Motion | None = None,
+    working: list[list] | None = None,
 ) -> dict[str, list[Path]]:
-    """The three figures of one motion into out_dir: {"scene"|"joints"|"speed": [png, pdf]}."""
+    """The four figures of one motion into out_dir: {"scene"|"joints"|"speed"|"margins": [png, pdf]};
+    `working` is an adaptive record's working set, marked on the margins."""
+    from .margins_plot import margins_figure  # it draws with this module's helpers
+
     stem = stem or figure_stem(instance, label)
     out_dir = Path(out_dir)
     data = data or motion(instance, theta_b)
@@ -384,4 +388,5 @@ def motion_figures(
         "scene": scene_figure(instance, theta_b, label, out_dir / f"{stem}_scene", data),
         "joints": joints_figure(instance, theta_b, label, out_dir / f"{stem}_joints", data),
         "speed": speed_figure(instance, theta_b, label, out_dir / f"{stem}_speed", data),
+        "margins": margins_figure(instance, theta_b, label, out_dir / f"{stem}_margins", working),
     }

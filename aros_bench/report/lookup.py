@@ -15,8 +15,10 @@ from ..problem.scene import Scene, load_scene, packaged_scene_file, scene_file_p
 DT_MATCH = 1e-9
 
 
-def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: str) -> dict:
-    """The record of (problem name, Δ, solver) at start 0, repeat 0, made with this scene file."""
+def find_record(
+    records: list[dict], name: str, sha256: str, dt: float, solver: str, grid: str = "fixed"
+) -> dict:
+    """The record of (problem name, Δ, grid, solver) at start 0, repeat 0, made with this scene file."""
 
     def same_dt(record: dict) -> bool:
         value = record.get("dt")
@@ -25,7 +27,11 @@ def find_record(records: list[dict], name: str, sha256: str, dt: float, solver: 
     def plain(record: dict) -> bool:
         return record.get("start", 0) == 0 and record.get("repeat", 0) == 0
 
-    same = [r for r in records if r.get("problem") == name and r.get("part") == "b"]
+    same = [
+        r
+        for r in records
+        if r.get("problem") == name and r.get("part") == "b" and (r.get("grid") or "fixed") == grid
+    ]
     matches = [r for r in same if same_dt(r) and r.get("solver") == solver and plain(r)]
     exact = [r for r in matches if r.get("scene_sha256") == sha256]
     if exact:

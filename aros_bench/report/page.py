@@ -3,10 +3,11 @@
 The page holds, in this order: what the run is (directory, records, run ids, machine, packages), the
 paper's Tables 1–2 (`tables.render`, markdown, start 0), where each solver's CPU goes (`split`), the
 Dolan–Moré performance profiles of CPU time and the relative-objective figure (`profiles`), then one
-motion per Pb instance of the run (`figures`: the scene in 3-D, the joint angles, the hand speed) for
-that instance's best optimal record — collision-free on the dense check first, then the lowest
-objective, then the tables' solver order; instances without an
-optimal record are listed as such.
+motion per Pb instance of the run (`figures`: the scene in 3-D, the joint angles, the hand speed, the
+clearance margins over τ) for that instance's best optimal record — collision-free on the dense
+check first, then the lowest objective, then the tables' solver order; instances without an optimal
+record are listed as such. A run with adaptive or certified records gets Table 3 after the
+profiles and a motion per problem for its best adaptive record (the instants it chose marked).
 
 Files: the page `out_file` (default RUN/report.md), `out_file` with suffix .html, and the figures as PNG
 and PDF in `<stem>-figures/` beside the page; the page links them by relative paths, so the page and
@@ -28,7 +29,7 @@ from ..harness.status import Status
 from ..store.files import write_text_atomic
 from ..store.reading import read_run_records
 from . import figures, profiles
-from .cells import TIE_ABS, TIE_REL, highest_jobs, solver_order
+from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance
 from .split import cpu_split_markdown
 from .tables import render
@@ -113,9 +114,21 @@ def _run_summary(run_dir: Path, records: list[dict]) -> list[str]:
     return lines
 
 
+MOTION_FIGURES = (
+    ("scene", "scene in 3-D"),
+    ("joints", "joint angles"),
+    ("speed", "hand speed"),
+    ("margins", "clearance margins over τ"),
+)
+
+
 def _motion_heading(record: dict) -> str:
     start = f", start {record['start']}" if record.get("start") else ""
-    return f"{record['problem']}, Δ = {float(record['dt']):g} — {record['solver']}{start}"
+    if record.get("grid") == "adaptive":
+        grid = f"adaptive from Δ = {float(record['dt']):g} ({record.get('rounds')} rounds)"
+    else:
+        grid = f"Δ = {float(record['dt']):g}"
+    return f"{record['problem']}, {grid} — {record['solver']}{start}"
 
 
 def _motion_text(record: dict) -> str:
@@ -132,6 +145,8 @@ def _motion_text(record: dict) -> str:
         verdict = f"**collides between grid points** (smallest margin {margin:.3f} at {spot})"
     else:
         verdict = "no dense check in the record"
+    if record.get("certified") is not None:
+        verdict += "; " + ("certified" if record["certified"] else "not certified") + " in continuous time"
     cpu = record.get("cpu_s")
     cpu_text = f"{cpu:.3f} s" if isinstance(cpu, int | float) else "‡"
     return f"Objective {record['objective']:.6f}, CPU {cpu_text}; {verdict}."
@@ -148,6 +163,7 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
         raise UserError(f"--out {page}: give the Markdown page (.md); the HTML is written beside it")
     folder = page.parent / f"{page.stem}-figures"
     written: list[Path] = []
+    everything, records = records, paper_records(records)  # Tables 1–2 and profiles: fixed grids
 
     profile = profiles.profile_figure(records, folder / "profile_cpu")
     objective = profiles.objective_figure(records, folder / "objective_relative")
@@ -180,7 +196,21 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
         "",
     ]
 
+    continuous = [r for r in everything if r.get("grid") == "adaptive" or r.get("certified") is not None]
+    if continuous:
+        md += [
+            "## Table 3: Pb in continuous time",
+            "",
+            "Fixed grids beside the adaptive exchange method (docs/continuous.md); the motions of the "
+            "adaptive records are drawn below with the instants the method chose.",
+            "",
+            render(everything, table=3).rstrip(),
+            "",
+        ]
+
     chosen = best_motion_records(records)
+    adaptive = best_motion_records([r for r in everything if r.get("grid") == "adaptive"])
+    chosen.update({(f"{k[0]} adaptive", k[1]): v for k, v in adaptive.items()})
     if chosen:
         md += [
             "## Motions (Pb)",
@@ -206,10 +236,18 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
             md += [f"### {label}", "", f"Not drawn: {exc}.", ""]
             continue
         solver = str(record["solver"]) + (f"-start{record['start']}" if record.get("start") else "")
-        paths = figures.motion_figures(instance, theta_b, solver, folder)
+        grid = "adaptive_" if record.get("grid") == "adaptive" else ""
+        paths = figures.motion_figures(
+            instance,
+            theta_b,
+            solver + (" (adaptive grid)" if grid else ""),
+            folder,
+            stem=figures.figure_stem(instance, grid + solver),
+            working=record.get("working_set"),
+        )
         drawn += 1
         md += [f"### {_motion_heading(record)}", "", _motion_text(record), ""]
-        for kind, alt in (("scene", "scene in 3-D"), ("joints", "joint angles"), ("speed", "hand speed")):
+        for kind, alt in MOTION_FIGURES:
             md += [_image(paths[kind], page, f"{label}: {alt}"), ""]
             written += paths[kind]
 
