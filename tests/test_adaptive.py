@@ -126,7 +126,7 @@ def test_a_scene_whose_start_posture_touches_an_obstacle_gets_a_clear_status(tmp
     )  # fmt: skip
     assert result.returncode == 1  # nothing was solved
     (record,) = read_records(out)
-    assert record["status"] == "skipped"
+    assert record["status"] == "skipped" and record["certified"] is False
     assert "no solution" in record["message"] and "τ = 0" in record["message"]
 
 
@@ -179,6 +179,7 @@ def test_plot_and_report_show_an_adaptive_record(tmp_path):
     page = (out / "report.md").read_text()
     assert "## Table 3: Pb in continuous time" in page and "adaptive from Δ=0.1" in page
     assert "No Pb records." in page  # Tables 1–2 take fixed grids only; this run has none
+    one_line_error(cli("table", str(out), "--table", "3", "--starts", "best"), "start 0 only")
     assert "report-figures/P1b_dt0.1_adaptive_uno-filtersqp_margins.png" in page
     # verify recomputes the working set's rows and the certificate from the record alone
     verified = cli("verify", str(out))

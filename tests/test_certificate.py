@@ -63,7 +63,7 @@ def test_certificate_verdicts_hold_under_brute_force(problem, seed):
     robot = instance.scene.robot
     rng = np.random.default_rng(seed)
     theta_b = robot.theta_home_rad + rng.uniform(-0.05, 0.05, 11) * seed
-    theta_b[7] = 0.0
+    theta_b[7], theta_b[9] = 0.0, theta_b[8]  # the rows of θb itself hold: the clearances decide
     certificate = certify(instance, theta_b)
     margin, slack = brute_minimum(instance, theta_b)
     if certificate.certified:
@@ -150,3 +150,15 @@ def test_the_certificate_of_a_fixed_grid_is_recorded(certified_p1b):
         assert margin >= 1 - CERTIFY_TOL and slack >= -CERTIFY_TOL
     else:
         assert record.certified_min_margin < 1 - CERTIFY_TOL
+
+
+def test_rows_that_do_not_depend_on_tau_are_part_of_the_certificate(certified_p1b):
+    """A θb outside its bounds, or with θb9 ≠ θb10, is not certified even where every clearance
+    holds."""
+    instance, theta_b, _ = certified_p1b
+    assert certify(instance, theta_b).certified
+    for joint, shift in ((9, 1e-3), (2, 10.0)):
+        moved = theta_b.copy()
+        moved[joint - 1] += shift
+        certificate = certify(instance, moved)
+        assert not certificate.certified and certificate.reason.startswith("violated: θb")

@@ -131,6 +131,8 @@ def table_command(run_dir, which, fmt, starts) -> None:
     from ..report.tables import render
     from ..store.reading import read_run_records
 
+    if which == "3" and starts != "first":
+        raise UserError("--table 3 shows start 0 only: leave out --starts best")
     records = read_run_records(run_dir)
     click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
 

@@ -12,6 +12,7 @@ when nothing new is found, or at `max_rounds`.
 from __future__ import annotations
 
 import dataclasses
+import resource
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -54,6 +55,10 @@ class Rounds:
     eval_s: float | None = None
     certificate: Certificate | None = None
     stop: str = ""  # why the loop ended, when it was not a certificate
+    timed_out: bool = False  # the job's time limit ended the loop
+    solved_rows: int = 0  # the working-set rows (a prefix of keys) that x was solved with
+    iterations: int | None = None  # summed over rounds
+    evaluations: dict[str, int] = field(default_factory=dict)  # summed over rounds
     errors: list[str] = field(default_factory=list)
 
 
@@ -167,8 +172,13 @@ def meets_rows(nlp, x: np.ndarray) -> bool:
         return bool(np.all(np.nan_to_num(excess, nan=0.0, neginf=0.0) <= FEAS_TOL))
 
 
-def _cpu() -> float:
-    return time.process_time()
+def process_cpu() -> float:
+    """CPU of this process and of the children it waited for (a subprocess solver's), s."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+_cpu = process_cpu
 
 
 class Loop:
@@ -205,16 +215,19 @@ class Loop:
             lam_x0 = np.asarray(lam_x, dtype=float).copy()
         return dataclasses.replace(nlp, x0=np.asarray(x0, dtype=float).copy(), lam_g0=lam_g0, lam_x0=lam_x0)
 
-    def _limits(self, round_no: int, began: float) -> Limits:
+    def _limits(self, round_no: int, began: float, retry: bool = False) -> Limits:
         log = self.limits.log_path
         if log is not None:
-            log = Path(log).with_name(f"{Path(log).stem}_round{round_no}{Path(log).suffix}")
+            tag = f"_round{round_no}" + ("_retry" if retry else "")
+            log = Path(log).with_name(f"{Path(log).stem}{tag}{Path(log).suffix}")
         return Limits(time_s=max(self.limits.time_s - (time.perf_counter() - began), 1e-3), log_path=log)
 
-    def _solve_round(self, rounds: Rounds, nlp, round_no: int, began: float) -> SolveResult:
+    def _solve_round(
+        self, rounds: Rounds, nlp, round_no: int, began: float, retry: bool = False
+    ) -> SolveResult:
         build0 = _cpu()
         self.solver.prepare(nlp)
-        limits = self._limits(round_no, began)
+        limits = self._limits(round_no, began, retry)
         self.solver.setup(nlp, self.options, limits)
         rounds.build_s += _cpu() - build0
         nlp.clock.reset()
@@ -226,6 +239,10 @@ class Loop:
         spent = result.eval_s if result.eval_s is not None else (nlp.clock.cpu_s if nlp.clock.calls else None)
         if spent is not None:
             rounds.eval_s = (rounds.eval_s or 0.0) + spent
+        if result.iterations is not None:
+            rounds.iterations = (rounds.iterations or 0) + result.iterations
+        for key, count in (result.evaluations or {}).items():
+            rounds.evaluations[key] = rounds.evaluations.get(key, 0) + count
         return result
 
     def run(self, start_free: np.ndarray) -> Rounds:
@@ -241,14 +258,22 @@ class Loop:
             if why and rounds.rounds > 1 and result.claim != Claim.TIME_LIMIT:
                 # once: the same rows from the job's own start, cold (a warm start can strand a solver)
                 nlp = self._nlp(keys, start_free)
-                result = self._solve_round(rounds, nlp, rounds.rounds, began)
+                result = self._solve_round(rounds, nlp, rounds.rounds, began, retry=True)
                 why = unusable(result, nlp) and f"{why}, and again from the start"
-            rounds.result, rounds.rows_final = result, nlp.m
-            if result.x is not None and len(result.x) == nlp.n and np.all(np.isfinite(result.x)):
-                rounds.x = np.asarray(result.x, dtype=float)
+            rounds.result = result
             if why:
+                # the record keeps the last round that could be built on, with its own rows
                 rounds.stop = f"round {rounds.rounds}: {why}"
+                if rounds.x is None and result.x is not None and len(result.x) == nlp.n:
+                    rounds.x, rounds.rows_final = np.asarray(result.x, dtype=float), nlp.m
+                    rounds.solved_rows = len(keys)
+                rounds.timed_out = result.claim == Claim.TIME_LIMIT
                 break
+            rounds.x, rounds.rows_final, rounds.solved_rows = (
+                np.asarray(result.x, dtype=float),
+                nlp.m,
+                len(keys),
+            )
             check0 = _cpu()
             added = self._exchange(rounds, keys)
             rounds.check_s += _cpu() - check0
@@ -274,7 +299,8 @@ class Loop:
         if rounds.rounds >= self.max_rounds:
             return f"not certified after {rounds.rounds} rounds (the round limit)"
         if time.perf_counter() - began >= self.limits.time_s:
-            return "time limit"
+            rounds.timed_out = True
+            return f"the time limit ran out after {rounds.rounds} rounds"
         return ""
 
     def _exchange(self, rounds: Rounds, keys: list[RowKey]) -> list[RowKey]:

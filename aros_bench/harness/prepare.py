@@ -26,13 +26,16 @@ class Prepared:
     nlp: CompiledNLP
     build_s: float
     _assembly: Assembly | None = field(default=None, repr=False)
+    assembly_s: float = 0.0  # CPU its building took (s), once built
 
     @property
     def assembly(self) -> Assembly:
         """The instance on its one-point functions, for NLPs with extra rows (adaptive); built once,
         before a sweep forks its workers."""
         if self._assembly is None:
+            began = time.process_time()
             self._assembly = instance_assembly(self.problem)
+            self.assembly_s = time.process_time() - began
         return self._assembly
 
 

@@ -6,7 +6,6 @@ import contextlib
 import dataclasses
 import hashlib
 import re
-import resource
 import signal
 import threading
 import time
@@ -25,7 +24,7 @@ from ..problem.scene import scene_file_label
 from ..solvers import registry
 from ..solvers.base import Claim, Limits, Solver, SolveResult
 from ..store.records import Record, provenance
-from .adaptive import Loop
+from .adaptive import Loop, process_cpu
 from .config import MAX_ROUNDS, solver_options
 from .prepare import Prepared, full_x
 from .status import Status, classify
@@ -40,9 +39,7 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def _cpu() -> float:
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + children.ru_utime + children.ru_stime
+_cpu = process_cpu
 
 
 def base_record(
@@ -217,29 +214,36 @@ def solve_adaptive(
     """The exchange method (harness/adaptive.py) around the plugin, then our own judgement of its
     final point: every grid and working-set row, the dense check and the certificate."""
     instance = prepared.instance
+    record.certified = False  # asked for; true only once proven
     unreachable = ends_violated(instance)
     if unreachable:
         record.status, record.message = Status.SKIPPED, unreachable
         return record
     try:
         with interrupts_reraised():
+            prepared.assembly  # noqa: B018 (built once per instance; a sweep builds it before forking)
+            base_s = prepared.assembly_s
             rounds = Loop(prepared, solver, options, limits, max_rounds).run(start_free)
     except Exception as exc:
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
-    record.build_s = prepared.build_s + rounds.build_s
+    held = rounds.keys[: rounds.solved_rows]  # the rows the kept point was solved with
+    record.build_s = prepared.build_s + base_s + rounds.build_s
     record.cpu_s, record.wall_s = rounds.cpu_s, rounds.wall_s
     record.rounds, record.rows_final = rounds.rounds, rounds.rows_final
-    record.rows_to_solver, record.M = rounds.rows_final, prepared.problem.M + len(rounds.keys)
-    record.working_set = [k.to_json() for k in rounds.keys]
-    record.instants = sorted({*prepared.assembly.taus.tolist(), *(k.tau for k in rounds.keys)})
+    record.rows_to_solver, record.M = rounds.rows_final, prepared.problem.M + len(held)
+    record.working_set = [k.to_json() for k in held]
+    record.instants = sorted({*prepared.assembly.taus.tolist(), *(k.tau for k in held)})
     if rounds.eval_s is not None:
         record.eval_s = min(rounds.eval_s, rounds.cpu_s)
         record.solver_s, record.engine = rounds.cpu_s - record.eval_s, rounds.engine
     if rounds.result is None:
         record.status, record.message = Status.ERROR, "the adaptive loop solved nothing"
         return record
-    judge(prepared, record, dataclasses.replace(rounds.result, x=rounds.x), working=rounds.keys)
+    final = dataclasses.replace(
+        rounds.result, x=rounds.x, iterations=rounds.iterations, evaluations=rounds.evaluations or None
+    )
+    judge(prepared, record, final, working=held)
     record.check_s = (record.check_s or 0.0) + rounds.check_s
     if record.x is None:
         return record
@@ -247,12 +251,13 @@ def solve_adaptive(
     certificate = certify(instance, np.array(record.x), np.array(record.instants))
     record.check_s += _cpu() - check0
     record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin
-    if not certificate.certified and record.status == Status.OPTIMAL:
-        # the solver converged on its rows, but the loop ran out: an outer iteration limit
-        record.status = Status.FEASIBLE
-        record.message = f"{rounds.stop or 'the loop ended'}; {certificate.reason}"
-    elif not certificate.certified:
-        record.message = "; ".join(m for m in (record.message, rounds.stop, certificate.reason) if m)
+    if certificate.certified:
+        return record
+    if rounds.timed_out:
+        record.status = Status.TIME_LIMIT
+    elif record.status == Status.OPTIMAL:
+        record.status = Status.FEASIBLE  # converged on its rows; the outer loop did not finish
+    record.message = "; ".join(m for m in (record.message, rounds.stop, certificate.reason) if m)
     return record
 
 

@@ -12,7 +12,6 @@ from ..models.certificate import CERTIFY_TOL
 from ..models.feasibility import FEAS_TOL, objective_value, row_violations, violation
 from ..models.geometry import ellipsoid_margin
 from ..models.margins import RowKey, joint_slacks, margins_at, object_names, row_values, theta_at
-from ..models.rows import WORKING_MARGIN
 from ..problem.instance import Instance
 from ..problem.motion import posture_at
 from ..robot.kinematics import NUMPY, Posture, posture
@@ -90,8 +89,9 @@ def dense_check(instance: Instance, theta_b: np.ndarray) -> DenseCheck:
 
 
 def working_violations(instance: Instance, x: np.ndarray, working: list[RowKey]) -> tuple[float, str]:
-    """Largest scaled violation of an adaptive working set's rows at x, recomputed with numpy: a
-    clearance row asks for margin ≥ 1 + WORKING_MARGIN, a joint row for slack ≥ 0."""
+    """Largest scaled violation of an adaptive working set's rows at x, recomputed with numpy and
+    judged against the model's bounds (margin ≥ 1, slack ≥ 0), not the 1 + WORKING_MARGIN the
+    loop asks the solver for."""
     values = row_values(instance, working, x)
     robot = instance.scene.robot
     worst, name = 0.0, ""
@@ -100,7 +100,7 @@ def working_violations(instance: Instance, x: np.ndarray, working: list[RowKey])
             limits = robot.theta_min_rad if key.object == "joint_low" else robot.theta_max_rad
             excess = violation(float(value), 0.0, None) / max(1.0, abs(float(limits[key.sphere - 1])))
         else:
-            excess = violation(float(value), 1.0 + WORKING_MARGIN, None)
+            excess = violation(float(value), 1.0, None)
         if excess > worst:
             worst, name = excess, f"working[τ={key.tau:.6f}, {key.sphere}, {key.object}]"
     return worst, name

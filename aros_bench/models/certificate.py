@@ -26,6 +26,7 @@ from .margins import JOINT_HIGH, JOINT_LOW, RowKey, joint_slacks, object_names, 
 CERTIFY_TOL = 1e-6  # a row holds when margin ≥ 1 − this, a joint slack ≥ −this·max(1, |bound|)
 INITIAL_INTERVALS = 256
 SPLIT = 4  # an interval not yet proven is cut into this many
+STATIC_ROW = "theta_b"  # the `object` of a counterexample among the rows that do not depend on τ
 MAX_POINTS = 400_000  # instants evaluated before the verdict is "undecided"
 MIN_WIDTH = 1e-10
 S_DDOT_MAX = 10.0 / math.sqrt(3.0)  # max |s̈| of 10τ³ − 15τ⁴ + 6τ⁵, at τ = (3 ± √3)/6
@@ -178,6 +179,9 @@ def certify(instance: Instance, theta_b: np.ndarray, hints: np.ndarray | None = 
     if not math.isclose(bounce_exponent(BOUNCE_TIME), 1.0):
         raise ValueError("the certificate's profile bounds assume t_b = T/2 (ϑ = 1)")
     theta_b = np.asarray(theta_b, dtype=float)
+    static = _static_rows(instance, theta_b)
+    if static is not None:
+        return static
     taus = np.linspace(0.0, 1.0, INITIAL_INTERVALS + 1)
     if hints is not None and len(hints):
         taus = np.unique(np.concatenate([taus, np.clip(np.asarray(hints, dtype=float), 0.0, 1.0)]))
@@ -191,8 +195,9 @@ def certify(instance: Instance, theta_b: np.ndarray, hints: np.ndarray | None = 
         proven = (np.inf, None, np.inf)  # lowest bound so far: (margin, where, joint slack)
         while True:
             margin_low, slack_low = _interval_bounds(instance, theta_b, left, right)
-            short = np.any(margin_low < 1 - CERTIFY_TOL, axis=(0, 1)) | np.any(
-                slack_low < -CERTIFY_TOL, axis=(0, 1)
+            # written so that a bound that is not a number is never taken as proven
+            short = ~np.all(margin_low >= 1 - CERTIFY_TOL, axis=(0, 1)) | ~np.all(
+                slack_low >= -CERTIFY_TOL, axis=(0, 1)
             )
             done = ~short
             if done.any():
@@ -238,16 +243,43 @@ def _worst_sample(instance: Instance, samples: _Samples, points: int) -> Certifi
 
 
 def _lowest(instance, left, right, margin_low, slack_low, among, proven):
-    """The lowest bound over the intervals `among` (all when None), against `proven` so far."""
+    """The lowest bounds over the intervals `among` (all when None), against `proven` so far:
+    (margin, where, joint slack); `where` is the margin's row, or the joint's when only a joint
+    slack falls short."""
     if among is not None:
         margin_low, slack_low = margin_low[..., among], slack_low[..., among]
         left, right = left.take(np.flatnonzero(among)), right.take(np.flatnonzero(among))
     o, s, i = np.unravel_index(int(np.argmin(margin_low)), margin_low.shape)
     low, slack = float(margin_low.min()), min(float(slack_low.min()), proven[2])
+    if low >= 1 - CERTIFY_TOL and float(slack_low.min()) < -CERTIFY_TOL:
+        side, j, k = np.unravel_index(int(np.argmin(slack_low)), slack_low.shape)
+        tau = float((left.taus[k] + right.taus[k]) / 2)
+        return min(low, proven[0]), _key(instance, (side, j), tau, True), slack
     if low >= proven[0]:
         return proven[0], proven[1], slack
     tau = float((left.taus[i] + right.taus[i]) / 2)
     return low, _key(instance, (o, s), tau, False), slack
+
+
+def _static_rows(instance: Instance, theta_b: np.ndarray) -> Certificate | None:
+    """Pb's rows that do not depend on τ — θb9 − θb10 = 0, the bounds of θb, θb8 fixed — as a
+    counterexample when one is broken beyond CERTIFY_TOL (scaled as the records scale them)."""
+    robot = instance.scene.robot
+    limited = [j - 1 for j in LIMITED_JOINTS]
+    checks = [("θb9 − θb10 = 0", 9, abs(theta_b[8] - theta_b[9]))]
+    for j, value in instance.fixed.items():
+        checks.append((f"θb{j} fixed at {value:g}", j, abs(theta_b[j - 1] - value) / max(1.0, abs(value))))
+    for j in limited:
+        low, high = robot.theta_min_rad[j], robot.theta_max_rad[j]
+        checks.append((f"θb{j + 1} ≥ its lower limit", j + 1, (low - theta_b[j]) / max(1.0, abs(low))))
+        checks.append((f"θb{j + 1} ≤ its upper limit", j + 1, (theta_b[j] - high) / max(1.0, abs(high))))
+    name, joint, excess = max(checks, key=lambda item: -np.inf if np.isnan(item[2]) else item[2])
+    if not np.all(np.isfinite(theta_b)):
+        name, joint, excess = "θb is not finite", 0, np.inf
+    if excess <= CERTIFY_TOL:
+        return None
+    where = RowKey(0.0, joint, STATIC_ROW)  # τ plays no part: a row of θb itself
+    return Certificate(False, float("nan"), where, -float(excess), 0, f"violated: {name} (by {excess:.3g})")
 
 
 def _undecided(low: tuple, points: int) -> Certificate:

@@ -20,6 +20,7 @@ from ..robot.data import N_JOINTS, Robot, load_robot, robot_file
 from .tomlcheck import Table, load_toml
 
 GRIP_TYPES = ("side", "above")
+RESERVED_NAMES = frozenset({"joint_low", "joint_high"})  # the "object" of a working-set joint row
 SCENE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")  # it names problems, files and columns
 CLOSURES = ("full", "precision")
 # Sane ranges for scene values: the arm reaches under 1 m, so anything beyond 10 m is a typo or a
@@ -133,6 +134,9 @@ def load_scene(path: Path | str) -> Scene:
     names = [target.name] + [o.name for o in obstacles]
     if len(set(names)) != len(names):
         raise top.fail("obstacles", f"object names must be distinct, got {names}")
+    reserved = sorted(set(names) & RESERVED_NAMES)
+    if reserved:
+        raise top.fail("obstacles", f"{reserved[0]!r} names a joint-limit row, not an object: rename it")
     reference = None
     if top.has("reference"):
         ref = top.table("reference")

@@ -41,8 +41,10 @@ NOTES = (
     "(summed over rounds); Check - the dense check, the loop's scans and the certificate. "
     "Collision-free - no sphere inside an object at τ = j/1000 (clearance 0); Certified - every row "
     "with the model's clearances proven ≥ 1 − 1e−6 on all of (0, 1); – not asked. "
-    "Marks as in Table 2: * feasible, not converged (an adaptive loop that ran out of rounds); "
-    "# local infeasibility; † no feasible solution; ‡ not available here."
+    "Marks as in Table 2: ° optimal on its grid but colliding between grid points (dense check); "
+    "* feasible, not converged (an adaptive loop that ran out of rounds); # local infeasibility; "
+    "† no feasible solution; ‡ not available here (adaptive: also a scene whose continuous problem "
+    "has no solution, the record says why)."
 )
 
 
@@ -160,6 +162,7 @@ def latex(records: list[dict]) -> str:
                 texts[2] = plain + (LATEX.mark(mark) if plain else LATEX.symbol(mark))
             out.append(" & ".join(_latex_escape(t) if i != 2 else t for i, t in enumerate(texts)) + r" \\")
     note = _latex_escape(NOTES).replace("τ", r"$\tau$").replace("†", r"$\dagger$").replace("‡", r"$\ddagger$")
+    note = note.replace("°", r"$^{\circ}$")
     out += [
         r"\bottomrule",
         r"\end{tabular}",

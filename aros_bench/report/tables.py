@@ -293,6 +293,8 @@ def render(
     if table == 3:
         from . import table3
 
+        if starts != "first":
+            raise ValueError("Table 3 shows start 0 only: leave out --starts best")
         return {"markdown": table3.markdown, "csv": table3.csv, "latex": table3.latex}[fmt](records)
     table = check_request(table, starts)
     if fmt == "csv":
