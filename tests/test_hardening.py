@@ -301,7 +301,7 @@ def test_export_and_plot_take_the_reference_path_as_run_does(scene_without_refer
     assert main(["export", *args, "--format", "nl", "--out", str(target)]) == 0
     assert target.is_file()
     assert main(["plot", *args, "--out", str(tmp_path / "fig")]) == 0
-    assert len(list((tmp_path / "fig").glob("*.png"))) == 3
+    assert len(list((tmp_path / "fig").glob("*.png"))) == 4  # scene, joints, speed, margins
 
 
 def test_reference_command_writes_the_table(scene_without_reference, tmp_path, capsys):

@@ -5,8 +5,8 @@ Round 1 solves the starting grid. After each round the rows are scanned in τ (t
 functions on τ = j/1000 and every instant in use), each local minimum of each row that is violated
 or nearly active is located precisely (golden section), and those (τ, sphere, object) rows join a
 working set that only grows; the next round re-solves, warm-started from the last point. The loop
-stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails,
-when nothing new is found, or at `max_rounds`.
+stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails
+(after one cold retry), when the time runs out, when nothing new is found, or at `max_rounds`.
 """
 
 from __future__ import annotations
@@ -22,10 +22,11 @@ import numpy as np
 
 from ..models.certificate import CERTIFY_TOL, Certificate, certify
 from ..models.feasibility import FEAS_TOL
-from ..models.margins import Evaluate, RowKey, local_minima, object_names
+from ..models.margins import JOINT_HIGH, JOINT_LOW, Evaluate, RowKey, local_minima, object_names
 from ..models.pyomo_model import with_working_rows
 from ..models.rows import WORKING_MARGIN, working_row_index
 from ..nlp.assembly import Extra, assemble, grid_rows
+from ..problem.instance import Instance
 from ..solvers.base import Claim, Limits, Solver, SolveResult
 from .prepare import Prepared, full_x
 
@@ -43,7 +44,7 @@ class Rounds:
     """What the loop did: the final round's result and the totals over all rounds."""
 
     result: SolveResult | None
-    x: np.ndarray | None  # free variables of the final round
+    x: np.ndarray | None  # free variables of the last round that could be built on
     keys: list[RowKey]
     rounds: int
     rows_final: int
@@ -59,21 +60,20 @@ class Rounds:
     solved_rows: int = 0  # the working-set rows (a prefix of keys) that x was solved with
     iterations: int | None = None  # summed over rounds
     evaluations: dict[str, int] = field(default_factory=dict)  # summed over rounds
-    errors: list[str] = field(default_factory=list)
 
 
 def extras(prepared: Prepared, keys: list[RowKey]) -> list[Extra]:
     """The working set as extra rows of the NLP (clearances at 1 + WORKING_MARGIN)."""
     instance = prepared.instance
+    robot = instance.scene.robot
     found = []
     for k, key in enumerate(keys, start=1):
         row = working_row_index(instance, key.sphere, key.object)
-        if key.is_joint:
-            limit = instance.scene.robot.theta_min_rad if key.object == "joint_low" else None
-            low = float(limit[key.sphere - 1]) if limit is not None else -np.inf
-            high = np.inf if limit is not None else float(instance.scene.robot.theta_max_rad[key.sphere - 1])
-        else:
-            low, high = 1.0 + WORKING_MARGIN, np.inf
+        low, high = 1.0 + WORKING_MARGIN, np.inf
+        if key.object == JOINT_LOW:
+            low = float(robot.theta_min_rad[key.sphere - 1])
+        elif key.object == JOINT_HIGH:
+            low, high = -np.inf, float(robot.theta_max_rad[key.sphere - 1])
         found.append(Extra(key.tau, row, low, high, f"working[{k}]"))
     return found
 
@@ -108,7 +108,11 @@ def new_rows(found: list[tuple[RowKey, float]], keys: list[RowKey]) -> list[RowK
 
 
 def fill_holes(
-    instance, evaluate: Evaluate, taus: np.ndarray, found: list[tuple[RowKey, float]], held: list[RowKey]
+    instance: Instance,
+    evaluate: Evaluate,
+    taus: np.ndarray,
+    found: list[tuple[RowKey, float]],
+    held: list[RowKey],
 ) -> list[RowKey]:
     """Rows across each hole: where a clearance row is violated by more than HOLE, its minimum
     would only move within the hole, so rows go in every SPACING over the stretch of τ where the
@@ -138,7 +142,8 @@ def _violated(found: list[tuple[RowKey, float]]) -> bool:
     return any((v < -CERTIFY_TOL) if k.is_joint else (v < 1.0 - CERTIFY_TOL) for k, v in found)
 
 
-def scan_taus(prepared: Prepared, keys: list[RowKey], base_taus: np.ndarray) -> np.ndarray:
+def scan_taus(keys: list[RowKey], base_taus: np.ndarray) -> np.ndarray:
+    """Where a round's rows are scanned: τ = j/1000, the grid and the working set."""
     dense = np.arange(SCAN_POINTS + 1) / SCAN_POINTS
     return np.unique(np.concatenate([dense, base_taus, [k.tau for k in keys]]))
 
@@ -308,7 +313,7 @@ class Loop:
         assert rounds.x is not None
         theta_b = full_x(self.prepared.instance, rounds.x)
         evaluate: Evaluate = grid_rows(self.base, theta_b)
-        taus = scan_taus(self.prepared, keys, self.base.taus)
+        taus = scan_taus(keys, self.base.taus)
         found = local_minima(self.prepared.instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD)
         added = new_rows(found, keys)
         added += fill_holes(self.prepared.instance, evaluate, taus, found, [*keys, *added])

@@ -16,6 +16,7 @@ from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
+from ..store.records import number_or_none
 from .status import Status
 from .verify import verify_point
 
@@ -93,7 +94,7 @@ def _recheck_certificate(record: dict, instance, x: np.ndarray) -> list[str]:
     problems = []
     if certificate.certified != record["certified"]:
         problems.append(f"certified {record['certified']} → {certificate.certified}")
-    if _differs(certificate.min_margin, record.get("certified_min_margin"), rel=1e-9):
+    if _differs(number_or_none(certificate.min_margin), record.get("certified_min_margin"), rel=1e-9):
         problems.append(
             f"certified_min_margin {record.get('certified_min_margin')} → {certificate.min_margin}"
         )

@@ -16,7 +16,7 @@ from collections import defaultdict
 import pandas as pd
 
 from ..store.records import number_or_none
-from .cells import MARKS, record_kind, solver_order, verifiable_objective
+from .cells import MARKS, WITH_NUMBER, record_kind, solver_order, verifiable_objective
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
 CSV_COLUMNS = (
@@ -83,7 +83,9 @@ def rows(records: list[dict]) -> pd.DataFrame:
                         "dt": first.get("dt"),
                         "N_T": n_steps,
                         "status": first.get("status"),
-                        "objective": verifiable_objective(first),
+                        "objective": verifiable_objective(first)
+                        if record_kind(first) in WITH_NUMBER
+                        else None,
                         "cpu_s": _median(group, "cpu_s"),
                         "check_s": _median(group, "check_s"),
                         "rows": first.get("rows_to_solver"),
