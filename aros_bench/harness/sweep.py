@@ -33,7 +33,7 @@ from .prepare import Prepared, prepare, start_points
 from .reference import reference_theta_f
 from .solve import base_record, new_run_id, solve_one
 from .status import Status
-from .worker import Outcome, Worker, run_isolated, wait_any, worker_memory_cap
+from .worker import Interrupts, Outcome, Worker, run_isolated, wait_any, worker_memory_cap
 
 Progress = Callable[[int, int, str], None]
 # The cost of building a fine grid, measured on the 2-core machine this was written on
@@ -347,22 +347,8 @@ class Sweep:
     def run(self) -> Counter[str]:
         running: list[tuple[Worker, Job]] = []
         try:
-            queue = deque(self.plan())
-            total = len(queue)
-            self._share(list(queue))
-            finished = 0
-            self.progress(0, total, "")
-            while queue or running:
-                while queue and len(running) < self.context.jobs:
-                    job = queue.popleft()
-                    running.append((start_job(job, self.context), job))
-                ended = dict(wait_any([w for w, _ in running], timeout=0.2))
-                for worker, job in [pair for pair in running if pair[0] in ended]:
-                    running.remove((worker, job))
-                    record = job_record(job, self.context, ended[worker])
-                    self._keep(record)
-                    finished += 1
-                    self.progress(finished, total, f"{job.label}: {record.status}")
+            with Interrupts() as interrupts:
+                self._loop(running, interrupts)
         except BaseException:  # Ctrl-C, SIGTERM/SIGHUP, a full disk: no worker outlives the sweep
             for worker, _ in running:
                 worker.abandon()
@@ -371,3 +357,22 @@ class Sweep:
             if (self.out_dir / RECORDS_JSONL).is_file():
                 write_csv(self.out_dir)  # once, from every line (also after Ctrl-C)
         return self.counts
+
+    def _loop(self, running: list[tuple[Worker, Job]], interrupts: Interrupts) -> None:
+        queue = deque(self.plan())
+        total = len(queue)
+        self._share(list(queue))
+        finished = 0
+        self.progress(0, total, "")
+        while queue or running:
+            interrupts.check()
+            while queue and len(running) < self.context.jobs:
+                job = queue.popleft()
+                running.append((start_job(job, self.context), job))
+            ended = dict(wait_any([w for w, _ in running], timeout=0.2))
+            for worker, job in [pair for pair in running if pair[0] in ended]:
+                running.remove((worker, job))
+                record = job_record(job, self.context, ended[worker])
+                self._keep(record)
+                finished += 1
+                self.progress(finished, total, f"{job.label}: {record.status}")

@@ -21,6 +21,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -209,3 +210,28 @@ def run_isolated(work: Callable[[], str], limit_s: float, memory_cap: int) -> Ou
     except BaseException:
         worker.abandon()
         raise
+
+
+class Interrupts:
+    """Ctrl-C both raised where it lands and kept as a flag that the sweep's loop checks at every
+    turn: an interrupt that lands inside a finalizer (a __del__, where Python can only print
+    "Exception ignored") still stops the sweep within one turn (0.2 s)."""
+
+    def __enter__(self) -> Interrupts:
+        self.hit = False
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, self._on_interrupt)
+        return self
+
+    def _on_interrupt(self, signum, frame) -> None:
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.hit:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
