@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import resource
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -196,7 +195,6 @@ class Loop:
         options: dict,
         limits: Limits,
         max_rounds: int,
-        on_round: Callable[[int, Rounds], None] | None = None,
     ):
         self.prepared = prepared
         self.base = prepared.assembly
@@ -204,7 +202,6 @@ class Loop:
         self.options = options
         self.limits = limits
         self.max_rounds = max_rounds
-        self.on_round = on_round or (lambda k, rounds: None)
 
     def _nlp(self, keys: list[RowKey], x0: np.ndarray, last: SolveResult | None = None):
         """The round's NLP from x0; the last round's multipliers carried over (its rows are a prefix
@@ -282,7 +279,6 @@ class Loop:
             check0 = _cpu()
             added = self._exchange(rounds, keys)
             rounds.check_s += _cpu() - check0
-            self.on_round(rounds.rounds, rounds)
             stop = self._stop(rounds, added, began)
             if stop is None or stop:
                 rounds.stop = stop or ""
