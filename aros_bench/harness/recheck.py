@@ -88,8 +88,7 @@ def _recheck_certificate(record: dict, instance, x: np.ndarray) -> list[str]:
     if record.get("grid") == "adaptive":
         hints = np.array(record.get("instants") or [], dtype=float)
     else:
-        grid = instance.bounce_grid
-        hints = np.array([grid.tau(i) for i in grid.interior])
+        hints = instance.bounce_grid.interior_taus
     certificate = certify(instance, x, hints)
     problems = []
     if certificate.certified != record["certified"]:

@@ -193,9 +193,7 @@ def solve_one(
     judge(prepared, record, result)
     if certify_fixed and prepared.instance.part == "b" and record.x is not None:
         check0 = _cpu()
-        grid_taus = (
-            np.array([steps.tau(i) for i in steps.interior]) if (steps := prepared.instance.grid) else None
-        )
+        grid_taus = prepared.instance.bounce_grid.interior_taus
         certificate = certify(prepared.instance, np.array(record.x), grid_taus)
         record.check_s = (record.check_s or 0.0) + _cpu() - check0
         record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin

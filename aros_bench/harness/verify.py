@@ -40,7 +40,7 @@ class Verification:
 def dense_taus(instance: Instance) -> np.ndarray:
     """τ = j/1000 (j = 1 … 999) and the interior grid points."""
     grid = np.arange(1, DENSE_POINTS) / DENSE_POINTS
-    points = np.array([instance.bounce_grid.tau(i) for i in instance.bounce_grid.interior])
+    points = instance.bounce_grid.interior_taus
     return np.unique(np.concatenate([grid, points]))
 
 

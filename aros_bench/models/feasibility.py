@@ -75,7 +75,7 @@ def bounce_violations(instance: Instance, x: np.ndarray) -> tuple[float, str]:
     first worst row wins as it does row by row), the same scaling and names."""
     grid = instance.bounce_grid
     steps = np.array(grid.interior)
-    taus = np.array([grid.tau(t) for t in steps], dtype=float)
+    taus = grid.interior_taus
     robot = instance.scene.robot
     limited = [j - 1 for j in LIMITED_JOINTS]
     with np.errstate(all="ignore"):

@@ -18,7 +18,7 @@ import pyomo.environ as pyo
 from ..models import rows
 from ..models.pyomo_model import ProblemModel
 from ..robot.data import N_JOINTS
-from .compiled import Callbacks, CompiledNLP, Expressions
+from .compiled import Bound, Callbacks, CompiledNLP, Expressions
 from .point import PointShape, fixed_inputs, instants
 from .presolve import RawRow, RowFacts, decide, symbolic_facts
 
@@ -68,28 +68,22 @@ class Extra:
     name: str
 
 
-class _Mapped:
+class _Mapped(Bound):
     """The one-point rows mapped over K instants, called through preallocated buffers (casadi's
     DM conversions cost more than the evaluation at the sizes a scan uses); the shared inputs
-    (θb, θ0, θf, objects, clearance) are set before each use."""
+    (θb, θ0, θf, objects, clearance) are set only when they change."""
 
     def __init__(self, fn: ca.Function, k: int):
+        super().__init__(fn.map(k))
         self.k = k
         self.fixed: list[np.ndarray] | None = None
-        self.fn = fn.map(k)
-        self.arrays = [np.zeros(self.fn.nnz_in(i)) for i in range(self.fn.n_in())]
-        self.output = np.zeros(self.fn.nnz_out(0))
-        self.buffer, self.run = self.fn.buffer()
-        for i, array in enumerate(self.arrays):
-            self.buffer.set_arg(i, array.data)  # type: ignore[call-arg]
-        self.buffer.set_res(0, self.output.data)  # type: ignore[call-arg]
 
     def __call__(self, fixed: list[np.ndarray], at: np.ndarray) -> np.ndarray:
         if fixed is not self.fixed:  # a new θb (one scan calls many times with the same)
-            for slot, value in zip((0, 1, 2, 4, 5), fixed, strict=True):
-                self.arrays[slot][:] = np.tile(value, self.k)
+            for slot, value in zip(SHARED_INPUTS, fixed, strict=True):
+                self.inputs[slot][:] = np.tile(value, self.k)
             self.fixed = fixed
-        self.arrays[3][:] = at.ravel(order="F")
+        self.inputs[3][:] = at.ravel(order="F")
         self.run()
         return self.output
 
@@ -130,7 +124,7 @@ def assembly(problem: ProblemModel, compiled: CompiledPoint, engine: str = "c") 
     instance, model = problem.instance, problem.model
     shape = compiled.shape
     grid = instance.bounce_grid
-    taus = np.array([grid.tau(t) for t in grid.interior], dtype=float)
+    taus = grid.interior_taus
     layout = _Layout(len(taus), shape.n_rows, shape.n_limit_rows)
     theta0, theta_f, objects, clearance = fixed_inputs(instance)
     shared_after = [ca.DM(objects), ca.DM(clearance)]

@@ -63,12 +63,12 @@ class EvalClock:
         self.cpu_s, self.calls = 0.0, 0
 
 
-class Buffered:
-    """One casadi Function called through preallocated arrays: no per-call conversion."""
+class Bound:
+    """A casadi Function wired to preallocated arrays: write `inputs`, call `run()`, read `output`
+    (no per-call conversion)."""
 
-    def __init__(self, fn: ca.Function, clock: EvalClock):
+    def __init__(self, fn: ca.Function):
         self.fn = fn
-        self.clock = clock
         self.inputs = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.output = np.zeros(fn.nnz_out(0))
         self.buffer, self.run = fn.buffer()
@@ -76,6 +76,14 @@ class Buffered:
         for i, array in enumerate(self.inputs):
             self.buffer.set_arg(i, array.data)  # type: ignore[call-arg]
         self.buffer.set_res(0, self.output.data)  # type: ignore[call-arg]
+
+
+class Buffered(Bound):
+    """One casadi Function called through preallocated arrays, each call timed on the clock."""
+
+    def __init__(self, fn: ca.Function, clock: EvalClock):
+        super().__init__(fn)
+        self.clock = clock
 
     def __call__(self, *args: Any) -> np.ndarray:
         began = time.process_time()

@@ -65,6 +65,11 @@ class TimeGrid:
     def tau(self, i: int) -> float:
         return i / self.n_steps
 
+    @property
+    def interior_taus(self) -> np.ndarray:
+        """τ_i of the interior points, in order."""
+        return np.array([self.tau(i) for i in self.interior], dtype=float)
+
 
 def time_grid(dt: float) -> TimeGrid:
     """Validate Δ: it must divide T into 2 … 2000 equal steps (within 1e−9 relative)."""

@@ -81,7 +81,7 @@ def motion(instance: Instance, theta_b: np.ndarray) -> Motion:
     taus = np.unique(np.concatenate([[0.0], dense_taus(instance), [1.0]]))
     theta, body = postures(instance, taus, theta_b)
     hand = np.array([np.broadcast_to(v, taus.shape) for v in body.hand.p], dtype=float)
-    grid_taus = np.array([instance.bounce_grid.tau(i) for i in instance.bounce_grid.interior])
+    grid_taus = instance.bounce_grid.interior_taus
     return Motion(
         taus=taus,
         theta=theta,
