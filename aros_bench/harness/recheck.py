@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..models.catalog import resolve_scene
-from ..models.certificate import certify
+from ..models.certificate import Certificate
 from ..models.margins import RowKey
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
@@ -55,7 +55,15 @@ def recheck_record(record: dict) -> list[str]:
         instance = bounce_posture_instance(scene, time_grid(record["dt"]), np.array(record["theta_f"]))
     x = np.array(record["x"], dtype=float)
     working = [RowKey(float(t), int(sphere), str(obj)) for t, sphere, obj in record.get("working_set") or []]
-    check = verify_point(instance, x, working)
+    certify_from = None
+    if record.get("certified") is not None:  # the certificate again, from the record's own instants
+        adaptive = record.get("grid") == "adaptive"
+        certify_from = (
+            np.array(record.get("instants") or [], dtype=float)
+            if adaptive
+            else instance.bounce_grid.interior_taus
+        )
+    check = verify_point(instance, x, working, certify_from)
     problems = []
     if _differs(check.objective, record["objective"]):
         problems.append(f"objective {record['objective']} → {check.objective}")
@@ -67,8 +75,8 @@ def recheck_record(record: dict) -> list[str]:
     if status in NEEDS_INFEASIBLE and check.feasible:
         problems.append(f"status {status} but the point is feasible now")
     problems += _recheck_dense(record, check.dense)
-    if record.get("certified") is not None:
-        problems += _recheck_certificate(record, instance, x)
+    if check.certificate is not None:
+        problems += _recheck_certificate(record, check.certificate)
     return [f"{label}: {p}" for p in problems]
 
 
@@ -83,13 +91,8 @@ def _recheck_dense(record: dict, dense) -> list[str]:
     return problems
 
 
-def _recheck_certificate(record: dict, instance, x: np.ndarray) -> list[str]:
-    """The certificate again, from the same instants the record's was started from."""
-    if record.get("grid") == "adaptive":
-        hints = np.array(record.get("instants") or [], dtype=float)
-    else:
-        hints = instance.bounce_grid.interior_taus
-    certificate = certify(instance, x, hints)
+def _recheck_certificate(record: dict, certificate: Certificate) -> list[str]:
+    """Today's certificate against the record's."""
     problems = []
     if certificate.certified != record["certified"]:
         problems.append(f"certified {record['certified']} → {certificate.certified}")

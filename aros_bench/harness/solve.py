@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from ..models.certificate import certify
 from ..models.feasibility import FEAS_TOL
 from ..models.margins import RowKey
 from ..nlp.compiled import EvalClock
@@ -28,7 +27,7 @@ from .adaptive import Loop, process_cpu
 from .config import MAX_ROUNDS, solver_options
 from .prepare import Prepared, full_x
 from .status import Status, classify
-from .verify import ends_violated, verify_point
+from .verify import Verification, ends_violated, verify_point
 
 
 def new_run_id() -> str:
@@ -190,14 +189,9 @@ def solve_one(
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
     split_cpu(record, result, nlp.clock, nlp.engine)
-    judge(prepared, record, result)
-    if certify_fixed and prepared.instance.part == "b" and record.x is not None:
-        check0 = _cpu()
-        grid_taus = prepared.instance.bounce_grid.interior_taus
-        certificate = certify(prepared.instance, np.array(record.x), grid_taus)
-        record.check_s = (record.check_s or 0.0) + _cpu() - check0
-        record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin
-    return record
+    steps = prepared.instance.grid
+    certify_from = steps.interior_taus if certify_fixed and steps is not None else None
+    return judge(prepared, record, result, certify_from=certify_from)
 
 
 def solve_adaptive(
@@ -241,14 +235,11 @@ def solve_adaptive(
     final = dataclasses.replace(
         rounds.result, x=rounds.x, iterations=rounds.iterations, evaluations=rounds.evaluations or None
     )
-    judge(prepared, record, final, working=held)
+    check = judged(prepared, record, final, working=held, certify_from=np.array(record.instants))
     record.check_s = (record.check_s or 0.0) + rounds.check_s
-    if record.x is None:
+    certificate = check.certificate if check is not None else None
+    if certificate is None:  # no point to judge
         return record
-    check0 = _cpu()
-    certificate = certify(instance, np.array(record.x), np.array(record.instants))
-    record.check_s += _cpu() - check0
-    record.certified, record.certified_min_margin = certificate.certified, certificate.min_margin
     if certificate.certified:
         return record
     if rounds.timed_out:
@@ -294,10 +285,26 @@ def interrupts_reraised() -> Iterator[None]:
 
 
 def judge(
-    prepared: Prepared, record: Record, result: SolveResult, working: list[RowKey] | None = None
+    prepared: Prepared,
+    record: Record,
+    result: SolveResult,
+    working: list[RowKey] | None = None,
+    certify_from: np.ndarray | None = None,
 ) -> Record:
     """Fill a record from a solver's result and our own verification of its point (with the rows of
-    an adaptive working set, when there is one)."""
+    an adaptive working set, when there is one, and the certificate, started from `certify_from`)."""
+    judged(prepared, record, result, working, certify_from)
+    return record
+
+
+def judged(
+    prepared: Prepared,
+    record: Record,
+    result: SolveResult,
+    working: list[RowKey] | None = None,
+    certify_from: np.ndarray | None = None,
+) -> Verification | None:
+    """judge's work: the record filled in, and our verification (None when there was no point)."""
     record.solver_status = result.solver_status
     record.message = result.message or None
     record.iterations = result.iterations
@@ -307,10 +314,10 @@ def judge(
     if x is None or len(x) != prepared.nlp.n or not np.all(np.isfinite(x)):
         record.status = classify(result.claim, False) if result.claim != Claim.CONVERGED else Status.FAILED
         record.message = record.message or "the solver returned no usable point"
-        return record
+        return None
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))
     check0 = _cpu()
-    check = verify_point(prepared.instance, theta, working)
+    check = verify_point(prepared.instance, theta, working, certify_from)
     record.check_s = _cpu() - check0
     record.x = list(theta)
     if prepared.instance.part == "a":
@@ -325,4 +332,7 @@ def judge(
     record.status = classify(result.claim, check.feasible)
     if not check.feasible and record.message is None:
         record.message = f"worst row {check.worst_row}: violation {check.max_violation:.3g}"
-    return record
+    if check.certificate is not None:
+        record.certified = check.certificate.certified
+        record.certified_min_margin = check.certificate.min_margin
+    return check

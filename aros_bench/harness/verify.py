@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models.certificate import CERTIFY_TOL
+from ..models.certificate import CERTIFY_TOL, Certificate, certify
 from ..models.feasibility import FEAS_TOL, objective_value, row_violations, violation
 from ..models.geometry import ellipsoid_margin
 from ..models.margins import RowKey, joint_slacks, margins_at, object_names, row_values, theta_at
@@ -35,6 +35,7 @@ class Verification:
     worst_row: str
     feasible: bool
     dense: DenseCheck | None
+    certificate: Certificate | None = None  # when asked for (Pb)
 
 
 def dense_taus(instance: Instance) -> np.ndarray:
@@ -129,8 +130,14 @@ def ends_violated(instance: Instance) -> str:
     return ""
 
 
-def verify_point(instance: Instance, x: np.ndarray, working: list[RowKey] | None = None) -> Verification:
-    """Rows (and an adaptive working set's), objective and (Pb) the dense check at x. A wild x
+def verify_point(
+    instance: Instance,
+    x: np.ndarray,
+    working: list[RowKey] | None = None,
+    certify_from: np.ndarray | None = None,
+) -> Verification:
+    """Rows (and an adaptive working set's), objective and (Pb) the dense check at x, and the
+    continuous-time certificate when `certify_from` gives the instants to start it from. A wild x
     overflows quietly to inf/NaN margins, which the checks then find infeasible; numpy's warnings
     would only be noise."""
     x = np.asarray(x, dtype=float)
@@ -141,10 +148,14 @@ def verify_point(instance: Instance, x: np.ndarray, working: list[RowKey] | None
             if extra > worst:
                 worst, name = extra, extra_name
         dense = dense_check(instance, x) if instance.part == "b" else None
+    certificate = (
+        certify(instance, x, certify_from) if certify_from is not None and dense is not None else None
+    )
     return Verification(
         objective=objective_value(instance, x),
         max_violation=worst,
         worst_row=name,
         feasible=worst <= FEAS_TOL,
         dense=dense,
+        certificate=certificate,
     )
