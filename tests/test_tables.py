@@ -83,6 +83,12 @@ def record(**overrides) -> dict:
         "working_set": None,
         "instants": None,
         "rows_final": None,
+        "perturbation": None,
+        "straightness": None,
+        "speed_peak_tau": None,
+        "speed_skew": None,
+        "jerk_cost": None,
+        "joint_excursion_rad": None,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown

@@ -27,7 +27,15 @@ from ..problem.scene import Scene
 from ..solvers import registry
 from ..solvers.base import Solver
 from ..store.reading import read_records
-from ..store.records import RECORDS_JSONL, Record, append_record, record_key, resume_key, write_csv
+from ..store.records import (
+    OPTIONS_FIELD,
+    RECORDS_JSONL,
+    Record,
+    append_record,
+    record_key,
+    resume_key,
+    write_csv,
+)
 from .config import MAX_ROUNDS, ProblemSpec, SweepConfig
 from .prepare import Prepared, prepare, start_points
 from .reference import reference_theta_f
@@ -51,7 +59,7 @@ def job_key(
 
 
 def _without_options(key: tuple) -> tuple:
-    return key[:4] + key[5:]  # resume_key's fields but the options
+    return key[:OPTIONS_FIELD] + key[OPTIONS_FIELD + 1 :]  # resume_key's fields but the options
 
 
 @dataclass(frozen=True)

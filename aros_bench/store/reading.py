@@ -39,6 +39,10 @@ OPTIONAL_NUMBERS = (
     "dual_bound",
     "gap",
     "certified_min_margin",
+    "straightness",
+    "speed_peak_tau",
+    "speed_skew",
+    "jerk_cost",
 )
 COUNTS = ("n_vars", "M", "rows_to_solver", "repeat", "start")  # required whole numbers ≥ 0
 OPTIONAL_COUNTS = ("N_T", "iterations", "jobs", "schema_version", "rounds", "rows_final")
@@ -122,6 +126,13 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
         True,
         lambda v: isinstance(v, list) and all(_working_row(r) for r in v),
         "[[τ, sphere, object], …]",
+    ),
+    (("perturbation",), True, lambda v: _count(v) and v >= 1, "a copy number 1 … P"),
+    (
+        ("joint_excursion_rad",),
+        True,
+        lambda v: _joint_list(v) and all(e >= 0 for e in v),
+        f"{N_JOINTS} excursions ≥ 0 (rad)",
     ),
     (("instants",), True, lambda v: isinstance(v, list) and all(_number(t) for t in v), "a list of instants"),
 )

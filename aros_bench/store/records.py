@@ -21,9 +21,10 @@ from .files import append_line_atomic, write_text_atomic
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 4  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 5  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
-# working_set, instants, rows_final)
+# working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
+# jerk_cost, joint_excursion_rad)
 GRIDS = ("fixed", "adaptive")
 PACKAGES = (
     "aros-bench",
@@ -65,9 +66,15 @@ def resume_key(
     start: int,
     repeat: int,
     grid: str = "fixed",
+    perturbation: int | None = None,
 ) -> tuple:
-    """What makes two solves the same solve: `bench --resume` skips one that is done."""
-    return (scene_sha256, part, n_steps, solver, json.dumps(options, sort_keys=True), start, repeat, grid)
+    """What makes two solves the same solve: `bench --resume` skips one that is done (HARNESS.md:
+    scene_sha256, part, N_T, grid, solver, options, start, perturbation, repeat)."""
+    options_text = json.dumps(options, sort_keys=True)
+    return (scene_sha256, part, n_steps, grid, solver, options_text, start, perturbation, repeat)
+
+
+OPTIONS_FIELD = 5  # where resume_key keeps the options
 
 
 def record_key(record: dict) -> tuple:
@@ -80,6 +87,7 @@ def record_key(record: dict) -> tuple:
         record["start"],
         record["repeat"],
         record.get("grid") or "fixed",
+        record.get("perturbation"),
     )
 
 
@@ -137,6 +145,12 @@ class Record:
     working_set: list | None = None  # adaptive: [[τ, sphere, object], …] of the final round
     instants: list[float] | None = None  # adaptive: every τ at which rows were imposed
     rows_final: int | None = None  # adaptive: rows the solver saw in the final round
+    perturbation: int | None = None  # 1 … P: a perturbed copy of start 0 (null: an unperturbed start)
+    straightness: float | None = None  # Pb: hand-path length / straight-line distance (docs/motion.md)
+    speed_peak_tau: float | None = None  # Pb: τ of the hand-speed peak (fraction of T)
+    speed_skew: float | None = None  # Pb: skewness of the hand-speed profile over τ
+    jerk_cost: float | None = None  # Pb: ∫ |d³H/dτ³|² dτ of the hand path (mm² with T = 1)
+    joint_excursion_rad: list[float] | None = None  # Pb: max − min of each joint over [0, 1] (rad)
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)
