@@ -46,7 +46,14 @@ def _cell(record: dict, key: str) -> str | None:
 @click.command("run")
 @problem_options
 @click.option("--solver", "solvers", multiple=True, help="Solver name (repeatable); 'all' = every available.")
-@click.option("--starts", type=int, default=1, show_default=True, help="Deterministic multi-start count.")
+@click.option("--starts", type=int, default=1, show_default=True, help="Deterministic multi-start count K.")
+@click.option(
+    "--perturbed",
+    type=int,
+    default=0,
+    show_default=True,
+    help="P copies of start 0, each moved by ±1e-7 rad of seeded noise (stability of the verdict).",
+)
 @click.option("--option", "options", multiple=True, help="SOLVER.KEY=VALUE (repeatable).")
 @click.option(
     "--time-limit", "time_limit", type=float, default=60.0, show_default=True, help="Per solve, seconds."
@@ -80,6 +87,7 @@ def run_command(
     theta_f_deg,
     solvers,
     starts,
+    perturbed,
     options,
     time_limit,
     out,
@@ -101,6 +109,7 @@ def run_command(
         dt=dt,
         solvers=solvers,
         starts=starts,
+        perturbed=perturbed,
         options=parse_options(options),
         theta_f_deg=parse_angles(theta_f_deg),
         time_limit_s=time_limit,

@@ -8,7 +8,8 @@ max_rounds = 30                                    # the adaptive loop's round l
 certify = false                                    # the continuous-time certificate on fixed grids too
 solvers = ["ipopt", "snopt"]
 repeats = 1
-starts = 1
+starts = 1                                         # K: start 0 = θ0, 1 … K−1 scrambled Sobol
+perturbed = 0                                      # P: copies of start 0 moved by ±1e-7 rad noise
 time_limit_s = 60
 [options.ipopt]        # per solver, as --option
 max_iter = 500
@@ -69,6 +70,7 @@ class SweepConfig:
     adaptive_dt: float = ADAPTIVE_DT
     max_rounds: int = MAX_ROUNDS
     certify: bool = False
+    perturbed: int = 0
 
     def grids_of(self, part: str) -> list[tuple[str, float | None]]:
         """(grid, Δ) of every instance a problem of this part gets: Pa once; Pb fixed × every Δ
@@ -94,7 +96,7 @@ class SweepConfig:
     def planned(self, repeats: int | None = None) -> list[tuple[str, float | None, str, int, float]]:
         """(problem, Δ, solver, solves, time limit per solve in s) of every cell of the sweep, before
         anything is built; a scene file counts under its own path."""
-        per_cell = self.starts * (repeats or self.repeats)
+        per_cell = (self.starts + self.perturbed) * (repeats or self.repeats)
         cells = []
         for spec in self.problems:
             name = spec.problem or f"{spec.scene_file}:{spec.part}"
@@ -207,6 +209,7 @@ def load_config(path: Path) -> SweepConfig:
             raise top.fail("solvers", str(exc)) from None
     repeats = top.integer("repeats", 1, minimum=1)
     starts = top.integer("starts", 1, minimum=1)
+    perturbed = top.integer("perturbed", 0, minimum=0)
     time_limit_s = top.number("time_limit_s", 60.0, positive=True, most=MAX_TIME_LIMIT_S)
     options: dict[str, dict[str, Any]] = {}
     option_table = top.table("options", required=False)
@@ -248,4 +251,5 @@ def load_config(path: Path) -> SweepConfig:
         adaptive_dt,
         max_rounds,
         certify,
+        perturbed,
     )

@@ -61,6 +61,25 @@ def start_points(prepared: Prepared, count: int) -> list[np.ndarray]:
     return starts
 
 
+PERTURBATION_RAD = 1e-7  # half-width of the uniform noise of a perturbed copy of start 0
+
+
+def perturbed_start(prepared: Prepared, copy: int) -> np.ndarray:
+    """Perturbed copy `copy` (1 … P) of start 0: each free variable moved by uniform noise in
+    ±1e−7 rad from numpy.random.default_rng(copy), clipped to its bounds — the same point for
+    every user (HARNESS.md Additions)."""
+    nlp = prepared.nlp
+    noise = np.random.default_rng(copy).uniform(-PERTURBATION_RAD, PERTURBATION_RAD, nlp.n)
+    return np.clip(nlp.x0 + noise, nlp.lbx, nlp.ubx)
+
+
+def job_start(prepared: Prepared, start: int, perturbation: int | None) -> np.ndarray:
+    """The start point of a solve: start `start` of the set, or perturbed copy of start 0."""
+    if perturbation is not None:
+        return perturbed_start(prepared, perturbation)
+    return start_points(prepared, start + 1)[start]
+
+
 def full_x(instance: Instance, free: np.ndarray) -> np.ndarray:
     """All 11 joints (rad): the free values in joint order, fixed joints at their values."""
     x = instance.start_rad.copy()

@@ -46,6 +46,7 @@ class RunRequest:
     grid: str = "fixed"
     max_rounds: int = MAX_ROUNDS
     certify: bool = False
+    perturbed: int = 0
 
 
 def solver_names(requested: Sequence[str]) -> list[str]:
@@ -105,6 +106,8 @@ def sweep_config(request: RunRequest) -> SweepConfig:
     names = solver_names(request.solvers)
     if request.starts < 1:
         raise UserError(f"--starts must be at least 1, got {request.starts}")
+    if request.perturbed < 0:
+        raise UserError(f"--perturbed must be 0 or more, got {request.perturbed}")
     if request.jobs < 1:
         raise UserError(f"-j must be at least 1, got {request.jobs}")
     if not 0 < request.time_limit_s <= MAX_TIME_LIMIT_S:
@@ -152,6 +155,7 @@ def sweep_config(request: RunRequest) -> SweepConfig:
         adaptive_dt=request.dt if adaptive and request.dt is not None else ADAPTIVE_DT,
         max_rounds=request.max_rounds,
         certify=request.certify,
+        perturbed=request.perturbed,
     )
 
 

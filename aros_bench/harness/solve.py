@@ -54,6 +54,8 @@ def base_record(
     status: Status = Status.SKIPPED,
     message: str | None = None,
     grid: str = "fixed",
+    time_limit_s: float | None = None,
+    perturbation: int | None = None,
 ) -> Record:
     """A record with everything known before the solve; status and results filled in after."""
     instance = prepared.instance
@@ -102,6 +104,8 @@ def base_record(
         jobs=jobs,
         provenance=provenance(),
         grid=grid,
+        time_limit_s=time_limit_s,
+        perturbation=perturbation,
     )
 
 
@@ -109,7 +113,13 @@ MAX_LABEL = 60  # characters of a solver's name kept in its log's file name
 
 
 def log_file_name(
-    instance_name: str, dt: float | None, solver: str, start: int, repeat: int, grid: str = "fixed"
+    instance_name: str,
+    dt: float | None,
+    solver: str,
+    start: int,
+    repeat: int,
+    grid: str = "fixed",
+    perturbation: int | None = None,
 ) -> str:
     """The name of a solve's log: safe for any solver name (`ampl:/abs/path/exe` included). A name
     that had to be cleaned up, or shortened, gets a hash of the full name, so two never share a log."""
@@ -118,7 +128,8 @@ def log_file_name(
         label = f"{label[:MAX_LABEL]}-{hashlib.sha256(solver.encode()).hexdigest()[:8]}"
     steps = f"_dt{dt:g}" if dt is not None else ""
     steps += "_adaptive" if grid == "adaptive" else ""
-    return f"{instance_name}{steps}_{label}_s{start}_r{repeat}.log"
+    copy = f"p{perturbation}" if perturbation is not None else ""
+    return f"{instance_name}{steps}_{label}_s{start}{copy}_r{repeat}.log"
 
 
 def solve_one(
@@ -136,6 +147,7 @@ def solve_one(
     grid: str = "fixed",
     max_rounds: int = MAX_ROUNDS,
     certify_fixed: bool = False,
+    perturbation: int | None = None,
 ) -> Record:
     """Run one solver from one start (on a fixed grid, or the adaptive loop from that grid), then
     judge the answer ourselves. `options` are overrides of
@@ -156,6 +168,8 @@ def solve_one(
         jobs=jobs,
         options=options,
         grid=grid,
+        time_limit_s=time_limit_s,
+        perturbation=perturbation,
     )
     ok, reason = solver.available()
     if not ok:
@@ -166,9 +180,9 @@ def solve_one(
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
         steps = prepared.instance.grid
-        log_path = log_dir / log_file_name(
-            prepared.instance.name, steps.dt if steps else None, solver_name, start, repeat, grid
-        )
+        dt = steps.dt if steps else None
+        name = log_file_name(prepared.instance.name, dt, solver_name, start, repeat, grid, perturbation)
+        log_path = log_dir / name
     limits = Limits(time_s=time_limit_s, log_path=log_path)
     if grid == "adaptive":
         return solve_adaptive(prepared, record, solver, options, limits, start_free, max_rounds)

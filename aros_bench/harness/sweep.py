@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.instance import Instance, bounce_posture_instance
@@ -37,7 +39,7 @@ from ..store.records import (
     write_csv,
 )
 from .config import MAX_ROUNDS, ProblemSpec, SweepConfig
-from .prepare import Prepared, prepare, start_points
+from .prepare import Prepared, job_start, prepare
 from .reference import reference_theta_f
 from .solve import base_record, new_run_id, solve_one
 from .status import Status
@@ -52,10 +54,17 @@ BUILD_MB_PER_STEP = 282.0 / 200
 
 
 def job_key(
-    instance: Instance, solver: str, options: dict, start: int, repeat: int, grid: str = "fixed"
+    instance: Instance,
+    solver: str,
+    options: dict,
+    start: int,
+    repeat: int,
+    grid: str = "fixed",
+    perturbation: int | None = None,
 ) -> tuple:
     n_steps = instance.grid.n_steps if instance.grid else None
-    return resume_key(instance.scene.sha256, instance.part, n_steps, solver, options, start, repeat, grid)
+    sha = instance.scene.sha256
+    return resume_key(sha, instance.part, n_steps, solver, options, start, repeat, grid, perturbation)
 
 
 def _without_options(key: tuple) -> tuple:
@@ -64,8 +73,8 @@ def _without_options(key: tuple) -> tuple:
 
 @dataclass(frozen=True)
 class Job:
-    """One solve of a sweep: a prepared instance, a solver with its checked options, a start and
-    a repeat, under a time limit."""
+    """One solve of a sweep: a prepared instance, a solver with its checked options, a start (or a
+    perturbed copy of start 0) and a repeat, under a time limit."""
 
     prepared: Prepared
     solver: str
@@ -74,15 +83,22 @@ class Job:
     repeat: int
     time_limit_s: float
     grid: str = "fixed"
+    perturbation: int | None = None
 
     @property
     def key(self) -> tuple:
-        return job_key(self.prepared.instance, self.solver, self.options, self.start, self.repeat, self.grid)
+        instance, perturbation = self.prepared.instance, self.perturbation
+        return job_key(instance, self.solver, self.options, self.start, self.repeat, self.grid, perturbation)
+
+    @property
+    def start_free(self) -> np.ndarray:
+        return job_start(self.prepared, self.start, self.perturbation)
 
     @property
     def label(self) -> str:
         grid = " adaptive" if self.grid == "adaptive" else ""
-        return f"{self.prepared.instance.name}{grid} {self.solver} s{self.start} r{self.repeat}"
+        copy = f"p{self.perturbation}" if self.perturbation is not None else ""
+        return f"{self.prepared.instance.name}{grid} {self.solver} s{self.start}{copy} r{self.repeat}"
 
 
 @dataclass(frozen=True)
@@ -97,7 +113,6 @@ class SweepContext:
 
 
 def _solve(job: Job, context: SweepContext) -> Record:
-    starts = start_points(job.prepared, job.start + 1)
     return solve_one(
         job.prepared,
         job.solver,
@@ -105,7 +120,8 @@ def _solve(job: Job, context: SweepContext) -> Record:
         job.time_limit_s,
         context.run_id,
         start=job.start,
-        start_free=starts[job.start],
+        start_free=job.start_free,
+        perturbation=job.perturbation,
         repeat=job.repeat,
         jobs=context.jobs,
         log_dir=context.log_dir,
@@ -125,9 +141,8 @@ def share_preparation(job: Job) -> None:
     """The solver's problem-only preparation (a .nl file) done here, in the parent, once per
     instance and start, so that every worker forked after it inherits it."""
     solver = registry.get(job.solver)
-    starts = start_points(job.prepared, job.start + 1)
     with contextlib.suppress(Exception):  # the worker meets the same failure and records it
-        solver.prepare(dataclasses.replace(job.prepared.nlp, x0=starts[job.start]))
+        solver.prepare(dataclasses.replace(job.prepared.nlp, x0=job.start_free))
 
 
 def start_job(job: Job, context: SweepContext) -> Worker:
@@ -153,19 +168,20 @@ def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
         )
     else:
         status, message = Status.ERROR, f"worker exited with status {outcome.exit_code} and no record"
-    starts = start_points(job.prepared, job.start + 1)
     record = base_record(
         job.prepared,
         job.solver,
         context.run_id,
         repeat=job.repeat,
         start=job.start,
-        start_x=starts[job.start],
+        start_x=job.start_free,
         jobs=context.jobs,
         options=job.options,
         status=status,
         message=message,
         grid=job.grid,
+        time_limit_s=job.time_limit_s,
+        perturbation=job.perturbation,
     )
     record.solver_version = registry.get(job.solver).version()
     record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
@@ -268,24 +284,25 @@ class Sweep:
 
     def _work(
         self, instance: Instance, grids: tuple[str, ...]
-    ) -> Iterator[tuple[str, dict[str, Any], int, int, float, str]]:
-        """(solver, options, start, repeat, time limit, grid) of every solve of an instance not yet
-        done."""
+    ) -> Iterator[tuple[str, dict[str, Any], int, int, float, str, int | None]]:
+        """(solver, options, start, repeat, time limit, grid, perturbation) of every solve of an
+        instance not yet done: the K starts, then the P perturbed copies of start 0."""
+        starts = [(start, None) for start in range(self.config.starts)]
+        starts += [(0, copy) for copy in range(1, self.config.perturbed + 1)]
         for grid, solver in ((g, s) for g in grids for s in self.config.solvers):
             options = self.config.options_for(solver)
             limit = self.config.time_limit(solver, instance.part)
-            for start in range(self.config.starts):
-                for repeat in range(self.repeats):
-                    key = job_key(instance, solver, options, start, repeat, grid)
-                    if key in self.done_keys:
-                        continue
-                    held = self.held_options.get(_without_options(key))
-                    if held is not None:
-                        raise UserError(
-                            f"--resume: {self.out_dir} ran {instance.name} {solver} start {start} with other "
-                            f"options ({held}); continue with the same config, or start a new --out"
-                        )
-                    yield solver, options, start, repeat, limit, grid
+            for (start, copy), repeat in ((s, r) for s in starts for r in range(self.repeats)):
+                key = job_key(instance, solver, options, start, repeat, grid, copy)
+                if key in self.done_keys:
+                    continue
+                held = self.held_options.get(_without_options(key))
+                if held is not None:
+                    raise UserError(
+                        f"--resume: {self.out_dir} ran {instance.name} {solver} start {start} with other "
+                        f"options ({held}); continue with the same config, or start a new --out"
+                    )
+                yield solver, options, start, repeat, limit, grid, copy
 
     def _skip(self, skipped: Skipped, grids: tuple[str, ...]) -> None:
         """`skipped` records for every job of a Pb without θf; M and n_vars do not depend on θf, so
@@ -296,7 +313,7 @@ class Sweep:
         if not work:
             return
         prepared = prepare(instance)
-        for solver, options, start, repeat, _, grid in work:
+        for solver, options, start, repeat, limit, grid, copy in work:
             record = base_record(
                 prepared,
                 solver,
@@ -307,6 +324,8 @@ class Sweep:
                 options=options,
                 message=skipped.reason,
                 grid=grid,
+                time_limit_s=limit,
+                perturbation=copy,
             )
             record.theta_f = None
             self._keep(record)
@@ -327,10 +346,14 @@ class Sweep:
         """Problem-only preparation (a .nl) that several jobs read is done here, before any worker
         starts (while workers run, the parent only schedules); a .nl only one job reads is written
         by its worker, in parallel with the others."""
-        users = Counter((id(job.prepared), job.start) for job in jobs if prepares(job.solver))
-        done: set[tuple[int, int]] = set()
+
+        def point(job: Job) -> tuple[int, int, int | None]:
+            return id(job.prepared), job.start, job.perturbation
+
+        users = Counter(point(job) for job in jobs if prepares(job.solver))
+        done: set[tuple[int, int, int | None]] = set()
         for job in jobs:
-            key = (id(job.prepared), job.start)
+            key = point(job)
             if users[key] > 1 and key not in done and prepares(job.solver):
                 share_preparation(job)
                 done.add(key)
@@ -347,7 +370,7 @@ class Sweep:
                 if work:
                     self._say_cost(instance)
                     prepared = prepare(instance)
-                    if any(item[-1] == "adaptive" for item in work):
+                    if any(item[5] == "adaptive" for item in work):
                         prepared.assembly  # noqa: B018 (built here, so that every forked worker inherits it)
                     planned.extend(Job(prepared, *item) for item in work)
         return planned

@@ -277,8 +277,9 @@ def distinguish_scenes(records: list[dict]) -> list[dict]:
 
 
 def paper_records(records: list[dict]) -> list[dict]:
-    """What Tables 1–2 are made of: fixed grids (a record without `grid` is fixed)."""
-    return [r for r in records if (r.get("grid") or "fixed") == "fixed"]
+    """What Tables 1–2 are made of: fixed grids (a record without `grid` is fixed) and unperturbed
+    starts (perturbed copies of start 0 feed the stability statistic only)."""
+    return [r for r in records if (r.get("grid") or "fixed") == "fixed" and r.get("perturbation") is None]
 
 
 def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:

@@ -43,6 +43,7 @@ OPTIONAL_NUMBERS = (
     "speed_peak_tau",
     "speed_skew",
     "jerk_cost",
+    "time_limit_s",
 )
 COUNTS = ("n_vars", "M", "rows_to_solver", "repeat", "start")  # required whole numbers ≥ 0
 OPTIONAL_COUNTS = ("N_T", "iterations", "jobs", "schema_version", "rounds", "rows_final")

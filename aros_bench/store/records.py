@@ -24,7 +24,7 @@ RECORDS_CSV = "records.csv"
 SCHEMA_VERSION = 5  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
-# jerk_cost, joint_excursion_rad)
+# jerk_cost, joint_excursion_rad, time_limit_s)
 GRIDS = ("fixed", "adaptive")
 PACKAGES = (
     "aros-bench",
@@ -145,6 +145,7 @@ class Record:
     working_set: list | None = None  # adaptive: [[τ, sphere, object], …] of the final round
     instants: list[float] | None = None  # adaptive: every τ at which rows were imposed
     rows_final: int | None = None  # adaptive: rows the solver saw in the final round
+    time_limit_s: float | None = None  # the limit this solve ran under (s): profiles charge failures at it
     perturbation: int | None = None  # 1 … P: a perturbed copy of start 0 (null: an unperturbed start)
     straightness: float | None = None  # Pb: hand-path length / straight-line distance (docs/motion.md)
     speed_peak_tau: float | None = None  # Pb: τ of the hand-speed peak (fraction of T)
