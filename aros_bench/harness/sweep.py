@@ -287,7 +287,7 @@ class Sweep:
     ) -> Iterator[tuple[str, dict[str, Any], int, int, float, str, int | None]]:
         """(solver, options, start, repeat, time limit, grid, perturbation) of every solve of an
         instance not yet done: the K starts, then the P perturbed copies of start 0."""
-        starts = [(start, None) for start in range(self.config.starts)]
+        starts: list[tuple[int, int | None]] = [(start, None) for start in range(self.config.starts)]
         starts += [(0, copy) for copy in range(1, self.config.perturbed + 1)]
         for grid, solver in ((g, s) for g in grids for s in self.config.solvers):
             options = self.config.options_for(solver)
