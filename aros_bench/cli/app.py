@@ -112,9 +112,10 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
 @click.option(
     "--table",
     "which",
-    type=click.Choice(["1", "2", "3"]),
+    type=click.Choice(["1", "2", "3", "stats", "motion"]),
     default=None,
-    help="Default: 1 and 2; 3 = continuous time.",
+    help="Default: 1 and 2; 3 = continuous time; stats = verdicts over starts (Table 4); motion = "
+    "human-likeness of each Pb motion.",
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
@@ -127,14 +128,17 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
     help="Start 0 only, or each solver's best verified start.",
 )
 def table_command(run_dir, which, fmt, starts) -> None:
-    """Tables 1–2 of the paper (and Table 3, Pb in continuous time) from a run directory's records."""
+    """Tables 1–2 of the paper (Table 3: Pb in continuous time; stats: verdict statistics; motion:
+    human-likeness) from a run directory's records."""
     from ..report.tables import render
     from ..store.reading import read_run_records
 
-    if which == "3" and starts != "first":
-        raise UserError("--table 3 shows start 0 only: leave out --starts best")
+    if which in ("3", "stats", "motion") and starts != "first":
+        what = "shows start 0 only" if which == "3" else "has every start already"
+        raise UserError(f"--table {which} {what}: leave out --starts best")
     records = read_run_records(run_dir)
-    click.echo(render(records, table=None if which is None else int(which), fmt=fmt, starts=starts))
+    table = int(which) if which in ("1", "2", "3") else which
+    click.echo(render(records, table=table, fmt=fmt, starts=starts))
 
 
 @cli.command("verify")

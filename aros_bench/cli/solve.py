@@ -79,6 +79,12 @@ def _cell(record: dict, key: str) -> str | None:
 @click.option(
     "--certify", is_flag=True, help="Pb on a fixed grid: also prove (or refute) it in continuous time."
 )
+@click.option(
+    "--all-records",
+    "all_records",
+    is_flag=True,
+    help="With --starts K > 1 or --perturbed P: every record, not the summary per solver.",
+)
 def run_command(
     problem,
     scene_file,
@@ -97,6 +103,7 @@ def run_command(
     grid,
     max_rounds,
     certify,
+    all_records,
 ) -> None:
     """Solve one problem with one or more solvers; every answer is checked independently."""
     from ..harness.run import RunRequest, execute
@@ -127,15 +134,24 @@ def run_command(
             click.echo(record.to_json())
         else:
             shown.append(json.loads(record.to_json()))
-            click.echo(f"  {record.problem} {record.solver} start {record.start}: {record.status}", err=True)
+            copy = f" copy {record.perturbation}" if record.perturbation is not None else ""
+            click.echo(
+                f"  {record.problem} {record.solver} start {record.start}{copy}: {record.status}", err=True
+            )
 
     if jobs > 1:
         click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
     out_dir, sweep = execute(request, emit)
-    if not as_json:
-        columns = RUN_COLUMNS + (
-            CONTINUOUS_COLUMNS if any(r.get("certified") is not None for r in shown) else []
-        )
+    if as_json:
+        pass
+    elif (starts > 1 or perturbed > 0) and not all_records:
+        from ..report.table4 import SUMMARY_COLUMNS, run_summary
+
+        emit_table(run_summary(shown), SUMMARY_COLUMNS)
+        click.echo(f"every record: --all-records, or aros-bench table {out_dir} --table stats", err=True)
+    else:
+        columns = RUN_COLUMNS + ["perturbation"] * (perturbed > 0)
+        columns += CONTINUOUS_COLUMNS if any(r.get("certified") is not None for r in shown) else []
         emit_table([{k: _cell(r, k) for k in columns} for r in shown], columns)
     click.echo(f"records: {out_dir}", err=True)
     _end(sweep)

@@ -285,17 +285,22 @@ def _latex(table: Table) -> str:
 
 
 def render(
-    records: list[dict], table: int | None = None, fmt: str = "markdown", starts: str = "first"
+    records: list[dict], table: int | str | None = None, fmt: str = "markdown", starts: str = "first"
 ) -> str:
-    """Table 1 and/or Table 2 (None = both, Table 1 first), or Table 3, as markdown, csv or latex."""
+    """Table 1 and/or Table 2 (None = both, Table 1 first), Table 3 (continuous time), the verdict
+    statistics ("stats", Table 4) or the motion metrics ("motion"), as markdown, csv or latex."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
-    if table == 3:
-        from . import table3
-
+    if str(table) in ("3", "stats", "motion"):
         if starts != "first":
-            raise ValueError("Table 3 shows start 0 only: leave out --starts best")
-        return {"markdown": table3.markdown, "csv": table3.csv, "latex": table3.latex}[fmt](records)
+            what = "shows start 0 only" if str(table) == "3" else "has every start already"
+            raise ValueError(f"--table {table} {what}: leave out --starts best")
+        if str(table) == "motion":
+            raise ValueError("--table motion: not yet")  # MOTION-PENDING
+        from . import table3, table4
+
+        module = table3 if str(table) == "3" else table4
+        return {"markdown": module.markdown, "csv": module.csv, "latex": module.latex}[fmt](records)
     table = check_request(table, starts)
     if fmt == "csv":
         return cells(records, starts, table).to_csv(index=False, lineterminator="\n")

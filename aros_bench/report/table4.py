@@ -1,0 +1,144 @@
+"""Table 4: how far the verdicts of Tables 1–2 can be trusted (`table --table stats`, the report).
+
+One block per instance (problem, Δ, grid), one row per solver: start 0 as Tables 1–2 show it, the
+success rate over the K starts with its Wilson 95 % interval, how many starts reach the best known
+objective, the median (IQR) CPU of the successful starts, and how many of the P perturbed copies of
+start 0 agree with it — stable (≥ 7/8) or a coin-flip. The numbers are report/stats.py's; CSV is
+its long table, with the columns docs/harness.md names.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from .stats import COIN_FLIP, COLUMNS, instance_label, stats_rows, texts
+
+HEADER = (
+    "Solver",
+    "Start 0",
+    "Success [95 % CI]",
+    "At best",
+    "CPU median (IQR) s",
+    "Perturbed agree",
+    "Verdict",
+)
+TITLE = "Verdicts over K starts and P perturbed copies of start 0"
+NOTES = (
+    "Start 0 - the cell of Tables 1–2 (marks as there). Success - starts that are optimal (Pb: also "
+    "collision-free) of the K starts, with the Wilson score interval at 95 %. At best - starts within "
+    "1e−6 + 1e−6·|f*| of the best known objective f* of the instance (printed with it). CPU - median "
+    "(interquartile range) over the successful starts. Perturbed agree - copies of start 0 moved by "
+    "±1e−7 rad whose status class and objective equal start 0's; stable when at least 7/8 agree, "
+    "else a coin-flip. ‡ - every start absent (not installed, skipped)."
+)
+
+
+def _blocks(frame: pd.DataFrame):
+    for (problem, dt, grid), block in frame.groupby(["problem", "dt", "grid"], sort=False, dropna=False):
+        dt = None if pd.isna(dt) else float(dt)
+        best = block["best_objective"].iloc[0]
+        shown = "none" if best is None or pd.isna(best) else f"{best:.6f}"
+        yield f"{instance_label(str(problem), dt, str(grid))} (f* = {shown})", block
+
+
+def markdown(records: list[dict]) -> str:
+    from .tables import _markdown_grid
+
+    frame = stats_rows(records)
+    out = [f"**Table 4.** {TITLE}.", ""]
+    if frame.empty:
+        return "\n".join([*out, "No records."]) + "\n"
+    for title, block in _blocks(frame):
+        rows = [[t.replace("|", r"\|") for t in texts(row)] for _, row in block.iterrows()]
+        out += [f"*{title}*", "", *_markdown_grid(list(HEADER), rows), ""]
+    out.append(NOTES.replace("#", r"\#"))
+    return "\n".join(out) + "\n"
+
+
+def latex(records: list[dict]) -> str:
+    from .tables import _latex_escape
+
+    frame = stats_rows(records)
+    out = [
+        r"% requires \usepackage{booktabs}",
+        r"\begin{table}[htbp]",
+        r"\centering",
+        rf"\caption{{{TITLE}.}}",
+        r"\label{tab:aros-table4}",
+        r"\begin{tabular}{llllrll}",
+        r"\toprule",
+        " & ".join(_latex_escape(c) for c in HEADER) + r" \\",
+    ]
+    for title, block in _blocks(frame):
+        out += [r"\midrule", rf"\multicolumn{{7}}{{l}}{{\textit{{{_latex_escape(title)}}}}} \\"]
+        out += [
+            " & ".join(_marks(_latex_escape(t)) for t in texts(row)) + r" \\" for _, row in block.iterrows()
+        ]
+    note = _marks(_latex_escape(NOTES))
+    out += [
+        r"\bottomrule",
+        r"\end{tabular}",
+        "",
+        r"\smallskip",
+        r"{\footnotesize " + note + "}",
+        r"\end{table}",
+    ]
+    return "\n".join(out).replace("Δ", r"$\Delta$") + "\n"
+
+
+def _marks(text: str) -> str:
+    """The tables' marks in LaTeX math (the escaping of Tables 1–2 leaves them as they are)."""
+    for mark, math in (("†", r"$\dagger$"), ("‡", r"$\ddagger$"), ("°", r"$^{\circ}$"), ("±", r"$\pm$")):
+        text = text.replace(mark, math)
+    return text
+
+
+def csv(records: list[dict]) -> str:
+    return stats_rows(records)[list(COLUMNS)].to_csv(index=False, lineterminator="\n")
+
+
+def coin_flips(records: list[dict]) -> list[str]:
+    """One line per verdict that is a coin-flip: instance, solver, start 0's status, agreement."""
+    frame = stats_rows(records)
+    lines = []
+    for _, row in frame[frame["verdict"] == COIN_FLIP].iterrows():
+        dt = None if pd.isna(row["dt"]) else float(row["dt"])
+        lines.append(
+            f"{instance_label(str(row['problem']), dt, str(row['grid']))} {row['solver']}: start 0 "
+            f"{row['start0_status']}, {int(row['agreeing'])}/{int(row['perturbed'])} perturbed copies agree"
+        )
+    return lines
+
+
+SUMMARY_COLUMNS = ["problem", "dt", "grid", "solver", "start 0", "success", "best", "at best", "stability"]
+
+
+def run_summary(records: list[dict]) -> list[dict]:
+    """One line per solver × instance for `aros-bench run --starts K [--perturbed P]`: start 0's
+    status, the successful starts, the solver's best objective (and which start found it), the
+    starts at the best known objective and the perturbed copies agreeing (with the verdict)."""
+    lines = []
+    for _, row in stats_rows(records).iterrows():
+        best = "" if pd.isna(row["own_best_objective"]) else f"{row['own_best_objective']:.6f}"
+        best += "" if pd.isna(row["own_best_start"]) else f" (start {int(row['own_best_start'])})"
+        stability = (
+            ""
+            if pd.isna(row["perturbed"]) or not row["perturbed"]
+            else (f"{int(row['agreeing'])}/{int(row['perturbed'])} {row['verdict']}")
+        )
+        success = "‡" if pd.isna(row["successes"]) else f"{int(row['successes'])}/{int(row['starts'])}"
+        at_best = "" if pd.isna(row["at_best"]) else f"{int(row['at_best'])}/{int(row['starts'])}"
+        lines.append(
+            {
+                "problem": row["problem"],
+                "dt": None if pd.isna(row["dt"]) else f"{row['dt']:g}",
+                "grid": row["grid"],
+                "solver": row["solver"],
+                "start 0": f"{row['start0_status']}{'°' if row['_start0_mark'] == '°' else ''}",
+                "success": success,
+                "best": best or None,
+                "at best": at_best or None,
+                "stability": stability or None,
+            }
+        )
+    return lines
