@@ -265,3 +265,15 @@ def test_robustness_config_is_the_issue_s():
     assert set(config.solvers) == {"ipopt-lbfgs", "ipopt", "snopt", "bonmin", "uno-filtersqp", "nlopt-slsqp"}
     assert sum(cell[3] for cell in config.planned()) == 12 * 6 * 16
     assert math.isfinite(config.time_limit_s) and json.dumps(config.problems, default=str)
+
+
+def test_regress_and_tables_take_start_0_unperturbed():
+    from aros_bench.report.regress import baseline_rows
+    from aros_bench.report.tables import render
+
+    records = [record(status="optimal", objective=1.0, collision_free=True)]
+    records += [record(perturbation=c, status="failed", objective=None, x=None) for c in (1, 2)]
+    rows = baseline_rows(records)
+    assert len(rows) == 1 and rows.loc[0, "status"] == "optimal"
+    cells = pd.read_csv(io.StringIO(render(records, table=2, fmt="csv")))
+    assert list(cells["status"]) == ["optimal"]

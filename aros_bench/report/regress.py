@@ -50,7 +50,7 @@ class Comparison:
 
 
 def baseline_rows(records: list[dict]) -> pd.DataFrame:
-    """One row per (problem, N_T, solver): start 0, repeat 0."""
+    """One row per (problem, N_T, grid, solver): start 0 (unperturbed), repeat 0."""
     rows = [
         {
             "problem": r["problem"],
@@ -66,7 +66,7 @@ def baseline_rows(records: list[dict]) -> pd.DataFrame:
             "grid": r.get("grid") or "fixed",
         }
         for r in records
-        if r["start"] == 0 and r["repeat"] == 0
+        if r["start"] == 0 and r["repeat"] == 0 and r.get("perturbation") is None
     ]
     frame = pd.DataFrame(rows, columns=BASELINE_COLUMNS)
     return frame.sort_values(["problem", "N_T", "grid", "solver"], na_position="first").reset_index(drop=True)
