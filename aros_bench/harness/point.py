@@ -31,8 +31,7 @@ from ..solvers.ampl import claim_of, read_sol
 from ..solvers.base import Claim
 from ..store.records import Record
 from .prepare import Prepared, full_x
-from .solve import base_record, new_run_id
-from .status import classify
+from .solve import base_record, new_run_id, record_verification
 from .verify import verify_point
 
 OUTSIDE = "outside"
@@ -195,21 +194,8 @@ def judge_outside(prepared: Prepared, point: OutsidePoint, solver: str) -> tuple
     record.message = point.message
     theta = np.asarray(point.theta, dtype=float)
     check = verify_point(instance, theta)
-    record.x = [float(v) for v in theta]
-    if instance.part == "a":
-        record.theta_f = list(record.x)
-    record.objective = check.objective
-    record.max_violation = check.max_violation
-    passed = check.feasible
-    if check.dense is not None:
-        record.dense_min_margin = check.dense.min_margin
-        record.dense_where = check.dense.where
-        record.joint_excess = check.dense.joint_excess_rad
-        record.collision_free = check.dense.collision_free
-        passed = passed and check.dense.collision_free
-    record.status = classify(point.claim, check.feasible)
-    if not check.feasible and record.message is None:
-        record.message = f"worst row {check.worst_row}: violation {check.max_violation:.3g}"
+    record_verification(record, theta, check, point.claim)
+    passed = check.feasible and (check.dense is None or check.dense.collision_free)
     return record, passed
 
 

@@ -1,4 +1,5 @@
-"""`aros-bench verify RUN`: re-check every record of a run directory with today's code."""
+"""`aros-bench verify RUN`: re-check every record of a run directory with today's code (the point's
+rows, objective and status, the dense check, the certificate, the motion metrics)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 from ..models.catalog import resolve_scene
 from ..models.certificate import Certificate
 from ..models.margins import RowKey
+from ..models.motion_metrics import MotionMetrics
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
@@ -75,6 +77,7 @@ def recheck_record(record: dict) -> list[str]:
     if status in NEEDS_INFEASIBLE and check.feasible:
         problems.append(f"status {status} but the point is feasible now")
     problems += _recheck_dense(record, check.dense)
+    problems += _recheck_metrics(record, check.metrics)
     if check.certificate is not None:
         problems += _recheck_certificate(record, check.certificate)
     return [f"{label}: {p}" for p in problems]
@@ -89,6 +92,36 @@ def _recheck_dense(record: dict, dense) -> list[str]:
     if _differs(dense.min_margin, record["dense_min_margin"], rel=1e-9):
         problems.append(f"dense_min_margin {record['dense_min_margin']} → {dense.min_margin}")
     return problems
+
+
+METRIC_KEYS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
+METRIC_REL, METRIC_ABS = 1e-6, 1e-9  # the metrics are recomputed from x: only rounding may differ
+
+
+def _recheck_metrics(record: dict, metrics: MotionMetrics | None) -> list[str]:
+    """Today's motion metrics (docs/motion.md) against the record's. A record that carries none of
+    them was written before they existed and is not flagged."""
+    keys = (*METRIC_KEYS, "joint_excursion_rad")
+    if metrics is None or all(record.get(k) is None for k in keys):
+        return []
+    problems = []
+    for key in METRIC_KEYS:
+        now = getattr(metrics, key)
+        if _differs(number_or_none(record.get(key)), now, rel=METRIC_REL, abs_=METRIC_ABS):
+            problems.append(f"{key} {record.get(key)} → {now}")
+    stored, now = record.get("joint_excursion_rad"), metrics.joint_excursion_rad
+    if _lists_differ(stored, now):
+        problems.append(f"joint_excursion_rad {stored} → {list(now) if now is not None else None}")
+    return problems
+
+
+def _lists_differ(stored: list | None, now: tuple[float, ...] | None) -> bool:
+    if stored is None or now is None:
+        return (stored is None) != (now is None)
+    if len(stored) != len(now):
+        return True
+    pairs = zip(stored, now, strict=True)
+    return any(_differs(number_or_none(a), b, METRIC_REL, METRIC_ABS) for a, b in pairs)
 
 
 def _recheck_certificate(record: dict, certificate: Certificate) -> list[str]:

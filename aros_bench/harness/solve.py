@@ -298,6 +298,33 @@ def interrupts_reraised() -> Iterator[None]:
         raise KeyboardInterrupt
 
 
+def record_verification(record: Record, theta: np.ndarray, check: Verification, claim: Claim | None) -> None:
+    """A record filled in from our verification of the point θ (rad, 11 joints) and what the solver
+    claimed: objective, rows, the dense check, the certificate, the motion metrics, the status."""
+    record.x = [float(v) for v in theta]
+    if record.part == "a":
+        record.theta_f = list(record.x)
+    record.objective = check.objective
+    record.max_violation = check.max_violation
+    if check.dense is not None:
+        record.dense_min_margin = check.dense.min_margin
+        record.dense_where = check.dense.where
+        record.joint_excess = check.dense.joint_excess_rad
+        record.collision_free = check.dense.collision_free
+    record.status = classify(claim, check.feasible)
+    if not check.feasible and record.message is None:
+        record.message = f"worst row {check.worst_row}: violation {check.max_violation:.3g}"
+    if check.certificate is not None:
+        record.certified = check.certificate.certified
+        record.certified_min_margin = check.certificate.min_margin
+    if check.metrics is not None:
+        metrics = check.metrics
+        record.straightness, record.speed_peak_tau = metrics.straightness, metrics.speed_peak_tau
+        record.speed_skew, record.jerk_cost = metrics.speed_skew, metrics.jerk_cost
+        excursion = metrics.joint_excursion_rad
+        record.joint_excursion_rad = list(excursion) if excursion is not None else None
+
+
 def judge(
     prepared: Prepared,
     record: Record,
@@ -333,20 +360,5 @@ def judged(
     check0 = _cpu()
     check = verify_point(prepared.instance, theta, working, certify_from)
     record.check_s = _cpu() - check0
-    record.x = list(theta)
-    if prepared.instance.part == "a":
-        record.theta_f = list(theta)
-    record.objective = check.objective
-    record.max_violation = check.max_violation
-    if check.dense is not None:
-        record.dense_min_margin = check.dense.min_margin
-        record.dense_where = check.dense.where
-        record.joint_excess = check.dense.joint_excess_rad
-        record.collision_free = check.dense.collision_free
-    record.status = classify(result.claim, check.feasible)
-    if not check.feasible and record.message is None:
-        record.message = f"worst row {check.worst_row}: violation {check.max_violation:.3g}"
-    if check.certificate is not None:
-        record.certified = check.certificate.certified
-        record.certified_min_margin = check.certificate.min_margin
+    record_verification(record, theta, check, result.claim)
     return check

@@ -1,6 +1,7 @@
 """Independent judgement of a solver's answer: every model row recomputed with the numpy
 kinematics (models/feasibility.py, not the compiled NLP) and, for Pb, the dense continuous-time
-check of docs/model.md §11, whose margins the figures draw too."""
+check of docs/model.md §11, whose margins the figures draw too, and the motion metrics of
+docs/motion.md (models/motion_metrics.py)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from ..models.certificate import CERTIFY_TOL, Certificate, certify
 from ..models.feasibility import FEAS_TOL, objective_value, row_violations, violation
 from ..models.geometry import ellipsoid_margin
 from ..models.margins import RowKey, joint_slacks, margins_at, object_names, row_values, theta_at
+from ..models.motion_metrics import MotionMetrics, motion_metrics
 from ..problem.instance import Instance
 from ..problem.motion import posture_at
 from ..robot.kinematics import NUMPY, Posture, posture
@@ -36,6 +38,7 @@ class Verification:
     feasible: bool
     dense: DenseCheck | None
     certificate: Certificate | None = None  # when asked for (Pb)
+    metrics: MotionMetrics | None = None  # Pb: how human-like the motion is (docs/motion.md)
 
 
 def dense_taus(instance: Instance) -> np.ndarray:
@@ -148,6 +151,7 @@ def verify_point(
             if extra > worst:
                 worst, name = extra, extra_name
         dense = dense_check(instance, x) if instance.part == "b" else None
+        metrics = motion_metrics(instance, x) if instance.part == "b" else None
     certificate = (
         certify(instance, x, certify_from) if certify_from is not None and dense is not None else None
     )
@@ -158,4 +162,5 @@ def verify_point(
         feasible=worst <= FEAS_TOL,
         dense=dense,
         certificate=certificate,
+        metrics=metrics,
     )

@@ -17,7 +17,8 @@ The numbers come from report/motion.py (numpy kinematics and the dense check, ne
 - `speed_figure`: |dH/dt| in mm/s with T = 1 s over τ (central differences of H(τ)), the direct
   movement alone (θb = θ0: every joint on the minimum-jerk profile of eq. 1, whose hand speed is
   bell-shaped when the hand path is nearly straight — P1/P2 — and two-peaked when the hand turns over
-  for an above grip — P3/P4) dashed for comparison, the grid points and any collision interval marked.
+  for an above grip — P3/P4) dashed for comparison, the grid points and any collision interval marked,
+  the speed peak and the motion metrics of docs/motion.md beside their minimum-jerk values.
 
 Each figure is saved as PNG (150 dpi) and PDF; the functions return the paths written. Figures are
 matplotlib `Figure` objects, never pyplot's: files, never windows, and no global backend switch.
@@ -40,7 +41,7 @@ from ..problem.instance import Instance
 from ..problem.motion import BOUNCE_TIME, DURATION_S
 from ..problem.scene import SceneObject
 from ..robot.kinematics import Posture
-from .motion import Motion, check_instance, dense_summary, intervals, motion, postures, title
+from .motion import Motion, check_instance, dense_summary, intervals, mark_metrics, motion, postures, title
 
 DPI = 150
 INSTANTS = (0.0, 0.25, 0.5, 0.75, 1.0)  # postures drawn in the scene
@@ -343,6 +344,7 @@ def speed_figure(
     ax.plot(data.taus, data.speed, color="#1f77b4", lw=2.0, label=f"{label}: with the bounce posture θb")
     grid_speed = np.interp(data.grid_taus, data.taus, data.speed)
     ax.plot(data.grid_taus, grid_speed, "o", color="#1f77b4", ms=3.5, label="grid points τ_i")
+    mark_metrics(ax, data.metrics)  # the speed peak and docs/motion.md's metrics
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], color="0.55", ls=":", lw=1.0))
     labels.append(f"t_b = {BOUNCE_TIME:g}")

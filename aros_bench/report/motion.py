@@ -1,7 +1,8 @@
 """One Pb motion θ(τ) in numbers, for the figures: computed with the numpy kinematics (never the
 compiled NLP): θ(τ) from the motion law of docs/model.md §6 with the instance's θ0 and θf and the given θb,
 the hand path H(τ) and the body spheres from `posture`, the collision marks from the dense check of
-docs/model.md §11 (τ = j/1000 plus the grid points, clearance 0, the target included; harness/verify.py)."""
+docs/model.md §11 (τ = j/1000 plus the grid points, clearance 0, the target included; harness/verify.py),
+and the motion metrics of docs/motion.md (models/motion_metrics.py), marked on the hand-speed figure."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from ..harness.verify import (
     dense_taus,
     posture_at_many,
 )
+from ..models.motion_metrics import MM2_PER_M2, MotionMetrics, motion_metrics
 from ..problem.instance import Instance
 from ..problem.motion import DURATION_S
 from ..robot.kinematics import NUMPY, Posture, posture
@@ -38,6 +40,7 @@ class Motion:
     grid_hand: np.ndarray  # 3 × (N_T − 1)
     clash: np.ndarray  # K booleans: some sphere inside some object (clearance 0)
     dense: DenseCheck
+    metrics: MotionMetrics | None = None  # docs/motion.md
 
 
 def check_instance(instance: Instance, theta_b: np.ndarray) -> np.ndarray:
@@ -92,6 +95,7 @@ def motion(instance: Instance, theta_b: np.ndarray) -> Motion:
         grid_hand=hand_points(instance, grid_taus, theta_b),
         clash=clash_mask(instance, body, taus.size),
         dense=dense_check(instance, theta_b),
+        metrics=motion_metrics(instance, theta_b),
     )
 
 
@@ -120,3 +124,40 @@ def dense_summary(dense: DenseCheck) -> str:
     if dense.collision_free:
         return f"collision-free on the dense check (smallest margin {dense.min_margin:.3f} at {spot})"
     return f"COLLIDES between grid points: smallest margin {dense.min_margin:.3f} at {spot}"
+
+
+def metrics_lines(metrics: MotionMetrics) -> list[str]:
+    """The motion metrics beside the minimum-jerk reference (Flash & Hogan 1985), for a figure."""
+
+    def number(value: float | None, digits: int) -> str:
+        return "–" if value is None else f"{value:.{digits}f}".replace("-", "−")
+
+    jerk = None if metrics.jerk_cost is None else metrics.jerk_cost / MM2_PER_M2
+    reference = None if metrics.distance_mm is None else 720.0 * metrics.distance_mm**2 / MM2_PER_M2
+    return [
+        f"straightness {number(metrics.straightness, 3)}  (minimum jerk: 1)",
+        f"speed peak at τ = {number(metrics.speed_peak_tau, 3)} (0.5), "
+        f"skew {number(metrics.speed_skew, 3)} (0)",
+        f"jerk cost {number(jerk, 1)} m²/s⁵  (720·D²/T⁵ = {number(reference, 1)})",
+    ]
+
+
+def mark_metrics(ax, metrics: MotionMetrics | None) -> None:
+    """On a hand-speed plot: a line at the speed peak and the metrics in a box on the side away
+    from the peak."""
+    if metrics is None or metrics.speed_peak_tau is None:
+        return
+    peak = metrics.speed_peak_tau
+    ax.axvline(peak, color="#2ca02c", ls="--", lw=1.0, label=f"speed peak, τ = {peak:.3f}")
+    right = peak < 0.5
+    ax.text(
+        0.985 if right else 0.015,
+        0.975,
+        "\n".join(metrics_lines(metrics)),
+        transform=ax.transAxes,
+        ha="right" if right else "left",
+        va="top",
+        multialignment="left",
+        fontsize=7.5,
+        bbox={"facecolor": "white", "edgecolor": "0.8", "alpha": 0.85, "boxstyle": "round,pad=0.3"},
+    )

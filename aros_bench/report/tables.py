@@ -296,7 +296,9 @@ def render(
             what = "shows start 0 only" if str(table) == "3" else "has every start already"
             raise ValueError(f"--table {table} {what}: leave out --starts best")
         if str(table) == "motion":
-            raise ValueError("--table motion: not yet")  # MOTION-PENDING
+            from .motion_table import render_motion_table
+
+            return render_motion_table(records, fmt)
         from . import table3, table4
 
         module = table3 if str(table) == "3" else table4

@@ -150,7 +150,7 @@ class Record:
     straightness: float | None = None  # Pb: hand-path length / straight-line distance (docs/motion.md)
     speed_peak_tau: float | None = None  # Pb: τ of the hand-speed peak (fraction of T)
     speed_skew: float | None = None  # Pb: skewness of the hand-speed profile over τ
-    jerk_cost: float | None = None  # Pb: ∫ |d³H/dτ³|² dτ of the hand path (mm² with T = 1)
+    jerk_cost: float | None = None  # Pb: ∫ ‖d³H/dt³‖² dt of the hand path (mm²/s⁵, T = 1 s)
     joint_excursion_rad: list[float] | None = None  # Pb: max − min of each joint over [0, 1] (rad)
 
     def to_json(self) -> str:

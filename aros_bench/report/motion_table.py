@@ -1,0 +1,220 @@
+"""The motion table: how human-like each Pb motion is (docs/motion.md), one row per Pb record that
+holds a point (repeat 0 only: a repeat re-times the same solve).
+
+Columns: problem, Δ and grid, solver, start (with "pk" for a perturbed copy k of start 0), status,
+collision-free on the dense check, straightness (path length / distance), τ of the speed peak,
+speed skew, jerk cost in m²/s⁵ (the record keeps mm²/s⁵; 1 m² = 10⁶ mm²) and the largest joint
+excursion in degrees with its joint. CSV keeps the record's units and all 11 excursions (rad). The
+note under the table gives the minimum-jerk reference values and what human reaching looks like.
+Rendering reuses the helpers of Tables 1–3 (report/tables.py, report/cells.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
+from ..store.records import number_or_none
+from .cells import solver_order
+from .tables import FORMATS, _latex_escape, _markdown_grid
+
+N_JOINTS = 11
+METRICS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
+COLUMNS = (
+    "Problem",
+    "Grid",
+    "Solver",
+    "Start",
+    "Status",
+    "Collision-free",
+    "Straightness",
+    "Peak τ",
+    "Skew",
+    "Jerk (m²/s⁵)",
+    "Largest excursion",
+)
+CSV_COLUMNS = (
+    "problem",
+    "dt",
+    "N_T",
+    "grid",
+    "solver",
+    "start",
+    "perturbation",
+    "status",
+    "collision_free",
+    *METRICS,
+    "excursion_max_deg",
+    "excursion_joint",
+    *(f"joint_excursion_rad{k}" for k in range(1, N_JOINTS + 1)),
+)
+NOTES = (
+    "Straightness - hand-path length over the straight-line distance ‖H(1) − H(0)‖ (1 = straight); "
+    "Peak τ - when the hand is fastest (fraction of T); Skew - skewness of the hand-speed profile "
+    "read as a distribution over τ (> 0: early peak and a long deceleration, < 0: late peak); "
+    "Jerk - ∫‖d³H/dt³‖² dt with T = 1 s; Largest excursion - max − min over the motion of the joint "
+    "that moves most. Repeat 0 only; – not recorded (a record written before the metrics existed)."
+)
+
+
+def _grid_sort(record: dict) -> tuple:
+    adaptive = (record.get("grid") or "fixed") == "adaptive"
+    return (adaptive, -(number_or_none(record.get("dt")) or 0.0))
+
+
+def _largest(excursion: list | None) -> tuple[float | None, int | None]:
+    """(degrees, joint number 1…11) of the largest excursion."""
+    values = [number_or_none(v) for v in excursion or []]
+    known = [(v, k + 1) for k, v in enumerate(values) if v is not None]
+    if not known:
+        return None, None
+    value, joint = max(known)
+    return math.degrees(value), joint
+
+
+def rows(records: list[dict]) -> pd.DataFrame:
+    """One row per Pb record with a point (repeat 0), in the record's units."""
+    chosen = [
+        r
+        for r in records
+        if r.get("part") == "b" and r.get("x") is not None and int(r.get("repeat") or 0) == 0
+    ]
+    rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver")) for r in chosen))}
+    chosen.sort(
+        key=lambda r: (
+            str(r.get("problem")),
+            _grid_sort(r),
+            rank[str(r.get("solver"))],
+            int(r.get("start") or 0),
+            int(r.get("perturbation") or 0),
+        )
+    )
+    found = []
+    for r in chosen:
+        excursion = r.get("joint_excursion_rad")
+        degrees, joint = _largest(excursion)
+        spans = list(excursion) if isinstance(excursion, list) and len(excursion) == N_JOINTS else []
+        found.append(
+            {
+                "problem": r.get("problem"),
+                "dt": r.get("dt"),
+                "N_T": r.get("N_T"),
+                "grid": r.get("grid") or "fixed",
+                "solver": r.get("solver"),
+                "start": r.get("start"),
+                "perturbation": r.get("perturbation"),
+                "status": r.get("status"),
+                "collision_free": r.get("collision_free"),
+                **{k: number_or_none(r.get(k)) for k in METRICS},
+                "excursion_max_deg": degrees,
+                "excursion_joint": joint,
+                **{
+                    f"joint_excursion_rad{k + 1}": number_or_none(spans[k]) if spans else None
+                    for k in range(N_JOINTS)
+                },
+            }
+        )
+    return pd.DataFrame(found, columns=list(CSV_COLUMNS))
+
+
+def _missing(value) -> bool:
+    return value is None or pd.isna(value)
+
+
+def _number(value, digits: int) -> str:
+    return "–" if _missing(value) else f"{value:.{digits}f}"
+
+
+def _texts(row: pd.Series) -> list[str]:
+    dt = "" if _missing(row["dt"]) else f"{row['dt']:g}"
+    grid = f"Δ={dt}" if row["grid"] == "fixed" else f"adaptive from Δ={dt}"
+    start = str(int(row["start"])) if not _missing(row["start"]) else ""
+    if not _missing(row["perturbation"]):
+        start += f"p{int(row['perturbation'])}"
+    free = "–" if _missing(row["collision_free"]) else ("yes" if row["collision_free"] else "no")
+    jerk = None if _missing(row["jerk_cost"]) else row["jerk_cost"] / MM2_PER_M2
+    largest = "–"
+    if not _missing(row["excursion_max_deg"]):
+        largest = f"{row['excursion_max_deg']:.1f}° (θ{int(row['excursion_joint'])})"
+    return [
+        str(row["problem"]),
+        grid,
+        str(row["solver"]),
+        start,
+        str(row["status"]),
+        free,
+        _number(row["straightness"], 3),
+        _number(row["speed_peak_tau"], 3),
+        _number(row["speed_skew"], 3),
+        _number(jerk, 1),
+        largest,
+    ]
+
+
+CAPTION = "Motion metrics of the Pb solutions: how human-like each reach is"
+
+
+def markdown(records: list[dict]) -> str:
+    table = rows(records)
+    out = [f"**Motion table.** {CAPTION} (docs/motion.md).", ""]
+    if table.empty:
+        return "\n".join([*out, "No Pb records with a point."]) + "\n"
+    texts = [[t.replace("|", r"\|") for t in _texts(row)] for _, row in table.iterrows()]
+    out += [*_markdown_grid(list(COLUMNS), texts), "", NOTES, "", minimum_jerk_note()]
+    return "\n".join(out) + "\n"
+
+
+def _latex_text(text: str) -> str:
+    text = _latex_escape(text)
+    for plain, latex in (("Δ", r"$\Delta$"), ("τ", r"$\tau$"), ("θ", r"$\theta$"), ("°", r"$^{\circ}$")):
+        text = text.replace(plain, latex)
+    for plain, latex in (
+        ("> ", "$>$ "),
+        ("< ", "$<$ "),
+        ("‖", r"$\|$"),
+        ("−", "--"),
+        ("≈", r"$\approx$"),
+        ("–", "--"),
+        ("·", r"$\cdot$"),
+        ("⁵", r"$^5$"),
+    ):
+        text = text.replace(plain, latex)
+    return text.replace("d³H/dt³", r"$d^3H/dt^3$").replace("∫", r"$\int$").replace("²", r"$^2$")
+
+
+def latex(records: list[dict]) -> str:
+    table = rows(records)
+    out = [
+        r"% requires \usepackage{booktabs}",
+        r"\begin{table}[htbp]",
+        r"\centering",
+        rf"\caption{{{_latex_text(CAPTION)}.}}",
+        r"\label{tab:aros-motion}",
+    ]
+    if table.empty:
+        return "\n".join([*out, r"No Pb records with a point.", r"\end{table}"]) + "\n"
+    out += [
+        r"\begin{tabular}{llllllrrrrr}",
+        r"\toprule",
+        " & ".join(_latex_text(c) for c in COLUMNS) + r" \\",
+        r"\midrule",
+    ]
+    for _, row in table.iterrows():
+        cells = [_latex_text(t) for t in _texts(row)]
+        out.append(" & ".join(f"$-${c[1:]}" if c[:1] == "-" else c for c in cells) + r" \\")
+    note = _latex_text(NOTES) + r"\par " + _latex_text(minimum_jerk_note())
+    out += [r"\bottomrule", r"\end{tabular}", "", r"\smallskip", r"{\footnotesize " + note + "}"]
+    return "\n".join([*out, r"\end{table}"]) + "\n"
+
+
+def csv(records: list[dict]) -> str:
+    return rows(records).to_csv(index=False, lineterminator="\n")
+
+
+def render_motion_table(records: list[dict], fmt: str) -> str:
+    """The motion table as markdown, csv or latex."""
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
+    return {"markdown": markdown, "csv": csv, "latex": latex}[fmt](records)
