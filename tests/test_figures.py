@@ -101,15 +101,14 @@ def test_times_and_objectives_from_records():
         _record("ipopt", "P1b", 0.1, "optimal", 4.0, 0.5, collision_free=False),
         _record("snopt", "P1b", 0.1, "failed", 1.0, None),
     ]
+    p1a, p1b = (("P1a", None, "fixed"), 0), (("P1b", 0.1, "fixed"), 0)  # (instance, start) pairs
     times = profiles.performance_times(records)
-    assert times["ipopt"] == {("P1a", None): 2.0, ("P1b", 0.1): 4.0}  # ° counts as solved
-    assert times["snopt"] == {("P1a", None): 1.0, ("P1b", 0.1): math.inf}
-    strict = profiles.performance_times(records, count_colliding=False)
-    assert strict["ipopt"][("P1b", 0.1)] == math.inf
+    assert times["ipopt"] == {p1a: 2.0, p1b: math.inf}  # optimal but colliding (°): a failure
+    assert times["snopt"] == {p1a: 1.0, p1b: math.inf}
     best, relative = profiles.relative_objectives(records)
-    assert best == {("P1a", None): 1.0, ("P1b", 0.1): 0.5}
-    assert relative["snopt"][("P1a", None)] == (3.0, False)
-    assert relative["ipopt"][("P1b", 0.1)] == (1.0, True)
+    assert best == {p1a: 1.0}  # nobody solved P1b collision-free
+    assert relative["snopt"] == {p1a: 3.0}
+    assert relative["ipopt"] == {p1a: 1.0}
 
 
 # --------------------------------------------------------------------------------- motion figures
@@ -195,7 +194,9 @@ def test_report_links_only_images_that_exist(tiny_run, tmp_path):
     html = page.with_suffix(".html").read_text()
     sources = re.findall(r'<img src="([^"]+)"', html)
     assert sources == images
-    assert html.count("<table>") == 3  # Table 1, Table 2 in one half (two problems or fewer), CPU split
+    assert html.count("<table>") == 4  # Table 1, Table 2 in one half (two problems or fewer), CPU split, SGM
+    assert "## Shifted geometric mean of CPU time" in text
+    assert text.index("## Performance profiles") < text.index("## Shifted geometric mean")
     for path in written[2:]:
         assert path.is_file() and path.stat().st_size > 0
 

@@ -89,6 +89,7 @@ def record(**overrides) -> dict:
         "speed_skew": None,
         "jerk_cost": None,
         "joint_excursion_rad": None,
+        "time_limit_s": None,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown

@@ -1,13 +1,21 @@
 """`aros-bench report RUN`: one Markdown page (and an HTML twin) for a paper appendix or a pull request.
 
-The page holds, in this order: what the run is (directory, records, run ids, machine, packages), the
-paper's Tables 1–2 (`tables.render`, markdown, start 0), where each solver's CPU goes (`split`), the
-Dolan–Moré performance profiles of CPU time and the relative-objective figure (`profiles`), then one
-motion per Pb instance of the run (`figures`: the scene in 3-D, the joint angles, the hand speed, the
-clearance margins over τ) for that instance's best optimal record — collision-free on the dense
-check first, then the lowest objective, then the tables' solver order; instances without an optimal
-record are listed as such. A run with adaptive or certified records gets Table 3 after the
-profiles and a motion per problem for its best adaptive record (the instants it chose marked).
+The page holds, in this order (`write_report`, one helper per section):
+1. what the run is (directory, records, run ids, machine, packages);
+2. the paper's Tables 1–2 (`tables.render`, markdown, start 0, fixed grids, unperturbed);
+3. where each solver's CPU goes (`split`);
+4. the Dolan–Moré performance profiles of CPU time and the relative-objective figure (`profiles`),
+   over every (instance, start) pair of the run — instance = (problem, Δ, grid), fixed and adaptive
+   grids alike, perturbed copies left out — with solved = optimal and, for Pb, collision-free;
+5. the shifted geometric mean of CPU per solver over the common set (`sgm`);
+6. [reserved: Table 4, the stability statistics, goes right after the SGM table — see TABLE_4 in
+   `write_report`];
+7. Table 3 (Pb in continuous time), when the run has adaptive or certified records;
+8. one motion per Pb instance of the run (`figures`: the scene in 3-D, the joint angles, the hand
+   speed, the clearance margins over τ) for that instance's best optimal record — collision-free on
+   the dense check first, then the lowest objective, then the tables' solver order; instances
+   without an optimal record are listed as such — and a motion per problem for its best adaptive
+   record (the instants it chose marked).
 
 Files: the page `out_file` (default RUN/report.md), `out_file` with suffix .html, and the figures as PNG
 and PDF in `<stem>-figures/` beside the page; the page links them by relative paths, so the page and
@@ -28,7 +36,7 @@ from ..errors import UserError
 from ..harness.status import Status
 from ..store.files import write_text_atomic
 from ..store.reading import read_run_records
-from . import figures, profiles
+from . import figures, profiles, sgm
 from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance
 from .split import cpu_split_markdown
@@ -152,6 +160,59 @@ def _motion_text(record: dict) -> str:
     return f"Objective {record['objective']:.6f}, CPU {cpu_text}; {verdict}."
 
 
+def _cpu_section(records: list[dict]) -> list[str]:
+    return [
+        "## Where the CPU goes",
+        "",
+        "CPU of the solver calls (`cpu_s`, as in the tables) split into the time inside our callbacks"
+        " (or the solver's own statistic of it, `eval_s`) and the rest (`solver_s`), summed per solver;"
+        " null for solvers that read a .nl file.",
+        "",
+        cpu_split_markdown(records),
+        "",
+    ]
+
+
+def _profile_section(records: list[dict], folder: Path, page: Path) -> tuple[list[str], list[Path]]:
+    """The performance profiles and the relative objectives over every (instance, start) pair."""
+    profile = profiles.profile_figure(records, folder / "profile_cpu")
+    objective = profiles.objective_figure(records, folder / "objective_relative")
+    md = [
+        "## Performance profiles of CPU time",
+        "",
+        _image(profile, page, "Performance profiles of CPU time"),
+        "",
+        profiles.profile_caption(records),
+        "",
+        "## Objective relative to the best",
+        "",
+        _image(objective, page, "Objective relative to the best per (instance, start) pair"),
+        "",
+        profiles.objective_caption(records),
+        "",
+    ]
+    return md, profile + objective
+
+
+def _sgm_section(records: list[dict]) -> list[str]:
+    return ["## Shifted geometric mean of CPU time", "", sgm.markdown(records).rstrip(), ""]
+
+
+def _verdict_section(records: list[dict]) -> list[str]:
+    """Table 4, for a run with several starts or perturbed copies (with one start it says nothing)."""
+    if not any(int(r.get("start") or 0) > 0 or r.get("perturbation") is not None for r in records):
+        return []
+    from . import table4
+
+    flips = table4.coin_flips(records)
+    said = (
+        [f"Coin-flips ({len(flips)}): " + "; ".join(flips) + "."]
+        if flips
+        else ["No verdict with perturbed copies is a coin-flip."]
+    )
+    return ["## Table 4: how far the verdicts hold", "", table4.markdown(records).rstrip(), "", *said, ""]
+
+
 def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int | None = None) -> list[Path]:
     """Write the report page of a run directory; returns every file written (page, HTML, figures)."""
     run_dir = Path(run_dir)
@@ -163,38 +224,16 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
         raise UserError(f"--out {page}: give the Markdown page (.md); the HTML is written beside it")
     folder = page.parent / f"{page.stem}-figures"
     written: list[Path] = []
-    everything, records = records, paper_records(records)  # Tables 1–2 and profiles: fixed grids
-
-    profile = profiles.profile_figure(records, folder / "profile_cpu")
-    objective = profiles.objective_figure(records, folder / "objective_relative")
-    written += profile + objective
+    everything, records = records, paper_records(records)  # Tables 1–2: fixed grids, unperturbed
 
     md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
     md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
-    md += [
-        "## Where the CPU goes",
-        "",
-        "CPU of the solver calls (`cpu_s`, as in the tables) split into the time inside our callbacks"
-        " (or the solver's own statistic of it, `eval_s`) and the rest (`solver_s`), summed per solver;"
-        " null for solvers that read a .nl file.",
-        "",
-        cpu_split_markdown(records),
-        "",
-    ]
-    md += [
-        "## Performance profiles of CPU time",
-        "",
-        _image(profile, page, "Performance profiles of CPU time"),
-        "",
-        profiles.profile_caption(records),
-        "",
-        "## Objective relative to the best",
-        "",
-        _image(objective, page, "Objective relative to the best per instance"),
-        "",
-        profiles.objective_caption(),
-        "",
-    ]
+    md += _cpu_section(records)
+    profile_md, profile_files = _profile_section(everything, folder, page)
+    md += profile_md
+    written += profile_files
+    md += _sgm_section(everything)
+    md += _verdict_section(everything)
 
     continuous = [r for r in everything if r.get("grid") == "adaptive" or r.get("certified") is not None]
     if continuous:

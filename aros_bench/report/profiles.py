@@ -6,20 +6,22 @@ the profile ρ_s(τ) = |{p : r_{p,s} ≤ τ}| / n_p is the share of all n_p inst
 factor τ of the fastest solver. ρ_s(1) = how often s was the fastest, ρ_s(∞) = how often it solved at
 all. An instance nobody solved stays in n_p (no solver gets it at any τ).
 
-Decisions, from records (`performance_times`, `relative_objectives`):
-- An instance is (problem, Δ): P1a … P4a (Δ = None) and every Pb at each Δ of the run, all together.
-- The numbers are the cells of Tables 1–2 (`tables.cells`, start 0): the status of the repeat shown
-  and the median `cpu_s` over the repeats — the figures and the tables cannot disagree.
-- Solved = status `optimal` (verified convergence and feasibility on the model's own rows). Every
-  other status counts as ∞ (not solved), a `feasible` point too.
-- A Pb that is optimal on its grid but collides between grid points (the tables' °) counts as solved
-  by default (`count_colliding=True`): the paper's status is the solver's claim on the grid, and its
-  Table 2 reports such runs as solutions (its footnote 4). `count_colliding=False` treats them as ∞.
-  The figure captions say which rule was used.
+Decisions, from records (`performance_times`, `relative_objectives`; the pairs are report/pairs.py's):
+- An instance is (problem, Δ, grid) and the profiles run over (instance, start) pairs: every Pa
+  problem, every Pb at each Δ of the run on each grid it ran on (fixed, or adaptive from its starting
+  Δ), at every start of the run. Perturbed copies of start 0 are left out (they feed the stability
+  statistic).
+- Time = the median `cpu_s` over a pair's repeats; status and objective of the repeat the tables
+  would show (the first of the best cell kind).
+- Solved = status `optimal` and, for every Pb, `collision_free` true (pairs.SOLVED_RULE): a Pb that
+  is optimal on its grid but collides between grid points (the tables' °) is NOT solved — the
+  profile measures motions that are collision-free, not the solver's claim on its grid. Adaptive
+  records are certified; they must be collision-free too. Every other status counts as ∞, a
+  `feasible` point too. A solved pair without a CPU time counts as ∞.
 - Times are floored at TIME_FLOOR_S (1 µs, below the CPU clock's resolution) so that a time of 0
   does not divide by zero.
-- Relative objective = f / f_best per instance, f_best = the lowest objective among the solved cells
-  of that instance (same rule for ° as above); f_best is floored at OBJECTIVE_FLOOR.
+- Relative objective = f / f_best per pair, f_best = the lowest objective among the solved outcomes
+  of that pair; f_best is floored at OBJECTIVE_FLOOR.
 """
 
 from __future__ import annotations
@@ -34,14 +36,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..harness.status import Status
-from ..store.records import number_or_none
-from .cells import cells, highest_jobs, solver_order
+from .cells import highest_jobs, solver_order
 from .figures import save
+from .pairs import SOLVED_RULE, PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
 
 TIME_FLOOR_S = 1e-6
 OBJECTIVE_FLOOR = 1e-12
-InstanceKey = tuple[str, float | None]  # (problem, Δ); Δ None for Pa
+InstanceKey = tuple[str, float | None]  # (problem, Δ); Δ None for Pa: the page's motions
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "*", "p")
 LINESTYLES = ("-", "--", "-.", ":")
 EXTRA_COLOURS = ("#000000", "#8c8c00")
@@ -83,21 +84,9 @@ def performance_profile(
     return taus, fractions
 
 
-def _instances(frame) -> list[InstanceKey]:
-    keys = []
-    for _, row in frame.iterrows():
-        keys.append((str(row["problem"]), number_or_none(row["dt"])))
-    return keys
-
-
-def _solved(row, count_colliding: bool) -> bool:
-    if row["status"] != Status.OPTIMAL or number_or_none(row["objective"]) is None:
-        return False
-    return count_colliding or row["mark"] != "°"
-
-
 def instance_order(instances) -> list[InstanceKey]:
-    """Pa first, then Pb; problems in natural order; Δ descending (the tables' order)."""
+    """(problem, Δ) keys (the page's motions): Pa first, then Pb; problems in natural order; Δ
+    descending (the tables' order)."""
 
     def key(p: InstanceKey):
         problem, dt = p
@@ -107,41 +96,37 @@ def instance_order(instances) -> list[InstanceKey]:
     return sorted(set(instances), key=key)
 
 
-def instance_label(p: InstanceKey, sep: str = " ") -> str:
-    problem, dt = p
-    return problem if dt is None else f"{problem}{sep}Δ={dt:g}"
-
-
-def performance_times(
-    records: list[dict], count_colliding: bool = True
-) -> dict[str, dict[InstanceKey, float]]:
-    """{solver: {(problem, Δ): cpu_s or ∞}} over every instance of the records (start 0)."""
-    frame = cells(records)
-    times: dict[str, dict[InstanceKey, float]] = {}
-    for (_, row), p in zip(frame.iterrows(), _instances(frame), strict=True):
-        cpu = row["cpu_s"]
-        ok = _solved(row, count_colliding) and number_or_none(cpu) is not None
-        times.setdefault(str(row["solver"]), {})[p] = float(cpu) if ok else math.inf
+def performance_times(records: list[dict]) -> dict[str, dict[PairKey, float]]:
+    """{solver: {(instance, start): median cpu_s, or ∞ when not solved}} over every pair of the
+    records (perturbed copies left out); solved as pairs.SOLVED_RULE says."""
+    times: dict[str, dict[PairKey, float]] = {}
+    for (solver, pair), outcome in outcomes(records).items():
+        cpu = outcome.cpu_s
+        times.setdefault(solver, {})[pair] = cpu if outcome.solved and cpu is not None else math.inf
     return times
 
 
 def relative_objectives(
-    records: list[dict], count_colliding: bool = True
-) -> tuple[dict[InstanceKey, float], dict[str, dict[InstanceKey, tuple[float, bool]]]]:
-    """({instance: f_best}, {solver: {instance: (f / f_best, collides)}}) over the solved cells;
-    `collides` = optimal on the grid, not collision-free on the dense check (°)."""
-    frame = cells(records)
-    solved = []
-    for (_, row), p in zip(frame.iterrows(), _instances(frame), strict=True):
-        if _solved(row, count_colliding):
-            solved.append((str(row["solver"]), p, float(row["objective"]), row["mark"] == "°"))
-    best: dict[InstanceKey, float] = {}
-    for _, p, f, _ in solved:
-        best[p] = min(f, best.get(p, math.inf))
-    relative: dict[str, dict[InstanceKey, tuple[float, bool]]] = {}
-    for solver, p, f, collides in solved:
-        relative.setdefault(solver, {})[p] = (f / max(best[p], OBJECTIVE_FLOOR), collides)
+    records: list[dict],
+) -> tuple[dict[PairKey, float], dict[str, dict[PairKey, float]]]:
+    """({pair: f_best}, {solver: {pair: f / f_best}}) over the solved outcomes."""
+    solved = [
+        (solver, pair, float(o.objective))
+        for (solver, pair), o in outcomes(records).items()
+        if o.solved and o.objective is not None
+    ]
+    best: dict[PairKey, float] = {}
+    for _, pair, f in solved:
+        best[pair] = min(f, best.get(pair, math.inf))
+    relative: dict[str, dict[PairKey, float]] = {}
+    for solver, pair, f in solved:
+        relative.setdefault(solver, {})[pair] = f / max(best[pair], OBJECTIVE_FLOOR)
     return best, relative
+
+
+def all_pairs(records: list[dict]) -> list[PairKey]:
+    """Every (instance, start) pair of the records, in order."""
+    return sorted({pair for _, pair in outcomes(records)}, key=pair_sort_key)
 
 
 # ------------------------------------------------------------------------------------------ styling
@@ -161,23 +146,13 @@ def solver_style(solver: str, solvers: list[str]) -> dict:
     }
 
 
-def colliding_rule(count_colliding: bool) -> str:
-    if count_colliding:
-        return (
-            "a Pb run that is optimal on its grid but collides between grid points (°) counts as solved, "
-            "as the paper's status does"
-        )
-    return "a Pb run that collides between grid points (°) counts as not solved"
-
-
-def profile_caption(records: list[dict], count_colliding: bool = True) -> str:
-    n = len({p for per in performance_times(records, count_colliding).values() for p in per})
+def profile_caption(records: list[dict]) -> str:
+    """What the profile figure shows: the pairs, how many, and the rule for solved."""
     text = (
-        f"Dolan–Moré performance profiles of CPU time over {n} problem instances (problem, Δ), start 0: "
-        "ρ_s(τ) is the share of the instances that solver s solved within a factor τ of the fastest "
-        "solver on that instance; left end = how often s was fastest, right end = how often it solved "
-        "at all. Solved = status optimal (verified); any other status counts as ∞; "
-        f"{colliding_rule(count_colliding)}."
+        f"Dolan–Moré performance profiles of CPU time over {pairs_summary(records, all_pairs(records))}. "
+        "ρ_s(τ) is the share of the pairs that solver s solved within a factor τ of the fastest "
+        "solver on that pair; left end = how often s was fastest, right end = how often it solved "
+        f"at all. CPU = the median over repeats; {SOLVED_RULE}; a failure counts as ∞."
     )
     jobs = highest_jobs(records)
     if jobs > 1:
@@ -185,26 +160,25 @@ def profile_caption(records: list[dict], count_colliding: bool = True) -> str:
     return text
 
 
-def objective_caption(count_colliding: bool = True) -> str:
-    text = (
-        "Objective of each solver relative to the best solved objective of the instance, f / f_best "
-        "(log scale; 1 = the best known here), start 0; f_best is printed under each instance. Only "
-        f"solved runs (status optimal) are shown; {colliding_rule(count_colliding)}."
+def objective_caption(records: list[dict]) -> str:
+    """What the relative-objective figure shows."""
+    return (
+        "Objective of each solver relative to the best solved objective of the pair, f / f_best "
+        "(log scale; 1 = the best known here), over "
+        f"{pairs_summary(records, all_pairs(records))}; f_best is printed under each pair. Only solved "
+        f"runs are shown: {SOLVED_RULE}."
     )
-    if count_colliding:
-        text += " Runs that collide between grid points (°) are drawn hollow."
-    return text
 
 
 # ------------------------------------------------------------------------------------------ figures
 
 
-def profile_figure(records: list[dict], stem: Path, count_colliding: bool = True) -> list[Path]:
+def profile_figure(records: list[dict], stem: Path) -> list[Path]:
     """The performance profiles as one figure; returns [png, pdf]."""
-    times = performance_times(records, count_colliding)
+    times = performance_times(records)
     taus, fractions = performance_profile(times)
     solvers = solver_order(times)
-    n = len({p for per in times.values() for p in per})
+    n = len(all_pairs(records))
     top = float(taus[-1]) if taus[-1] > 1.0 else 2.0
     right = top * 1.6
     fig = Figure(figsize=(10.0, 5.6))
@@ -227,11 +201,13 @@ def profile_figure(records: list[dict], stem: Path, count_colliding: bool = True
     ax.set_xlim(1.0, right)
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("τ: CPU time within this factor of the fastest solver (log₂ scale)")
-    ax.set_ylabel("ρ_s(τ): share of instances solved")
+    ax.set_ylabel("ρ_s(τ): share of (instance, start) pairs solved")
     ax.grid(True, which="major", lw=0.4, alpha=0.6)
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8.5, frameon=False)
-    rule = "° runs count as solved" if count_colliding else "° runs count as not solved"
-    ax.set_title(f"Performance profiles of CPU time — {n} instances, start 0 ({rule})", fontsize=11)
+    ax.set_title(
+        f"Performance profiles of CPU time — {n} (instance, start) pairs (° runs count as failures)",
+        fontsize=11,
+    )
     jobs = highest_jobs(records)
     if jobs > 1:
         ax.text(
@@ -246,22 +222,26 @@ def profile_figure(records: list[dict], stem: Path, count_colliding: bool = True
     return save(fig, stem)
 
 
-def objective_figure(records: list[dict], stem: Path, count_colliding: bool = True) -> list[Path]:
-    """f / f_best per instance as a dodged dot plot, one marker and colour per solver; [png, pdf]."""
-    best, relative = relative_objectives(records, count_colliding)
-    frame = cells(records)
-    instances = instance_order(_instances(frame))
-    solvers = solver_order(frame["solver"].astype(str))
+def _tick(pair: PairKey, best: dict[PairKey, float]) -> str:
+    f_best = f"{best[pair]:.4g}" if pair in best else "—"
+    return f"{pair_label(pair, chr(10))}\n{f_best}"
+
+
+def objective_figure(records: list[dict], stem: Path) -> list[Path]:
+    """f / f_best per pair as a dodged dot plot, one marker and colour per solver; [png, pdf]."""
+    best, relative = relative_objectives(records)
+    pairs = all_pairs(records)
+    solvers = solver_order(solver for solver, _ in outcomes(records))
     width = 0.8 / max(len(solvers), 1)
-    fig = Figure(figsize=(max(9.0, 0.72 * len(instances) + 3.5), 5.8))
+    fig = Figure(figsize=(max(9.0, 0.72 * len(pairs) + 3.5), 5.8))
     ax = fig.subplots()
     lowest, highest = 1.0, 1.0
     for k, solver in enumerate(solvers):
         style = solver_style(solver, solvers)
-        for i, p in enumerate(instances):
-            if p not in relative.get(solver, {}):
+        for i, pair in enumerate(pairs):
+            if pair not in relative.get(solver, {}):
                 continue
-            ratio, collides = relative[solver][p]
+            ratio = relative[solver][pair]
             lowest, highest = min(lowest, ratio), max(highest, ratio)
             ax.plot(
                 i - 0.4 + width * (k + 0.5),
@@ -269,26 +249,20 @@ def objective_figure(records: list[dict], stem: Path, count_colliding: bool = Tr
                 ls="",
                 marker=style["marker"],
                 ms=6.5,
-                mec=style["color"],
-                mfc="none" if collides else style["color"],
-                mew=1.4,
+                color=style["color"],
             )
-    for i in range(len(instances) - 1):
+    for i in range(len(pairs) - 1):
         ax.axvline(i + 0.5, color="0.85", lw=0.8)
-    parts = [p[1] is None for p in instances]
+    parts = [instance[1] is None for instance, _ in pairs]
     if any(parts) and not all(parts):
         ax.axvline(sum(parts) - 0.5, color="0.4", lw=1.2)
     ax.set_yscale("log")
     ax.set_ylim(lowest / 1.3, highest * 1.6)
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
-    labels = [
-        f"{instance_label(p, chr(10))}\n{best[p]:.4g}" if p in best else f"{instance_label(p, chr(10))}\n—"
-        for p in instances
-    ]
-    ax.set_xticks(range(len(instances)), labels, fontsize=7.5)
-    ax.set_xlim(-0.5, len(instances) - 0.5)
+    ax.set_xticks(range(len(pairs)), [_tick(pair, best) for pair in pairs], fontsize=7.5)
+    ax.set_xlim(-0.5, len(pairs) - 0.5)
     ax.set_ylabel("f / f_best (log scale)")
-    ax.set_xlabel("instance (problem, Δ) and its f_best")
+    ax.set_xlabel("(instance, start) pair — problem, Δ, grid, start if not 0 — and its f_best")
     ax.grid(True, axis="y", which="major", lw=0.4, alpha=0.6)
     handles = [
         Line2D(
@@ -302,13 +276,11 @@ def objective_figure(records: list[dict], stem: Path, count_colliding: bool = Tr
         )
         for s in solvers
     ]
-    handles += [
-        Line2D([], [], ls="", marker="o", color="0.3", ms=6.5, label="solved"),
-        Line2D(
-            [], [], ls="", marker="o", mfc="none", mec="0.3", mew=1.4, ms=6.5, label="solved, collides (°)"
-        ),
-    ]
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8.5, frameon=False)
-    ax.set_title("Objective relative to the best solved objective per instance (start 0)", fontsize=11)
+    ax.set_title(
+        "Objective relative to the best solved objective per (instance, start) pair "
+        "(solved = optimal and collision-free)",
+        fontsize=11,
+    )
     fig.tight_layout()
     return save(fig, stem)

@@ -1,0 +1,190 @@
+"""The (instance, start) pairs behind the performance profiles, the shifted geometric mean and
+`compare`: records → one outcome per (solver, instance, start).
+
+Decisions (docs/harness.md, "Profiles, SGM and compare"):
+- An instance is (problem, Δ, grid): every Pa problem (Δ None, grid "fixed") and every Pb at each Δ
+  of the run on each grid it ran on, a fixed grid or the adaptive exchange method (Δ = the grid it
+  started from). A pair is (instance, start).
+- Perturbed copies of start 0 (`perturbation` not null) are left out: they feed the stability
+  statistic, not the profiles. Problems that share a name but not a scene file are told apart as the
+  tables do (`cells.distinguish_scenes`).
+- Repeats: an outcome takes the status and objective of the first repeat (by `repeat`) with the best
+  cell kind, as the tables do (`cells.record_kind`), and the median `cpu_s` over the repeats that
+  report one; `time_limit_s` is the largest of its repeats' (null when none carries one).
+- Solved = cell kind OPTIMAL: status optimal, with its point, and — every Pb, fixed or adaptive —
+  collision-free on the dense check between grid points (`collision_free` true). A Pb that is optimal
+  on its grid but collides (the tables' °) is a failure; adaptive records are certified in continuous
+  time and must be collision-free too.
+- Absent = the status class absent (not_installed, skipped); a solver with no record of a pair is
+  absent there too.
+"""
+
+from __future__ import annotations
+
+import re
+import statistics
+from collections import defaultdict
+from dataclasses import dataclass
+
+from ..harness.status import CLASS_OF, StatusClass
+from ..store.records import number_or_none
+from .cells import (
+    OPTIMAL,
+    WITH_NUMBER,
+    distinguish_scenes,
+    record_kind,
+    solver_order,
+    verifiable_objective,
+)
+
+Instance = tuple[str, float | None, str]  # (problem, Δ or None for Pa, grid)
+PairKey = tuple[Instance, int]  # (instance, start)
+
+SOLVED_RULE = (
+    "solved = status optimal (converged, and feasible on the model's rows by our own check) and, for "
+    "every Pb, collision-free on the dense check between grid points: a run optimal on its grid that "
+    "collides (the tables' °) is a failure, and adaptive records (certified in continuous time) must "
+    "be collision-free too; every other status is a failure"
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One solver on one (instance, start): its repeats taken together."""
+
+    solver: str
+    instance: Instance
+    start: int
+    status: str
+    kind: int  # cells' cell kind of the repeat shown
+    objective: float | None  # as the tables show it (None for †, ‡ and a bare #)
+    cpu_s: float | None  # median over repeats
+    time_limit_s: float | None  # the limit the solve ran under (largest over repeats)
+    repeats: int
+
+    @property
+    def pair(self) -> PairKey:
+        return (self.instance, self.start)
+
+    @property
+    def solved(self) -> bool:
+        return self.kind == OPTIMAL
+
+    @property
+    def status_class(self) -> StatusClass:
+        return CLASS_OF.get(self.status, StatusClass.FAILED)
+
+    @property
+    def absent(self) -> bool:
+        return self.status_class == StatusClass.ABSENT
+
+
+def _whole(value: object) -> int:
+    try:
+        return int(value)  # type: ignore[call-overload]
+    except (TypeError, ValueError):
+        return 0
+
+
+def instance_of(record: dict) -> Instance:
+    """(problem, Δ, grid) of a record: Δ None for Pa, rounded to 12 digits for Pb."""
+    grid = str(record.get("grid") or "fixed")
+    dt = number_or_none(record.get("dt")) if record.get("part") == "b" else None
+    return (str(record.get("problem")), None if dt is None else round(dt, 12), grid)
+
+
+def unperturbed(records: list[dict]) -> list[dict]:
+    """The records of the pairs: perturbed copies of start 0 left out."""
+    return [r for r in records if r.get("perturbation") is None]
+
+
+def _outcome(solver: str, instance: Instance, start: int, repeats: list[dict]) -> Outcome:
+    chosen = min(repeats, key=lambda r: (record_kind(r), _whole(r.get("repeat"))))  # min is stable
+    kind = record_kind(chosen)
+    cpus = [c for c in (number_or_none(r.get("cpu_s")) for r in repeats) if c is not None]
+    limits = [t for t in (number_or_none(r.get("time_limit_s")) for r in repeats) if t is not None]
+    return Outcome(
+        solver=solver,
+        instance=instance,
+        start=start,
+        status=str(chosen.get("status")),
+        kind=kind,
+        objective=verifiable_objective(chosen) if kind in WITH_NUMBER else None,
+        cpu_s=statistics.median(cpus) if cpus else None,
+        time_limit_s=max(limits) if limits else None,
+        repeats=len(repeats),
+    )
+
+
+def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
+    """{(solver, (instance, start)): outcome} of every unperturbed record (of one start, if given),
+    in pair order, then the tables' solver order."""
+    groups: dict[tuple[str, Instance, int], list[dict]] = defaultdict(list)
+    for record in distinguish_scenes(unperturbed(records)):
+        k = _whole(record.get("start"))
+        if start is None or k == start:
+            groups[(str(record.get("solver")), instance_of(record), k)].append(record)
+    rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
+    ordered = sorted(groups, key=lambda key: (pair_sort_key((key[1], key[2])), rank[key[0]]))
+    return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k)]) for s, inst, k in ordered}
+
+
+# ------------------------------------------------------------------------------------ order, labels
+
+
+def _natural(text: str) -> list:
+    return [(1, int(p), "") if p.isdigit() else (0, 0, p) for p in re.split(r"(\d+)", text)]
+
+
+def instance_sort_key(instance: Instance) -> tuple:
+    """Pa first, then Pb (the tables' order); problems in natural order; fixed grids (Δ descending)
+    before the adaptive one, as Table 3 has them."""
+    problem, dt, grid = instance
+    return (dt is not None, _natural(problem), grid != "fixed", grid, -(dt or 0.0))
+
+
+def pair_sort_key(pair: PairKey) -> tuple:
+    return (instance_sort_key(pair[0]), pair[1])
+
+
+def instance_label(instance: Instance, sep: str = " ") -> str:
+    """The instance as text: P1a, P1b Δ=0.1, P1b adaptive from Δ=0.1 (sep between the parts)."""
+    problem, dt, grid = instance
+    if dt is None:
+        return problem
+    if grid == "fixed":
+        return f"{problem}{sep}Δ={dt:g}"
+    return f"{problem}{sep}{grid}{sep}from Δ={dt:g}"
+
+
+def pair_label(pair: PairKey, sep: str = " ") -> str:
+    instance, start = pair
+    return instance_label(instance, sep) + (f"{sep}start {start}" if start else "")
+
+
+def _starts_text(starts: list[int]) -> str:
+    if len(starts) == 1:
+        return f"start {starts[0]}"
+    if starts == list(range(starts[0], starts[-1] + 1)):
+        return f"starts {starts[0]}–{starts[-1]}"
+    return "starts " + ", ".join(str(s) for s in starts)
+
+
+def pairs_summary(records: list[dict], pairs: list[PairKey] | None = None) -> str:
+    """What the pairs are, and how many: "48 (instance, start) pairs — 48 instances (problem, Δ, grid;
+    36 on fixed grids, 12 adaptive) at start 0; perturbed copies of start 0 left out"."""
+    if pairs is None:
+        pairs = list(dict.fromkeys(pair for _, pair in outcomes(records)))
+    instances = list(dict.fromkeys(instance for instance, _ in pairs))
+    adaptive = sum(grid == "adaptive" for _, _, grid in instances)
+    starts = sorted({start for _, start in pairs})
+    grids = f"; {len(instances) - adaptive} on fixed grids, {adaptive} adaptive" if adaptive else ""
+    text = (
+        f"{len(pairs)} (instance, start) pair{'s' * (len(pairs) != 1)} — {len(instances)} "
+        f"instance{'s' * (len(instances) != 1)} (problem, Δ, grid{grids})"
+    )
+    if starts:
+        text += f" at {_starts_text(starts)}"
+    perturbed = len(records) - len(unperturbed(records))
+    left_out = f" ({perturbed} record{'s' * (perturbed != 1)})" if perturbed else ""
+    return text + f"; perturbed copies of start 0 left out{left_out}"
