@@ -19,6 +19,7 @@ pb_time_limit_s = 20
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -127,7 +128,7 @@ def _problem(top: Table, text: str, base: Path) -> ProblemSpec:
     if not sep or part not in ("a", "b") or not path.endswith(".toml"):
         raise top.fail("problems", f"{text!r} is neither a problem name (P1a … P4b) nor FILE.toml:a|b")
     scene = Path(path)
-    scene = scene if scene.is_absolute() else base / scene
+    scene = scene if scene.is_absolute() else Path(os.path.normpath(base / scene))  # no "configs/../"
     try:
         resolve_scene(None, scene, part)
     except UserError as exc:

@@ -88,9 +88,10 @@ class Scene:
 
     @property
     def shown(self) -> str:
-        """How messages name the file: as the user gave it; a packaged scene as problems/NAME."""
-        if self.file.parent == problems_dir().resolve():
-            return PACKAGED_PREFIX + self.file.name
+        """How messages name the file: as the user gave it; a packaged scene as problems/NAME (a
+        scene of the packaged suite as problems/suite/NAME)."""
+        if self.file.is_relative_to(problems_dir().resolve()):
+            return scene_file_label(self.file)
         return self.given or str(self.file)
 
 
@@ -206,11 +207,13 @@ PACKAGED_PREFIX = "problems/"  # a record's scene_file for a packaged scene, val
 
 
 def scene_file_label(path: Path) -> str:
-    """What a record keeps as its scene_file: `problems/P1.toml` for a packaged scene (so committed
-    records verify on any clone or install), the absolute path of any other scene file."""
+    """What a record keeps as its scene_file: `problems/P1.toml` for a packaged scene, and
+    `problems/suite/s000.toml` for one of the packaged suite (so committed records verify on any
+    clone or install), the absolute path of any other scene file."""
     path = Path(path).resolve()
-    if path.parent == problems_dir().resolve():
-        return PACKAGED_PREFIX + path.name
+    packaged = problems_dir().resolve()
+    if path.is_relative_to(packaged):
+        return PACKAGED_PREFIX + path.relative_to(packaged).as_posix()
     return str(path)
 
 
