@@ -43,6 +43,7 @@ def cases(tmp):
         ["run", "--scene", str(bad_scene), "--out", out],
         ["run", "--problem", "P1a", "--time-limit", "0", "--out", out],
         ["bench", "--config", str(bad_config), "--out", out],
+        ["bench", "--out", out],  # no --config: click 8.5 let a required Path option through as None
         ["bench", "--config", str(tmp / "missing.toml"), "--out", out],
         ["bench", "--config", "configs/ci.toml", "--resume", "--out", out],
         ["bench", "--config", "configs/ci.toml", "-j", "0", "--out", out],

@@ -12,10 +12,12 @@ import click
 
 from ..errors import UserError
 from .cache import cache_command
+from .compare import compare_command
 from .options import parse_angles, problem_options
 from .output import emit_json, emit_table
 from .point import verify_point_command
 from .report import plot_command, report_command
+from .scenes import scenes_command
 from .solve import bench_command, reference_command, regress_command, run_command
 
 
@@ -30,10 +32,12 @@ COMMANDS = (
     bench_command,
     regress_command,
     reference_command,
+    scenes_command,
     verify_point_command,
     plot_command,
     report_command,
     cache_command,
+    compare_command,
 )
 for command in COMMANDS:
     cli.add_command(command)

@@ -14,8 +14,10 @@ from ..errors import UserError
 
 
 def path_option(*names: str, help: str, required: bool = False):
-    """A file or folder flag (a Path, None when not given)."""
-    return click.option(*names, type=click.Path(path_type=Path), default=None, required=required, help=help)
+    """A file or folder flag (a Path, None when not given; a required one missing is bad input)."""
+    if required:  # click 8.5 does not enforce required=True on an option with default=None
+        return click.option(*names, type=click.Path(path_type=Path), required=True, help=help)
+    return click.option(*names, type=click.Path(path_type=Path), default=None, help=help)
 
 
 def problem_options(func):
