@@ -37,9 +37,9 @@ def synthetic_run(seed: int) -> list[dict]:
         for solver in ("ipopt", "snopt", "uno-filtersqp"):
             base = rng.choice([1.0, 2.5, 7.0])
             for start, copy in [(s, None) for s in range(8)] + [(0, c) for c in range(1, 9)]:
-                status = rng.choice(STATUSES)
                 objective = base + rng.choice([0.0, 0.0, 3e-7, 0.5, 2.0])
                 for repeat in range(rng.choice([1, 1, 2])):
+                    status = rng.choice(STATUSES)  # a repeat may end otherwise: the best kind is shown
                     records.append(
                         record(
                             problem=problem,
@@ -67,6 +67,14 @@ def wilson_by_roots(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
     return float(roots[0]), float(roots[-1])
 
 
+def kind(r: dict) -> int:
+    """The tables' cell kind, best first: optimal (Pb: collision-free), optimal colliding, feasible,
+    local infeasibility, other failures (no absent status is drawn here)."""
+    if r["status"] == "optimal":
+        return 0 if r["part"] == "a" or r["collision_free"] is True else 1
+    return {"feasible": 2, "local_infeasibility": 3}.get(r["status"], 4)
+
+
 def second_path(records: list[dict]) -> dict[tuple, dict]:
     """Every statistic again, with plain loops over the raw records."""
     found: dict[tuple, dict] = {}
@@ -76,7 +84,7 @@ def second_path(records: list[dict]) -> dict[tuple, dict]:
 
         def first(start, copy, mine=mine):
             group = [r for r in mine if r["start"] == start and r["perturbation"] == copy]
-            return sorted(group, key=lambda r: r["repeat"])[0], [r["cpu_s"] for r in group]
+            return sorted(group, key=lambda r: (kind(r), r["repeat"]))[0], [r["cpu_s"] for r in group]
 
         def ok(r):
             return r["status"] == "optimal" and (r["part"] == "a" or r["collision_free"] is True)

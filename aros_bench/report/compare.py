@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 import pandas as pd
 
 from .cells import solver_order
+from .latex import float_foot, float_head
 from .pairs import Instance, Outcome, instance_sort_key, outcomes
 from .regress import ABS_TOL, REL_TOL
 from .tables import FORMATS, _latex_escape, _markdown_grid
@@ -205,11 +206,7 @@ def latex(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str:
 
     title = f"Compare: A = {names[0]}, B = {names[1]}"
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        rf"\caption{{{tex(title)}.}}",
-        r"\label{tab:aros-compare}",
+        *float_head(tex(title), "tab:aros-compare"),
         r"\begin{tabular}{lrllllrrrrrrl}",
         r"\toprule",
         " & ".join(tex(c) for c in COLUMNS) + r" \\",
@@ -217,12 +214,7 @@ def latex(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str:
     ]
     out += [" & ".join(tex(t) for t in _texts(r)) + r" \\" for r in rows]
     out += [
-        r"\bottomrule",
-        r"\end{tabular}",
-        "",
-        r"\smallskip",
-        r"{\footnotesize " + tex(f"{summary(rows)}. {NOTE}") + "}",
-        r"\end{table}",
+        *float_foot(tex(f"{summary(rows)}. {NOTE}")),
     ]
     return "\n".join(out) + "\n"
 

@@ -18,6 +18,7 @@ import pandas as pd
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import solver_order
+from .latex import float_foot, float_head
 from .tables import FORMATS, _latex_escape, _markdown_grid
 
 N_JOINTS = 11
@@ -187,11 +188,7 @@ def _latex_text(text: str) -> str:
 def latex(records: list[dict]) -> str:
     table = rows(records)
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        rf"\caption{{{_latex_text(CAPTION)}.}}",
-        r"\label{tab:aros-motion}",
+        *float_head(_latex_text(CAPTION), "tab:aros-motion"),
     ]
     if table.empty:
         return "\n".join([*out, r"No Pb records with a point.", r"\end{table}"]) + "\n"
@@ -205,8 +202,7 @@ def latex(records: list[dict]) -> str:
         cells = [_latex_text(t) for t in _texts(row)]
         out.append(" & ".join(f"$-${c[1:]}" if c[:1] == "-" else c for c in cells) + r" \\")
     note = _latex_text(NOTES) + r"\par " + _latex_text(minimum_jerk_note())
-    out += [r"\bottomrule", r"\end{tabular}", "", r"\smallskip", r"{\footnotesize " + note + "}"]
-    return "\n".join([*out, r"\end{table}"]) + "\n"
+    return "\n".join([*out, *float_foot(note)]) + "\n"
 
 
 def csv(records: list[dict]) -> str:

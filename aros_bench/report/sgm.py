@@ -35,6 +35,7 @@ import pandas as pd
 
 from ..store.records import number_or_none
 from .cells import highest_jobs, solver_order
+from .latex import float_foot, float_head
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
 from .tables import FORMATS, _latex_escape, _markdown_grid
 
@@ -239,11 +240,7 @@ def latex(records: list[dict], shift_s: float = SHIFT_S) -> str:
     for plain, tex in (("°", r"$^{\circ}$"), ("Δ", r"$\Delta$"), ("−", "--"), ("×", r"$\times$")):
         note = note.replace(plain, tex)
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        rf"\caption{{Shifted geometric mean of CPU time ($s = {table.shift_s:g}$\,s).}}",
-        r"\label{tab:aros-sgm}",
+        *float_head(rf"Shifted geometric mean of CPU time ($s = {table.shift_s:g}$\,s)", "tab:aros-sgm"),
         r"\begin{tabular}{lrrrrrr}",
         r"\toprule",
         " & ".join(_latex_escape(c).replace("×", r"$\times$") for c in COLUMNS) + r" \\",
@@ -251,12 +248,7 @@ def latex(records: list[dict], shift_s: float = SHIFT_S) -> str:
     ]
     out += [" & ".join(_latex_escape(t) for t in _texts(row)) + r" \\" for row in table.rows]
     out += [
-        r"\bottomrule",
-        r"\end{tabular}",
-        "",
-        r"\smallskip",
-        r"{\footnotesize " + note.replace("–", "--") + "}",
-        r"\end{table}",
+        *float_foot(note.replace("–", "--")),
     ]
     return "\n".join(out) + "\n"
 

@@ -1,9 +1,10 @@
 """Verdict statistics per solver × instance (issue 13; `aros-bench table RUN --table stats`, Table 4).
 
 An instance is (problem, Δ, grid); Pa has Δ None. From its records:
-- **Starts.** The K unperturbed starts (`perturbation` null), each judged by its first repeat; its
-  CPU is the median over its repeats. A start *succeeds* when its status is `optimal` with a
-  verifiable point and, for Pb, it is collision-free on the dense check (the tables' bold rule).
+- **Starts.** The K unperturbed starts (`perturbation` null), each judged as Tables 1–2 judge a
+  cell: by its first repeat of the best cell kind; its CPU is the median over its repeats. A start
+  *succeeds* when its status is `optimal` with a verifiable point and, for Pb, it is collision-free
+  on the dense check (the tables' bold rule).
 - **Success rate** k/K with the Wilson score interval at 95 % (z = 1.959964): for a share of few
   trials it neither collapses to a point at 0 or 1 nor leaves [0, 1], as the normal one does.
 - **At best**: how many of the K starts succeed within 1e−6 + 1e−6·|f*| of f*, the best known
@@ -96,11 +97,13 @@ def instance_key(record: dict) -> InstanceKey:
 
 
 def _first_repeats(records: list[dict]) -> dict[tuple[int, int | None], list[dict]]:
-    """(start, perturbation) → its records, first repeat first."""
+    """(start, perturbation) → its records, the one a table shows first (best kind, then repeat)."""
     by_start: dict[tuple[int, int | None], list[dict]] = defaultdict(list)
     for record in records:
         by_start[(int(record.get("start") or 0), record.get("perturbation"))].append(record)
-    return {k: sorted(v, key=lambda r: int(r.get("repeat") or 0)) for k, v in by_start.items()}
+    return {
+        k: sorted(v, key=lambda r: (record_kind(r), int(r.get("repeat") or 0))) for k, v in by_start.items()
+    }
 
 
 def best_known(records: list[dict]) -> dict[InstanceKey, float]:

@@ -17,6 +17,7 @@ import pandas as pd
 
 from ..store.records import number_or_none
 from .cells import MARKS, WITH_NUMBER, record_kind, solver_order, verifiable_objective
+from .latex import float_foot, float_head
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
 CSV_COLUMNS = (
@@ -127,17 +128,15 @@ def _texts(row: pd.Series) -> list[str]:
 
 
 def markdown(records: list[dict]) -> str:
-    table = rows(records)
-    out = ["**Table 3.** Pb in continuous time: fixed grids and the adaptive exchange method (start 0).", ""]
-    if table.empty:
-        return "\n".join([*out, "No Pb records."]) + "\n"
-    from .tables import _markdown_grid
+    from .tables import markdown_blocks
 
-    for problem, block in table.groupby("problem", sort=False):
-        texts = [[t.replace("|", r"\|") for t in _texts(row)] for _, row in block.iterrows()]
-        out += [f"*{problem}*", "", *_markdown_grid(list(COLUMNS), texts), ""]
-    out.append(NOTES.replace("#", r"\#"))
-    return "\n".join(out) + "\n"
+    table = rows(records)
+    blocks = [
+        (str(problem), [_texts(row) for _, row in block.iterrows()])
+        for problem, block in table.groupby("problem", sort=False)
+    ]
+    title = "**Table 3.** Pb in continuous time: fixed grids and the adaptive exchange method (start 0)."
+    return markdown_blocks(title, blocks, list(COLUMNS), NOTES, "No Pb records.")
 
 
 def latex(records: list[dict]) -> str:
@@ -145,11 +144,9 @@ def latex(records: list[dict]) -> str:
 
     table = rows(records)
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        r"\caption{Pb in continuous time: fixed grids and the adaptive exchange method (start 0).}",
-        r"\label{tab:aros-table3}",
+        *float_head(
+            "Pb in continuous time: fixed grids and the adaptive exchange method (start 0)", "tab:aros-table3"
+        ),
         r"\begin{tabular}{llrrrrcc}",
         r"\toprule",
         " & ".join(_latex_escape(c) for c in COLUMNS) + r" \\",
@@ -165,14 +162,7 @@ def latex(records: list[dict]) -> str:
             out.append(" & ".join(_latex_escape(t) if i != 2 else t for i, t in enumerate(texts)) + r" \\")
     note = _latex_escape(NOTES).replace("τ", r"$\tau$").replace("†", r"$\dagger$").replace("‡", r"$\ddagger$")
     note = note.replace("°", r"$^{\circ}$")
-    out += [
-        r"\bottomrule",
-        r"\end{tabular}",
-        "",
-        r"\smallskip",
-        r"{\footnotesize " + note + "}",
-        r"\end{table}",
-    ]
+    out += float_foot(note)
     return "\n".join(out).replace("Δ", r"$\Delta$") + "\n"
 
 

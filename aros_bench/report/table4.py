@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from .latex import float_foot, float_head
 from .stats import COIN_FLIP, COLUMNS, instance_label, stats_rows, texts
 
 HEADER = (
@@ -42,17 +43,12 @@ def _blocks(frame: pd.DataFrame):
 
 
 def markdown(records: list[dict]) -> str:
-    from .tables import _markdown_grid
+    from .tables import markdown_blocks
 
-    frame = stats_rows(records)
-    out = [f"**Table 4.** {TITLE}.", ""]
-    if frame.empty:
-        return "\n".join([*out, "No records."]) + "\n"
-    for title, block in _blocks(frame):
-        rows = [[t.replace("|", r"\|") for t in texts(row)] for _, row in block.iterrows()]
-        out += [f"*{title}*", "", *_markdown_grid(list(HEADER), rows), ""]
-    out.append(NOTES.replace("#", r"\#"))
-    return "\n".join(out) + "\n"
+    blocks = [
+        (title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(stats_rows(records))
+    ]
+    return markdown_blocks(f"**Table 4.** {TITLE}.", blocks, list(HEADER), NOTES, "No records.")
 
 
 def latex(records: list[dict]) -> str:
@@ -60,11 +56,7 @@ def latex(records: list[dict]) -> str:
 
     frame = stats_rows(records)
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        rf"\caption{{{TITLE}.}}",
-        r"\label{tab:aros-table4}",
+        *float_head(TITLE, "tab:aros-table4"),
         r"\begin{tabular}{llllrll}",
         r"\toprule",
         " & ".join(_latex_escape(c) for c in HEADER) + r" \\",
@@ -75,14 +67,7 @@ def latex(records: list[dict]) -> str:
             " & ".join(_marks(_latex_escape(t)) for t in texts(row)) + r" \\" for _, row in block.iterrows()
         ]
     note = _marks(_latex_escape(NOTES))
-    out += [
-        r"\bottomrule",
-        r"\end{tabular}",
-        "",
-        r"\smallskip",
-        r"{\footnotesize " + note + "}",
-        r"\end{table}",
-    ]
+    out += float_foot(note)
     return "\n".join(out).replace("Δ", r"$\Delta$") + "\n"
 
 

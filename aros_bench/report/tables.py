@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .cells import ABSENT, TABLES, Cell, Column, Table, build_tables, cells, check_request
+from .latex import float_head
 
 FORMATS = ("markdown", "csv", "latex")
 PER_HALF = 2  # Table 2: problems per half, as in the paper
@@ -170,6 +171,21 @@ def _markdown_grid(header: list[str], rows: list[list[str]]) -> list[str]:
     return [line(header), rule + " |", *(line(r) for r in rows)]
 
 
+def markdown_blocks(
+    title: str, blocks: list[tuple[str, list[list[str]]]], header: list[str], notes: str, empty: str
+) -> str:
+    """A titled markdown table in blocks (an italic name over each grid), then its notes; `empty`
+    when there are no blocks. Cell texts and notes are escaped for markdown here."""
+    out = [title, ""]
+    if not blocks:
+        return "\n".join([*out, empty]) + "\n"
+    for name, rows in blocks:
+        escaped = [[t.replace("|", r"\|") for t in row] for row in rows]
+        out += [f"*{name}*", "", *_markdown_grid(header, escaped), ""]
+    out.append(notes.replace("#", r"\#"))
+    return "\n".join(out) + "\n"
+
+
 def _markdown(table: Table) -> str:
     out = [f"**Table {table.number}.** {caption(table)}.", ""]
     if not table.columns:
@@ -232,11 +248,7 @@ def _latex_note(line: str) -> str:
 def _latex(table: Table) -> str:
     label = f"tab:aros-table{table.number}"
     out = [
-        r"% requires \usepackage{booktabs}",
-        r"\begin{table}[htbp]",
-        r"\centering",
-        rf"\caption{{{_latex_escape(caption(table)).replace('–', '--')}.}}",
-        rf"\label{{{label}}}",
+        *float_head(_latex_escape(caption(table)).replace("–", "--"), label),
     ]
     if not table.columns:
         out += [rf"No {'Pa' if table.number == 1 else 'Pb'} records.", r"\end{table}"]
