@@ -341,9 +341,18 @@ def test_compare_reports_class_objective_and_cpu_ratio(two_runs):
     assert order[0] == ("P1a", "scipy-slsqp")  # Pa first, then the tables' solver order
     assert [s for p, s in order if p == "P1b"][:3] == ["ipopt", "snopt", "bonmin"]
     assert compare.summary(list(rows.values())) == (
-        "3 cells compared: 1 changed class, 1 objective moved, median CPU ratio 1.00; "
+        "3 cells compared: 1 changed class, 0 changed mark, 1 objective moved, median CPU ratio 1.00; "
         "1 only in A, 1 only in B"
     )
+
+
+def test_compare_sees_a_pb_start_to_collide():
+    a = [pb(solver="ipopt", objective=1.0, collision_free=True)]
+    b = [pb(solver="ipopt", objective=1.0, collision_free=False)]
+    (row,) = compare.compare_runs(a, b)
+    assert (row.class_a, row.class_b, row.mark_a, row.mark_b) == ("solved", "solved", "", "°")
+    assert row.mark_changed and row.changes() == "mark"
+    assert "1 changed mark" in compare.summary([row])
 
 
 def test_compare_command(two_runs, capsys):
@@ -355,7 +364,7 @@ def test_compare_command(two_runs, capsys):
     assert err.count("\n") == 1 and err.startswith("3 cells compared: 1 changed class")
     assert main(["compare", a, b]) == 0
     out, _ = capsys.readouterr()
-    assert "| solved (optimal)" in out and "failed (failed)" in out and "only in B" in out
+    assert "| solved (optimal)" in out and "failed† (failed)" in out and "only in B" in out
     assert main(["compare", a, b, "--format", "csv"]) == 0
     frame = pd.read_csv(io.StringIO(capsys.readouterr().out))
     assert list(frame.columns) == list(compare.CSV_COLUMNS) and len(frame) == 5
@@ -370,7 +379,10 @@ def test_compare_run_with_itself_changes_nothing(capsys):
     assert len(rows) == 192 and not any(
         r["class_changed"] or r["objective_moved"] or r["only_in"] for r in rows
     )
-    assert err == "192 cells compared: 0 changed class, 0 objectives moved, median CPU ratio 1.00\n"
+    assert (
+        err
+        == "192 cells compared: 0 changed class, 0 changed mark, 0 objectives moved, median CPU ratio 1.00\n"
+    )
 
 
 @pytest.mark.parametrize("which", ["missing", "empty", "format"])

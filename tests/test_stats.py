@@ -4,8 +4,6 @@ perturbed starts, `run`'s multi-start summary, and the bad input of issue 13."""
 from __future__ import annotations
 
 import io
-import json
-import math
 import random
 from pathlib import Path
 
@@ -22,36 +20,61 @@ from aros_bench.report.stats import COLUMNS, stats_rows, wilson_interval
 from aros_bench.report.table4 import coin_flips
 from aros_bench.store.reading import read_records
 
-STATUSES = ["optimal", "optimal", "optimal", "local_infeasibility", "iteration_limit", "feasible", "error"]
+STATUSES = [
+    "optimal",
+    "optimal",
+    "optimal",
+    "local_infeasibility",
+    "iteration_limit",
+    "feasible",
+    "time_limit",
+    "error",
+]
 CLASS = {"optimal": "solved", "feasible": "feasible", "not_installed": "absent", "skipped": "absent"}
 TOL = (1e-6, 1e-6)
+# Two scene files share the name P1 (a packaged scene and a variant): they are two instances.
+SCENES = (
+    ("P1", "/problems/P1.toml", "0" * 64),
+    ("P1", "/elsewhere/P1.toml", "1" * 64),
+    ("P2", "/p/P2.toml", "2" * 64),
+)
 
 
 def synthetic_run(seed: int) -> list[dict]:
-    """Random records of two instances × three solvers: K = 8 starts (some with two repeats) and
-    P = 8 perturbed copies of start 0, statuses, objectives (some equal to within the tolerance),
-    collisions and CPU drawn at random."""
+    """Random records of four instances × three solvers: K = 8 starts (some with two repeats) and
+    P = 8 perturbed copies of start 0; statuses (an error without a point, a time limit with a
+    feasible one), objectives (some equal within the tolerance), collisions and CPU at random."""
     rng = random.Random(seed)
     records = []
-    for problem, part, dt in (("P1a", "a", None), ("P2b", "b", 0.05)):
+    instances = [
+        (*SCENES[0], "a", None),
+        (*SCENES[1], "a", None),
+        (*SCENES[2], "b", 0.05),
+        (*SCENES[0], "b", 0.05),
+    ]
+    for scene, scene_file, sha, part, dt in instances:
         for solver in ("ipopt", "snopt", "uno-filtersqp"):
             base = rng.choice([1.0, 2.5, 7.0])
             for start, copy in [(s, None) for s in range(8)] + [(0, c) for c in range(1, 9)]:
                 objective = base + rng.choice([0.0, 0.0, 3e-7, 0.5, 2.0])
                 for repeat in range(rng.choice([1, 1, 2])):
                     status = rng.choice(STATUSES)  # a repeat may end otherwise: the best kind is shown
+                    point = status != "error"
                     records.append(
                         record(
-                            problem=problem,
+                            scene=scene,
+                            scene_file=scene_file,
+                            scene_sha256=sha,
                             part=part,
-                            scene=problem[:2],
                             dt=dt,
                             solver=solver,
                             start=start,
                             perturbation=copy,
                             repeat=repeat,
                             status=status,
-                            objective=objective,
+                            objective=objective if point else None,
+                            x=[0.1 * i for i in range(11)] if point else None,
+                            max_violation=1e-9 if point else None,
                             collision_free=None if part == "a" else rng.random() < 0.7,
                             cpu_s=rng.uniform(0.01, 2.0),
                         )
@@ -68,35 +91,62 @@ def wilson_by_roots(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
 
 
 def kind(r: dict) -> int:
-    """The tables' cell kind, best first: optimal (Pb: collision-free), optimal colliding, feasible,
-    local infeasibility, other failures (no absent status is drawn here)."""
-    if r["status"] == "optimal":
+    """The tables' cell kind, best first: 0 optimal (Pb: collision-free), 1 optimal colliding,
+    2 feasible (or a time limit with a feasible point), 3 local infeasibility, 4 other failures."""
+    has_point = r["objective"] is not None and r["x"] is not None
+    if r["status"] == "optimal" and has_point:
         return 0 if r["part"] == "a" or r["collision_free"] is True else 1
-    return {"feasible": 2, "local_infeasibility": 3}.get(r["status"], 4)
+    if (r["status"] == "feasible" and has_point) or (r["status"] == "time_limit" and has_point):
+        return 2
+    return 3 if r["status"] == "local_infeasibility" else 4
+
+
+def shown(r: dict) -> float | None:
+    """The objective a table cell shows: none for a failure without a mark of its own."""
+    return r["objective"] if kind(r) <= 3 else None
+
+
+def label(r: dict, records: list[dict]) -> str:
+    """A problem name shared by two scene files carries the file's name and digest."""
+    shas = {o["scene_sha256"] for o in records if o["problem"] == r["problem"]}
+    if len(shas) == 1:
+        return r["problem"]
+    return f"{r['problem']} ({Path(r['scene_file']).name} {r['scene_sha256'][:8]})"
 
 
 def second_path(records: list[dict]) -> dict[tuple, dict]:
     """Every statistic again, with plain loops over the raw records."""
     found: dict[tuple, dict] = {}
-    keys = {(r["problem"], r["dt"], r["solver"]) for r in records}
-    for problem, dt, solver in keys:
-        mine = [r for r in records if (r["problem"], r["dt"], r["solver"]) == (problem, dt, solver)]
+    keys = {(r["scene_sha256"], r["problem"], r["dt"], r["solver"]) for r in records}
+    for sha, problem, dt, solver in keys:
+        mine = [
+            r
+            for r in records
+            if (r["scene_sha256"], r["problem"], r["dt"], r["solver"]) == (sha, problem, dt, solver)
+        ]
 
         def first(start, copy, mine=mine):
             group = [r for r in mine if r["start"] == start and r["perturbation"] == copy]
             return sorted(group, key=lambda r: (kind(r), r["repeat"]))[0], [r["cpu_s"] for r in group]
 
-        def ok(r):
-            return r["status"] == "optimal" and (r["part"] == "a" or r["collision_free"] is True)
-
         starts = sorted({r["start"] for r in mine if r["perturbation"] is None})
-        wins = [s for s in starts if ok(first(s, None)[0])]
+        wins = [s for s in starts if kind(first(s, None)[0]) == 0]
         everyone = [
-            r
+            first(
+                r["start"],
+                None,
+                mine=[
+                    o
+                    for o in records
+                    if (o["scene_sha256"], o["problem"], o["dt"], o["solver"])
+                    == (sha, problem, dt, r["solver"])
+                ],
+            )[0]
             for r in records
-            if (r["problem"], r["dt"]) == (problem, dt) and r["perturbation"] is None and ok(r)
+            if (r["scene_sha256"], r["problem"], r["dt"]) == (sha, problem, dt) and r["perturbation"] is None
         ]
-        best = min(r["objective"] for r in everyone) if everyone else None
+        solved = [r["objective"] for r in everyone if kind(r) == 0]
+        best = min(solved) if solved else None
         at_best = sum(first(s, None)[0]["objective"] - best <= TOL[0] + TOL[1] * abs(best) for s in wins)
         cpus = sorted(float(np.median(first(s, None)[1])) for s in wins)
         zero = first(0, None)[0]
@@ -105,14 +155,19 @@ def second_path(records: list[dict]) -> dict[tuple, dict]:
         for copy in copies:
             other = first(0, copy)[0]
             same_class = CLASS.get(other["status"], "failed") == CLASS.get(zero["status"], "failed")
-            close = abs(other["objective"] - zero["objective"]) <= TOL[0] + TOL[1] * abs(zero["objective"])
-            agree += same_class and close
-        found[(problem, dt, solver)] = {
+            a, b = shown(other), shown(zero)
+            close = (a is None and b is None) or (
+                a is not None and b is not None and abs(a - b) <= TOL[0] + TOL[1] * abs(b)
+            )
+            agree += same_class and kind(other) == kind(zero) and close
+        found[(label(mine[0], records), dt, solver)] = {
             "successes": len(wins),
             "interval": wilson_by_roots(len(wins), len(starts)),
             "at_best": at_best,
             "median": cpus[len(cpus) // 2] if len(cpus) % 2 else sum(cpus[len(cpus) // 2 - 1 :][:2]) / 2,
-            "iqr": float(pd.Series(cpus).quantile(0.75) - pd.Series(cpus).quantile(0.25)) if cpus else None,
+            "iqr": float(pd.Series(cpus).quantile(0.75) - pd.Series(cpus).quantile(0.25))
+            if len(cpus) > 1
+            else None,
             "stability": agree / len(copies),
         }
     return found
@@ -123,7 +178,7 @@ def test_every_statistic_agrees_with_a_second_path(seed):
     records = synthetic_run(seed)
     frame = stats_rows(records)
     expected = second_path(records)
-    assert len(frame) == len(expected) == 6
+    assert len(frame) == len(expected) == 12
     for _, row in frame.iterrows():
         dt = None if pd.isna(row["dt"]) else row["dt"]
         want = expected[(row["problem"], dt, row["solver"])]
@@ -136,9 +191,12 @@ def test_every_statistic_agrees_with_a_second_path(seed):
         assert row["verdict"] == ("stable" if want["stability"] >= 7 / 8 else "coin-flip")
         if want["successes"]:
             assert row["cpu_median_s"] == pytest.approx(want["median"])
-            assert row["cpu_iqr_s"] == pytest.approx(want["iqr"])
         else:
             assert pd.isna(row["cpu_median_s"])
+        if want["iqr"] is not None:
+            assert row["cpu_iqr_s"] == pytest.approx(want["iqr"])
+        else:
+            assert pd.isna(row["cpu_iqr_s"])  # no spread from a single success
 
 
 def test_wilson_interval_properties():
@@ -223,7 +281,24 @@ def test_coin_flips_are_named():
         record(start=0, perturbation=c, status="local_infeasibility" if c % 2 else "optimal", objective=1.0)
         for c in range(1, 9)
     ]
-    assert coin_flips(records) == ["P1b Δ=0.1 ipopt: start 0 optimal, 4/8 perturbed copies agree"]
+    assert coin_flips(records) == ["P1b Δ=0.1 ipopt: start 0 1.000000 (optimal), 4/8 perturbed copies agree"]
+
+
+def test_a_verdict_is_the_cell_tables_show():
+    """A copy that collides where start 0 does not changes Table 2's verdict (° appears); failed
+    copies at other points do not (the cell is † whatever the point)."""
+    clean = [record(start=0, status="optimal", objective=1.0, collision_free=True)]
+    clean += [
+        record(start=0, perturbation=c, status="optimal", objective=1.0, collision_free=False)
+        for c in range(1, 9)
+    ]
+    failed = [record(start=0, status="iteration_limit", objective=5.0, max_violation=0.1)]
+    failed += [
+        record(start=0, perturbation=c, status="iteration_limit", objective=5.0 + c, max_violation=0.1)
+        for c in range(1, 9)
+    ]
+    assert stats_rows(clean).loc[0, "agreeing"] == 0
+    assert stats_rows(failed).loc[0, "agreeing"] == 8 and stats_rows(failed).loc[0, "verdict"] == "stable"
 
 
 @pytest.mark.parametrize(
@@ -272,7 +347,7 @@ def test_robustness_config_is_the_issue_s():
     assert config.starts == 8 and config.perturbed == 8 and set(config.dts) == {0.05, 0.025}
     assert set(config.solvers) == {"ipopt-lbfgs", "ipopt", "snopt", "bonmin", "uno-filtersqp", "nlopt-slsqp"}
     assert sum(cell[3] for cell in config.planned()) == 12 * 6 * 16
-    assert math.isfinite(config.time_limit_s) and json.dumps(config.problems, default=str)
+    assert config.time_limit_s == 20
 
 
 def test_regress_and_tables_take_start_0_unperturbed():
@@ -285,3 +360,23 @@ def test_regress_and_tables_take_start_0_unperturbed():
     assert len(rows) == 1 and rows.loc[0, "status"] == "optimal"
     cells = pd.read_csv(io.StringIO(render(records, table=2, fmt="csv")))
     assert list(cells["status"]) == ["optimal"]
+
+
+def test_perturbed_copies_stay_out_of_table_3_the_motion_table_and_plot_run():
+    from aros_bench.report.lookup import find_record
+    from aros_bench.report.motion_table import rows as motion_rows
+    from aros_bench.report.table3 import rows as table3_rows
+
+    start0 = record(status="optimal", objective=1.0, collision_free=True, cpu_s=1.0, straightness=1.5)
+    copies = [
+        record(
+            perturbation=c, status="failed", objective=9.0, collision_free=False, cpu_s=0.1, straightness=3.0
+        )
+        for c in (1, 2)
+    ]
+    both = [start0, *copies]  # a copy last, as under -j 2
+    table3 = table3_rows(both)
+    assert len(table3) == 1 and table3.loc[0, "cpu_s"] == 1.0 and table3.loc[0, "status"] == "optimal"
+    assert len(motion_rows(both)) == 1
+    found = find_record([*both, copies[0]], "P1b", "0" * 64, 0.1, "ipopt")
+    assert found["perturbation"] is None

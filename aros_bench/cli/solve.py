@@ -216,6 +216,8 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     ]
     emit_table(rows, ["problem", "dt", "solver", "solves", "time_limit_s"])
     solves = sum(n for _, _, _, n, _ in cells)
+    if solves > MAX_SOLVES:
+        click.echo(f"note: more than {MAX_SOLVES:,} solves: bench refuses them without --force", err=True)
     bound = sum(n * kill_deadline_s(limit) for _, _, _, n, limit in cells) / jobs
     click.echo(
         f"{solves:,} solves; at most about {bound / 60:.1f} min at -j {jobs} (every solve killed at its "

@@ -59,9 +59,17 @@ def job_key(
     grid: str = "fixed",
     perturbation: int | None = None,
 ) -> tuple:
-    n_steps = instance.grid.n_steps if instance.grid else None
-    sha = instance.scene.sha256
-    return resume_key(sha, instance.part, n_steps, solver, options, start, repeat, grid, perturbation)
+    return resume_key(
+        scene_sha256=instance.scene.sha256,
+        part=instance.part,
+        n_steps=instance.grid.n_steps if instance.grid else None,
+        grid=grid,
+        solver=solver,
+        options=options,
+        start=start,
+        perturbation=perturbation,
+        repeat=repeat,
+    )
 
 
 def _without_options(key: tuple) -> tuple:

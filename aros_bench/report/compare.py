@@ -3,7 +3,9 @@
 - Rows are keyed on (instance, solver), instance = (problem, Δ, grid) as in report/pairs.py, at
   start 0 with perturbation null; a row's status and objective are those of the repeat the tables
   would show (the first of the best cell kind), its CPU the median over repeats.
-- Per row: the status class in A and in B (solved, feasible, failed, absent: harness/status.py), the
+- Per row: the status class in A and in B (solved, feasible, failed, absent: harness/status.py) with
+  the tables' mark (° a Pb optimal on its grid that collides between grid points, * feasible, #
+  local infeasibility, † failed, ‡ absent: the same class can change its cell), the
   objectives as the tables show them and B − A, the CPU ratio B / A, and the rows present in only
   one run. An objective *moved* when both runs have one and |f_B − f_A| > 1e−6 + 1e−4·|f_A|,
   regress's tolerance (report/regress.py). A CPU ratio needs both CPU times, A's above zero.
@@ -19,11 +21,11 @@ from dataclasses import asdict, dataclass
 
 import pandas as pd
 
-from .cells import solver_order
-from .latex import float_foot, float_head
+from .cells import MARKS, solver_order
+from .latex import float_foot, float_head, latex_text
 from .pairs import Instance, Outcome, instance_sort_key, outcomes
 from .regress import ABS_TOL, REL_TOL
-from .tables import FORMATS, _latex_escape, _markdown_grid
+from .tables import FORMATS, _markdown_grid
 
 COLUMNS = (
     "Problem",
@@ -58,6 +60,9 @@ CSV_COLUMNS = (
     "class_changed",
     "objective_moved",
     "only_in",
+    "mark_a",
+    "mark_b",
+    "mark_changed",
 )
 
 
@@ -80,11 +85,15 @@ class CompareRow:
     class_changed: bool
     objective_moved: bool
     only_in: str | None  # "A" or "B": the row is in one run only
+    mark_a: str | None = None  # the tables' mark of the cell ("" for a plain optimal one)
+    mark_b: str | None = None
+    mark_changed: bool = False  # same class, another cell (e.g. optimal → optimal but colliding °)
 
     def changes(self) -> str:
         if self.only_in:
             return f"only in {self.only_in}"
-        found = ["class"] * self.class_changed + ["objective"] * self.objective_moved
+        mark = self.mark_changed and not self.class_changed
+        found = ["class"] * self.class_changed + ["mark"] * mark + ["objective"] * self.objective_moved
         return ", ".join(found)
 
 
@@ -118,6 +127,9 @@ def _row(instance: Instance, solver: str, a: Outcome | None, b: Outcome | None) 
         cpu_b=cpu_b,
         cpu_ratio=cpu_b / cpu_a if cpu_a is not None and cpu_b is not None and cpu_a > 0 else None,
         class_changed=both and cls(a) != cls(b),
+        mark_a=None if a is None else MARKS[a.kind],
+        mark_b=None if b is None else MARKS[b.kind],
+        mark_changed=a is not None and b is not None and a.kind != b.kind,
         objective_moved=both and moved(f_a, f_b),
         only_in=None if both else ("A" if b is None else "B"),
     )
@@ -143,9 +155,11 @@ def summary(rows: list[CompareRow]) -> str:
     ratios = [r.cpu_ratio for r in both if r.cpu_ratio is not None]
     median = f"{statistics.median(ratios):.2f}" if ratios else "—"
     changed = sum(r.class_changed for r in both)
+    marks = sum(r.mark_changed and not r.class_changed for r in both)
     objectives = sum(r.objective_moved for r in both)
     text = (
-        f"{len(both)} cell{'s' * (len(both) != 1)} compared: {changed} changed class, {objectives} "
+        f"{len(both)} cell{'s' * (len(both) != 1)} compared: {changed} changed class, {marks} changed "
+        f"mark, {objectives} "
         f"objective{'s' * (objectives != 1)} moved, median CPU ratio {median}"
     )
     only = [sum(r.only_in == side for r in rows) for side in ("A", "B")]
@@ -169,8 +183,8 @@ def _texts(row: CompareRow) -> list[str]:
         "" if row.dt is None else f"{row.dt:g}",
         row.grid,
         row.solver,
-        "—" if row.class_a is None else f"{row.class_a} ({row.status_a})",
-        "—" if row.class_b is None else f"{row.class_b} ({row.status_b})",
+        "—" if row.class_a is None else f"{row.class_a}{row.mark_a or ''} ({row.status_a})",
+        "—" if row.class_b is None else f"{row.class_b}{row.mark_b or ''} ({row.status_b})",
         _number(row.objective_a, 6),
         _number(row.objective_b, 6),
         _number(row.objective_diff, 3, signed=True),
@@ -183,7 +197,8 @@ def _texts(row: CompareRow) -> list[str]:
 
 NOTE = (
     "Start 0, perturbation null; CPU = the median over repeats; Obj. as the tables show it (a † or "
-    "‡ cell has none). Change: class = the status class differs; objective = |f_B − f_A| > "
+    "‡ cell has none); marks as in Tables 1–2. Change: class = the status class differs; mark = the "
+    "same class in another cell (° appears or goes); objective = |f_B − f_A| > "
     "1e−6 + 1e−4·|f_A| (regress's tolerance); only in A/B = the row is in one run only."
 )
 
@@ -198,12 +213,7 @@ def markdown(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str
 
 
 def latex(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str:
-    def tex(text: str) -> str:
-        text = _latex_escape(text)
-        for plain, sub in (("Δ", r"$\Delta$"), ("−", "--"), ("†", r"$\dagger$"), ("‡", r"$\ddagger$")):
-            text = text.replace(plain, sub)
-        return text.replace("—", "---")
-
+    tex = latex_text
     title = f"Compare: A = {names[0]}, B = {names[1]}"
     out = [
         *float_head(tex(title), "tab:aros-compare"),

@@ -25,7 +25,8 @@ def find_record(
         return isinstance(value, int | float) and abs(float(value) - dt) <= DT_MATCH * max(1.0, abs(dt))
 
     def plain(record: dict) -> bool:
-        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0
+        unperturbed = record.get("perturbation") is None  # a perturbed copy of start 0 is not start 0
+        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0 and unperturbed
 
     same = [
         r

@@ -18,8 +18,8 @@ import pandas as pd
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import solver_order
-from .latex import float_foot, float_head
-from .tables import FORMATS, _latex_escape, _markdown_grid
+from .latex import float_foot, float_head, latex_text
+from .tables import FORMATS, _markdown_grid
 
 N_JOINTS = 11
 METRICS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
@@ -80,7 +80,10 @@ def rows(records: list[dict]) -> pd.DataFrame:
     chosen = [
         r
         for r in records
-        if r.get("part") == "b" and r.get("x") is not None and int(r.get("repeat") or 0) == 0
+        if r.get("part") == "b"
+        and r.get("x") is not None
+        and int(r.get("repeat") or 0) == 0
+        and r.get("perturbation") is None  # the copies feed the stability statistic only
     ]
     rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver")) for r in chosen))}
     chosen.sort(
@@ -168,21 +171,9 @@ def markdown(records: list[dict]) -> str:
 
 
 def _latex_text(text: str) -> str:
-    text = _latex_escape(text)
-    for plain, latex in (("Δ", r"$\Delta$"), ("τ", r"$\tau$"), ("θ", r"$\theta$"), ("°", r"$^{\circ}$")):
-        text = text.replace(plain, latex)
-    for plain, latex in (
-        ("> ", "$>$ "),
-        ("< ", "$<$ "),
-        ("‖", r"$\|$"),
-        ("−", "--"),
-        ("≈", r"$\approx$"),
-        ("–", "--"),
-        ("·", r"$\cdot$"),
-        ("⁵", r"$^5$"),
-    ):
-        text = text.replace(plain, latex)
-    return text.replace("d³H/dt³", r"$d^3H/dt^3$").replace("∫", r"$\int$").replace("²", r"$^2$")
+    return latex_text(text.replace("d³H/dt³", "d^3H/dt^3")).replace(
+        r"d\textasciicircum{}3H/dt\textasciicircum{}3", r"$d^3H/dt^3$"
+    )
 
 
 def latex(records: list[dict]) -> str:

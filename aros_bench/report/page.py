@@ -8,8 +8,8 @@ The page holds, in this order (`write_report`, one helper per section):
    over every (instance, start) pair of the run — instance = (problem, Δ, grid), fixed and adaptive
    grids alike, perturbed copies left out — with solved = optimal and, for Pb, collision-free;
 5. the shifted geometric mean of CPU per solver over the common set (`sgm`);
-6. [reserved: Table 4, the stability statistics, goes right after the SGM table — see TABLE_4 in
-   `write_report`];
+6. Table 4 (`table4`: success over the K starts, stability over the P perturbed copies of start 0),
+   when the run has more than one start or a perturbed copy;
 7. Table 3 (Pb in continuous time), when the run has adaptive or certified records;
 8. one motion per Pb instance of the run (`figures`: the scene in 3-D, the joint angles, the hand
    speed, the clearance margins over τ) for that instance's best optimal record — collision-free on
@@ -39,6 +39,7 @@ from ..store.reading import read_run_records
 from . import figures, profiles, sgm
 from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance
+from .pairs import unperturbed
 from .split import cpu_split_markdown
 from .tables import render
 
@@ -235,7 +236,8 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
     md += _sgm_section(everything)
     md += _verdict_section(everything)
 
-    continuous = [r for r in everything if r.get("grid") == "adaptive" or r.get("certified") is not None]
+    plain = unperturbed(everything)  # Table 3 and the motions: no perturbed copies of start 0
+    continuous = [r for r in plain if r.get("grid") == "adaptive" or r.get("certified") is not None]
     if continuous:
         md += [
             "## Table 3: Pb in continuous time",
@@ -243,12 +245,12 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
             "Fixed grids beside the adaptive exchange method (docs/continuous.md); the motions of the "
             "adaptive records are drawn below with the instants the method chose.",
             "",
-            render(everything, table=3).rstrip(),
+            render(plain, table=3).rstrip(),
             "",
         ]
 
     chosen = best_motion_records(records)
-    adaptive = best_motion_records([r for r in everything if r.get("grid") == "adaptive"])
+    adaptive = best_motion_records([r for r in plain if r.get("grid") == "adaptive"])
     chosen.update({(f"{k[0]} adaptive", k[1]): v for k, v in adaptive.items()})
     if chosen:
         md += [

@@ -61,6 +61,7 @@ class Outcome:
     cpu_s: float | None  # median over repeats
     time_limit_s: float | None  # the limit the solve ran under (largest over repeats)
     repeats: int
+    perturbation: int | None = None  # a perturbed copy of start 0 (only from `every_outcome`)
 
     @property
     def pair(self) -> PairKey:
@@ -98,7 +99,9 @@ def unperturbed(records: list[dict]) -> list[dict]:
     return [r for r in records if r.get("perturbation") is None]
 
 
-def _outcome(solver: str, instance: Instance, start: int, repeats: list[dict]) -> Outcome:
+def _outcome(
+    solver: str, instance: Instance, start: int, repeats: list[dict], perturbation: int | None = None
+) -> Outcome:
     chosen = min(repeats, key=lambda r: (record_kind(r), _whole(r.get("repeat"))))  # min is stable
     kind = record_kind(chosen)
     cpus = [c for c in (number_or_none(r.get("cpu_s")) for r in repeats) if c is not None]
@@ -113,6 +116,7 @@ def _outcome(solver: str, instance: Instance, start: int, repeats: list[dict]) -
         cpu_s=statistics.median(cpus) if cpus else None,
         time_limit_s=max(limits) if limits else None,
         repeats=len(repeats),
+        perturbation=perturbation,
     )
 
 
@@ -127,6 +131,23 @@ def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, P
     rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
     ordered = sorted(groups, key=lambda key: (pair_sort_key((key[1], key[2])), rank[key[0]]))
     return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k)]) for s, inst, k in ordered}
+
+
+def every_outcome(records: list[dict]) -> dict[tuple[str, Instance], dict[tuple[int, int | None], Outcome]]:
+    """{(solver, instance): {(start, perturbation): outcome}} of every record, perturbed copies of
+    start 0 included (the stability statistic, report/stats.py), in the order of `outcomes`."""
+    groups: dict[tuple[str, Instance, int, int | None], list[dict]] = defaultdict(list)
+    for record in distinguish_scenes(records):
+        key = (str(record.get("solver")), instance_of(record), _whole(record.get("start")))
+        groups[(*key, record.get("perturbation"))].append(record)
+    rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
+    found: dict[tuple[str, Instance], dict[tuple[int, int | None], Outcome]] = {}
+    for solver, instance, start, copy in sorted(
+        groups, key=lambda key: (instance_sort_key(key[1]), rank[key[0]], key[2], key[3] or 0)
+    ):
+        outcome = _outcome(solver, instance, start, groups[(solver, instance, start, copy)], copy)
+        found.setdefault((solver, instance), {})[(start, copy)] = outcome
+    return found
 
 
 # ------------------------------------------------------------------------------------ order, labels

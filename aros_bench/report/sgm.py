@@ -35,7 +35,7 @@ import pandas as pd
 
 from ..store.records import number_or_none
 from .cells import highest_jobs, solver_order
-from .latex import float_foot, float_head
+from .latex import float_foot, float_head, latex_text
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
 from .tables import FORMATS, _latex_escape, _markdown_grid
 
@@ -236,19 +236,17 @@ def markdown(records: list[dict], shift_s: float = SHIFT_S) -> str:
 
 def latex(records: list[dict], shift_s: float = SHIFT_S) -> str:
     table = sgm_table(records, shift_s)
-    note = _latex_escape(caption(records, table))
-    for plain, tex in (("°", r"$^{\circ}$"), ("Δ", r"$\Delta$"), ("−", "--"), ("×", r"$\times$")):
-        note = note.replace(plain, tex)
+    note = latex_text(caption(records, table))
     out = [
         *float_head(rf"Shifted geometric mean of CPU time ($s = {table.shift_s:g}$\,s)", "tab:aros-sgm"),
         r"\begin{tabular}{lrrrrrr}",
         r"\toprule",
-        " & ".join(_latex_escape(c).replace("×", r"$\times$") for c in COLUMNS) + r" \\",
+        " & ".join(latex_text(c) for c in COLUMNS) + r" \\",
         r"\midrule",
     ]
     out += [" & ".join(_latex_escape(t) for t in _texts(row)) + r" \\" for row in table.rows]
     out += [
-        *float_foot(note.replace("–", "--")),
+        *float_foot(note),
     ]
     return "\n".join(out) + "\n"
 

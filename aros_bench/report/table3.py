@@ -63,7 +63,8 @@ def rows(records: list[dict]) -> pd.DataFrame:
     """One row per (problem, solver, grid) of the Pb records, start 0."""
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for record in records:
-        if record.get("part") == "b" and int(record.get("start") or 0) == 0:
+        start0 = int(record.get("start") or 0) == 0 and record.get("perturbation") is None
+        if record.get("part") == "b" and start0:
             grid = record.get("grid") or "fixed"
             groups[(str(record.get("problem")), str(record.get("solver")), grid, record.get("N_T"))].append(
                 record

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .latex import float_foot, float_head
-from .stats import COIN_FLIP, COLUMNS, instance_label, stats_rows, texts
+from .cells import ABSENT, COLLIDES, FAILED, MARKS
+from .latex import float_foot, float_head, latex_text
+from .pairs import instance_label
+from .stats import COIN_FLIP, COLUMNS, stats_rows
 
 HEADER = (
     "Solver",
@@ -29,17 +31,57 @@ NOTES = (
     "collision-free) of the K starts, with the Wilson score interval at 95 %. At best - starts within "
     "1e−6 + 1e−6·|f*| of the best known objective f* of the instance (printed with it). CPU - median "
     "(interquartile range) over the successful starts. Perturbed agree - copies of start 0 moved by "
-    "±1e−7 rad whose status class and objective equal start 0's; stable when at least 7/8 agree, "
-    "else a coin-flip. ‡ - every start absent (not installed, skipped)."
+    "±1e−7 rad whose verdict equals start 0's (status class, cell mark and the objective a cell shows); "
+    "stable when at least 7/8 agree, else a coin-flip. ‡ - every start absent (not installed, skipped)."
 )
 
 
+def _instance(row: pd.Series) -> str:
+    dt = None if pd.isna(row["dt"]) else float(row["dt"])
+    return instance_label((str(row["problem"]), dt, str(row["grid"])))
+
+
 def _blocks(frame: pd.DataFrame):
-    for (problem, dt, grid), block in frame.groupby(["problem", "dt", "grid"], sort=False, dropna=False):
-        dt = None if pd.isna(dt) else float(dt)
+    for _, block in frame.groupby(["problem", "dt", "grid"], sort=False, dropna=False):
         best = block["best_objective"].iloc[0]
         shown = "none" if best is None or pd.isna(best) else f"{best:.6f}"
-        yield f"{instance_label(str(problem), dt, str(grid))} (f* = {shown})", block
+        yield f"{_instance(block.iloc[0])} (f* = {shown})", block
+
+
+def _share(part, whole) -> str:
+    return "" if pd.isna(part) or pd.isna(whole) else f"{int(part)}/{int(whole)}"
+
+
+def start0_text(row: pd.Series) -> str:
+    """Start 0 as Tables 1–2 show it: its objective with the tables' mark (° collides, * feasible,
+    # local infeasibility), or the mark alone (†, ‡)."""
+    if pd.isna(row["_start0_kind"]):
+        return "–"
+    kind, f = int(row["_start0_kind"]), row["start0_objective"]
+    if kind in (FAILED, ABSENT) or f is None or pd.isna(f):
+        return MARKS[kind] or str(row["start0_status"])
+    return f"{f:.6f}{MARKS[kind]}"
+
+
+def texts(row: pd.Series) -> list[str]:
+    """The printed cells of one row: solver, start 0, success, at best, CPU, stability, verdict."""
+    if pd.isna(row["successes"]):
+        success = MARKS[ABSENT]
+    else:
+        low, high = row["success_low"], row["success_high"]
+        success = f"{_share(row['successes'], row['starts'])} [{low:.2f}, {high:.2f}]"
+    cpu = "" if pd.isna(row["cpu_median_s"]) else f"{row['cpu_median_s']:.3f}"
+    cpu += "" if pd.isna(row["cpu_iqr_s"]) else f" ({row['cpu_iqr_s']:.3f})"
+    verdict = "" if row["verdict"] is None or pd.isna(row["verdict"]) else str(row["verdict"])
+    return [
+        str(row["solver"]),
+        start0_text(row),
+        success,
+        _share(row["at_best"], row["starts"]),
+        cpu,
+        _share(row["agreeing"], row["perturbed"]),
+        verdict,
+    ]
 
 
 def markdown(records: list[dict]) -> str:
@@ -52,30 +94,18 @@ def markdown(records: list[dict]) -> str:
 
 
 def latex(records: list[dict]) -> str:
-    from .tables import _latex_escape
-
     frame = stats_rows(records)
     out = [
         *float_head(TITLE, "tab:aros-table4"),
         r"\begin{tabular}{llllrll}",
         r"\toprule",
-        " & ".join(_latex_escape(c) for c in HEADER) + r" \\",
+        " & ".join(latex_text(c) for c in HEADER) + r" \\",
     ]
     for title, block in _blocks(frame):
-        out += [r"\midrule", rf"\multicolumn{{7}}{{l}}{{\textit{{{_latex_escape(title)}}}}} \\"]
-        out += [
-            " & ".join(_marks(_latex_escape(t)) for t in texts(row)) + r" \\" for _, row in block.iterrows()
-        ]
-    note = _marks(_latex_escape(NOTES))
-    out += float_foot(note)
-    return "\n".join(out).replace("Δ", r"$\Delta$") + "\n"
-
-
-def _marks(text: str) -> str:
-    """The tables' marks in LaTeX math (the escaping of Tables 1–2 leaves them as they are)."""
-    for mark, math in (("†", r"$\dagger$"), ("‡", r"$\ddagger$"), ("°", r"$^{\circ}$"), ("±", r"$\pm$")):
-        text = text.replace(mark, math)
-    return text
+        out += [r"\midrule", rf"\multicolumn{{7}}{{l}}{{\textit{{{latex_text(title)}}}}} \\"]
+        out += [" & ".join(latex_text(t) for t in texts(row)) + r" \\" for _, row in block.iterrows()]
+    out += float_foot(latex_text(NOTES))
+    return "\n".join(out) + "\n"
 
 
 def csv(records: list[dict]) -> str:
@@ -87,10 +117,9 @@ def coin_flips(records: list[dict]) -> list[str]:
     frame = stats_rows(records)
     lines = []
     for _, row in frame[frame["verdict"] == COIN_FLIP].iterrows():
-        dt = None if pd.isna(row["dt"]) else float(row["dt"])
         lines.append(
-            f"{instance_label(str(row['problem']), dt, str(row['grid']))} {row['solver']}: start 0 "
-            f"{row['start0_status']}, {int(row['agreeing'])}/{int(row['perturbed'])} perturbed copies agree"
+            f"{_instance(row)} {row['solver']}: start 0 {start0_text(row)} ({row['start0_status']}), "
+            f"{int(row['agreeing'])}/{int(row['perturbed'])} perturbed copies agree"
         )
     return lines
 
@@ -119,7 +148,7 @@ def run_summary(records: list[dict]) -> list[dict]:
                 "dt": None if pd.isna(row["dt"]) else f"{row['dt']:g}",
                 "grid": row["grid"],
                 "solver": row["solver"],
-                "start 0": f"{row['start0_status']}{'°' if row['_start0_mark'] == '°' else ''}",
+                "start 0": f"{row['start0_status']}{'°' if row['_start0_kind'] == COLLIDES else ''}",
                 "success": success,
                 "best": best or None,
                 "at best": at_best or None,

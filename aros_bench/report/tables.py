@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .cells import ABSENT, TABLES, Cell, Column, Table, build_tables, cells, check_request
-from .latex import float_head
+from .latex import escape, float_head
 
 FORMATS = ("markdown", "csv", "latex")
 PER_HALF = 2  # Table 2: problems per half, as in the paper
@@ -57,22 +57,10 @@ MARKDOWN = Style(bold=lambda s: f"**{s}**", mark=str, symbol=str, text=lambda s:
 
 _LATEX_MARK = {"": "", "°": r"$^{\circ}$", "*": r"$^{*}$", "#": r"$^{\#}$"}
 _LATEX_SYMBOL = {"#": r"\#", "†": r"$\dagger$", "‡": r"$\ddagger$"}
-_LATEX_SPECIAL = {
-    "\\": r"\textbackslash{}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "{": r"\{",
-    "}": r"\}",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
-}
 
 
 def _latex_escape(text: str) -> str:
-    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+    return escape(text)
 
 
 LATEX = Style(

@@ -58,15 +58,16 @@ class Status(StrEnum):
 
 
 def resume_key(
+    *,
     scene_sha256: str,
     part: str,
     n_steps: int | None,
+    grid: str,
     solver: str,
     options: dict,
     start: int,
+    perturbation: int | None,
     repeat: int,
-    grid: str = "fixed",
-    perturbation: int | None = None,
 ) -> tuple:
     """What makes two solves the same solve: `bench --resume` skips one that is done (HARNESS.md:
     scene_sha256, part, N_T, grid, solver, options, start, perturbation, repeat)."""
@@ -79,15 +80,15 @@ OPTIONS_FIELD = 5  # where resume_key keeps the options
 
 def record_key(record: dict) -> tuple:
     return resume_key(
-        record["scene_sha256"],
-        record["part"],
-        record.get("N_T"),
-        record["solver"],
-        record["options"],
-        record["start"],
-        record["repeat"],
-        record.get("grid") or "fixed",
-        record.get("perturbation"),
+        scene_sha256=record["scene_sha256"],
+        part=record["part"],
+        n_steps=record.get("N_T"),
+        grid=record.get("grid") or "fixed",
+        solver=record["solver"],
+        options=record["options"],
+        start=record["start"],
+        perturbation=record.get("perturbation"),
+        repeat=record["repeat"],
     )
 
 
