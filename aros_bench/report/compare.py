@@ -23,7 +23,7 @@ import pandas as pd
 
 from .cells import MARKS, solver_order
 from .latex import float_foot, float_head, latex_text
-from .pairs import Instance, Outcome, instance_sort_key, outcomes
+from .pairs import InstanceId, Outcome, instance_sort_key, outcomes
 from .regress import ABS_TOL, REL_TOL
 from .tables import FORMATS, _markdown_grid
 
@@ -102,7 +102,7 @@ def moved(f_a: float | None, f_b: float | None) -> bool:
     return f_a is not None and f_b is not None and abs(f_b - f_a) > ABS_TOL + REL_TOL * abs(f_a)
 
 
-def _row(instance: Instance, solver: str, a: Outcome | None, b: Outcome | None) -> CompareRow:
+def _row(instance: InstanceId, solver: str, a: Outcome | None, b: Outcome | None) -> CompareRow:
     def cls(o: Outcome | None) -> str | None:
         return None if o is None else str(o.status_class)
 

@@ -37,8 +37,8 @@ from .cells import (
     verifiable_objective,
 )
 
-Instance = tuple[str, float | None, str]  # (problem, Δ or None for Pa, grid)
-PairKey = tuple[Instance, int]  # (instance, start)
+InstanceId = tuple[str, float | None, str]  # (problem, Δ or None for Pa, grid)
+PairKey = tuple[InstanceId, int]  # (instance, start)
 
 SOLVED_RULE = (
     "solved = status optimal (converged, and feasible on the model's rows by our own check) and, for "
@@ -53,7 +53,7 @@ class Outcome:
     """One solver on one (instance, start): its repeats taken together."""
 
     solver: str
-    instance: Instance
+    instance: InstanceId
     start: int
     status: str
     kind: int  # cells' cell kind of the repeat shown
@@ -87,7 +87,7 @@ def _whole(value: object) -> int:
         return 0
 
 
-def instance_of(record: dict) -> Instance:
+def instance_of(record: dict) -> InstanceId:
     """(problem, Δ, grid) of a record: Δ None for Pa, rounded to 12 digits for Pb."""
     grid = str(record.get("grid") or "fixed")
     dt = number_or_none(record.get("dt")) if record.get("part") == "b" else None
@@ -100,7 +100,7 @@ def unperturbed(records: list[dict]) -> list[dict]:
 
 
 def _outcome(
-    solver: str, instance: Instance, start: int, repeats: list[dict], perturbation: int | None = None
+    solver: str, instance: InstanceId, start: int, repeats: list[dict], perturbation: int | None = None
 ) -> Outcome:
     chosen = min(repeats, key=lambda r: (record_kind(r), _whole(r.get("repeat"))))  # min is stable
     kind = record_kind(chosen)
@@ -123,7 +123,7 @@ def _outcome(
 def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
     """{(solver, (instance, start)): outcome} of every unperturbed record (of one start, if given),
     in pair order, then the tables' solver order."""
-    groups: dict[tuple[str, Instance, int], list[dict]] = defaultdict(list)
+    groups: dict[tuple[str, InstanceId, int], list[dict]] = defaultdict(list)
     for record in distinguish_scenes(unperturbed(records)):
         k = _whole(record.get("start"))
         if start is None or k == start:
@@ -133,15 +133,15 @@ def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, P
     return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k)]) for s, inst, k in ordered}
 
 
-def every_outcome(records: list[dict]) -> dict[tuple[str, Instance], dict[tuple[int, int | None], Outcome]]:
+def every_outcome(records: list[dict]) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]:
     """{(solver, instance): {(start, perturbation): outcome}} of every record, perturbed copies of
     start 0 included (the stability statistic, report/stats.py), in the order of `outcomes`."""
-    groups: dict[tuple[str, Instance, int, int | None], list[dict]] = defaultdict(list)
+    groups: dict[tuple[str, InstanceId, int, int | None], list[dict]] = defaultdict(list)
     for record in distinguish_scenes(records):
         key = (str(record.get("solver")), instance_of(record), _whole(record.get("start")))
         groups[(*key, record.get("perturbation"))].append(record)
     rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
-    found: dict[tuple[str, Instance], dict[tuple[int, int | None], Outcome]] = {}
+    found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]] = {}
     for solver, instance, start, copy in sorted(
         groups, key=lambda key: (instance_sort_key(key[1]), rank[key[0]], key[2], key[3] or 0)
     ):
@@ -157,7 +157,7 @@ def _natural(text: str) -> list:
     return [(1, int(p), "") if p.isdigit() else (0, 0, p) for p in re.split(r"(\d+)", text)]
 
 
-def instance_sort_key(instance: Instance) -> tuple:
+def instance_sort_key(instance: InstanceId) -> tuple:
     """Pa first, then Pb (the tables' order); problems in natural order; fixed grids (Δ descending)
     before the adaptive one, as Table 3 has them."""
     problem, dt, grid = instance
@@ -168,7 +168,7 @@ def pair_sort_key(pair: PairKey) -> tuple:
     return (instance_sort_key(pair[0]), pair[1])
 
 
-def instance_label(instance: Instance, sep: str = " ") -> str:
+def instance_label(instance: InstanceId, sep: str = " ") -> str:
     """The instance as text: P1a, P1b Δ=0.1, P1b adaptive from Δ=0.1 (sep between the parts)."""
     problem, dt, grid = instance
     if dt is None:

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from .cells import TIE_ABS, TIE_REL
-from .pairs import Instance, Outcome, every_outcome
+from .pairs import InstanceId, Outcome, every_outcome
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 STABLE_SHARE = 7 / 8
@@ -91,9 +91,9 @@ def agrees(copy: Outcome, start0: Outcome) -> bool:
     )
 
 
-def best_known(found: dict[tuple[str, Instance], dict[tuple[int, int | None], Outcome]]) -> dict:
+def best_known(found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]) -> dict:
     """f* per instance: the lowest objective of a successful unperturbed outcome."""
-    best: dict[Instance, float] = {}
+    best: dict[InstanceId, float] = {}
     for (_, instance), mine in found.items():
         for (_, copy), outcome in mine.items():
             if copy is None and outcome.solved and outcome.objective is not None:
@@ -117,7 +117,7 @@ def _successes(row: dict, starts: list[Outcome], best: float | None) -> None:
             row["cpu_iqr_s"] = float(np.percentile(cpus, 75) - np.percentile(cpus, 25))
 
 
-def _cell(solver: str, instance: Instance, mine: dict[tuple[int, int | None], Outcome], best) -> dict:
+def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], Outcome], best) -> dict:
     starts = [o for (_, copy), o in sorted(mine.items(), key=lambda item: item[0][0]) if copy is None]
     copies = [o for (_, copy), o in sorted(mine.items(), key=lambda i: i[0][1] or 0) if copy is not None]
     start0 = mine.get((0, None))
