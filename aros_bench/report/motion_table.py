@@ -19,6 +19,7 @@ from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import solver_order
 from .latex import float_foot, float_head, latex_text
+from .pairs import instance_of, instance_sort_key
 from .tables import FORMATS, _markdown_grid
 
 N_JOINTS = 11
@@ -60,11 +61,6 @@ NOTES = (
 )
 
 
-def _grid_sort(record: dict) -> tuple:
-    adaptive = (record.get("grid") or "fixed") == "adaptive"
-    return (adaptive, -(number_or_none(record.get("dt")) or 0.0))
-
-
 def _largest(excursion: list | None) -> tuple[float | None, int | None]:
     """(degrees, joint number 1…11) of the largest excursion."""
     values = [number_or_none(v) for v in excursion or []]
@@ -88,11 +84,9 @@ def rows(records: list[dict]) -> pd.DataFrame:
     rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver")) for r in chosen))}
     chosen.sort(
         key=lambda r: (
-            str(r.get("problem")),
-            _grid_sort(r),
+            instance_sort_key(instance_of(r)),
             rank[str(r.get("solver"))],
             int(r.get("start") or 0),
-            int(r.get("perturbation") or 0),
         )
     )
     found = []
