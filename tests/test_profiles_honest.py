@@ -158,6 +158,15 @@ def test_failures_are_charged_at_their_time_limit():
     assert (row.solved, row.solved_common, row.common, row.charged_at_fallback) == (1, 1, 2, 0)
 
 
+def test_a_solver_with_a_shorter_limit_does_not_gain_by_failing_fast():
+    records = [
+        pb(solver="ipopt", cpu_s=2.0, time_limit_s=60.0),
+        failed(solver="scip", cpu_s=1.0, time_limit_s=1.0),
+    ]
+    rows = {row.solver: row for row in sgm.sgm_table(records).rows}
+    assert rows["scip"].sgm_s == pytest.approx(60.0) and rows["ipopt"].sgm_s == pytest.approx(2.0)
+
+
 def test_a_record_without_time_limit_is_charged_at_the_runs_largest_and_said_so():
     records = [
         pb(solver="ipopt", cpu_s=1.0, time_limit_s=30.0),
@@ -261,9 +270,10 @@ def sgm_by_hand(records: list[dict], shift: float) -> dict[str, float | None]:
             if any(solved(r) for r in reps) and cpus:
                 n = len(cpus)
                 t = cpus[n // 2] if n % 2 else (cpus[n // 2 - 1] + cpus[n // 2]) / 2
-            else:
-                own = [r.get("time_limit_s") for r in reps if r.get("time_limit_s") is not None]
-                t = max(own) if own else fallback
+            else:  # the pair's limit: the largest any compared solver ran it under
+                everyone = [r for o in present for r in groups.get((o, *p), [])]
+                known = [r.get("time_limit_s") for r in everyone if r.get("time_limit_s") is not None]
+                t = max(known) if known else fallback
             total += math.log(t + shift)
         result[s] = math.exp(total / len(common)) - shift
     return result

@@ -3,10 +3,13 @@
 SGM = exp(mean over pairs of ln(t + s)) − s, over the (instance, start) pairs of report/pairs.py:
 - t = the median `cpu_s` over a pair's repeats when the pair is solved (pairs.SOLVED_RULE: optimal
   and, for Pb, collision-free: the profiles' rule); a failure — any other status, or a solved pair
-  without a CPU time — is charged at the time limit the solve ran under (`time_limit_s`). A record
-  without `time_limit_s` (written before records schema 5) is charged at the largest `time_limit_s`
-  of the run, or, when no record of the run carries one, at the harness's default limit of 60 s;
-  the caption says how many and at what.
+  without a CPU time — is charged at the pair's time limit: the largest `time_limit_s` that the
+  compared solvers ran that pair under. Per-solver limits differ (configs/paper.toml gives SCIP 1 s
+  on a Pb, everyone else 60 s); charging each failure at its own limit would let a solver that gives
+  up fast look fast (SCIP solved none of the suite's 150 pairs and came out fifth). When no record
+  of the pair carries `time_limit_s` (written before records schema 5), the failure is charged at
+  the largest `time_limit_s` of the run, or, when no record of the run carries one, at the
+  harness's default limit of 60 s; the caption says how many and at what.
 - The common set: the pairs on which every solver of the comparison has a record that is not absent
   (not_installed, skipped; no record at all is absent too). The comparison is every solver with at
   least one record that is not absent; a solver absent on every pair (not installed here) is left
@@ -104,13 +107,23 @@ def _fallback(records: list[dict]) -> tuple[float, bool]:
     return (max(limits), True) if limits else (DEFAULT_TIME_LIMIT_S, False)
 
 
-def charged_time(outcome: Outcome, fallback_s: float) -> tuple[float, bool]:
+def charged_time(outcome: Outcome, pair_limit_s: float | None, fallback_s: float) -> tuple[float, bool]:
     """(the time a pair counts for, whether it was charged at the fallback limit)."""
     if outcome.solved and outcome.cpu_s is not None:
         return max(outcome.cpu_s, 0.0), False
-    if outcome.time_limit_s is not None:
-        return outcome.time_limit_s, False
+    if pair_limit_s is not None:
+        return pair_limit_s, False
     return fallback_s, True
+
+
+def pair_limits(found: dict, compared: list[str], pairs: list[PairKey]) -> dict[PairKey, float | None]:
+    """The time limit of each pair: the largest any compared solver ran it under (None if unknown)."""
+    limits: dict[PairKey, float | None] = {}
+    for pair in pairs:
+        known = [found[(s, pair)].time_limit_s for s in compared if (s, pair) in found]
+        known = [t for t in known if t is not None]
+        limits[pair] = max(known) if known else None
+    return limits
 
 
 def sgm_table(records: list[dict], shift_s: float = SHIFT_S) -> SgmTable:
@@ -122,10 +135,11 @@ def sgm_table(records: list[dict], shift_s: float = SHIFT_S) -> SgmTable:
     compared = [s for s in solvers if run[s]]
     common = [p for p in pairs if all((s, p) in found and not found[(s, p)].absent for s in compared)]
     fallback_s, from_run = _fallback(records)
+    limit = pair_limits(found, compared, common)
     rows = []
     for solver in solvers:
         mine = [found[(solver, p)] for p in common] if solver in compared else []
-        charged = [charged_time(o, fallback_s) for o in mine]
+        charged = [charged_time(o, limit[o.pair], fallback_s) for o in mine]
         rows.append(
             SgmRow(
                 solver=solver,
@@ -168,7 +182,8 @@ def caption(records: list[dict], table: SgmTable) -> str:
     text += (
         " t = the median CPU over repeats of a solved pair (solved as in the profiles: optimal and, "
         "for Pb, collision-free between grid points, so a ° run is a failure); a failure is charged at "
-        "the time limit it ran under (time_limit_s)."
+        "the pair's time limit, the largest any compared solver ran it under (time_limit_s), so that a "
+        "solver with a shorter limit does not gain by giving up early."
     )
     if table.fallback_count:
         source = (
@@ -178,7 +193,7 @@ def caption(records: list[dict], table: SgmTable) -> str:
         )
         text += (
             f" {table.fallback_count} failure{'s' * (table.fallback_count != 1)} of the common set had "
-            f"no time_limit_s in the record (records before schema 5) and "
+            f"no time_limit_s in any record of its pair (records before schema 5) and "
             f"{'are' if table.fallback_count != 1 else 'is'} charged at {table.fallback_s:g} s, {source}."
         )
     text += (
