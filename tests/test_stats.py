@@ -160,7 +160,10 @@ def second_path(records: list[dict]) -> dict[tuple, dict]:
                 a is not None and b is not None and abs(a - b) <= TOL[0] + TOL[1] * abs(b)
             )
             agree += same_class and kind(other) == kind(zero) and close
+        own = min(wins, key=lambda k: (first(k, None)[0]["objective"], k)) if wins else None
         found[(label(mine[0], records), dt, solver)] = {
+            "own_best": None if own is None else (first(own, None)[0]["objective"], own),
+            "start0_status": zero["status"],
             "successes": len(wins),
             "interval": wilson_by_roots(len(wins), len(starts)),
             "at_best": at_best,
@@ -187,6 +190,11 @@ def test_every_statistic_agrees_with_a_second_path(seed):
         assert row["success_rate"] == pytest.approx(want["successes"] / 8)
         assert (row["success_low"], row["success_high"]) == pytest.approx(want["interval"], abs=1e-9)
         assert row["at_best"] == want["at_best"]
+        assert row["start0_status"] == want["start0_status"]
+        if want["own_best"] is None:
+            assert pd.isna(row["own_best_objective"]) and pd.isna(row["own_best_start"])
+        else:
+            assert (row["own_best_objective"], row["own_best_start"]) == want["own_best"]
         assert row["stability"] == pytest.approx(want["stability"])
         assert row["verdict"] == ("stable" if want["stability"] >= 7 / 8 else "coin-flip")
         if want["successes"]:
@@ -380,3 +388,33 @@ def test_perturbed_copies_stay_out_of_table_3_the_motion_table_and_plot_run():
     assert len(motion_rows(both)) == 1
     found = find_record([*both, copies[0]], "P1b", "0" * 64, 0.1, "ipopt")
     assert found["perturbation"] is None
+
+
+def test_the_best_known_objective_counts_every_repeat_as_starts_best_does():
+    """f* is the lowest successful objective over every repeat, not only the repeat a cell shows."""
+    from aros_bench.report.tables import render
+
+    records = [
+        record(start=0, repeat=0, status="optimal", objective=1.0, collision_free=True),
+        record(start=0, repeat=1, status="optimal", objective=0.9, collision_free=True),
+        record(start=1, repeat=0, status="optimal", objective=0.95, collision_free=True),
+    ]
+    row = stats_rows(records).iloc[0]
+    assert row["best_objective"] == 0.9 and row["at_best"] == 0
+    best = pd.read_csv(io.StringIO(render(records, table=2, fmt="csv", starts="best")))
+    assert best.loc[0, "starts_at_best"] == row["at_best"]
+
+
+def test_every_latex_table_is_plain_ascii_and_markdown_headings_stay_italic(capsys):
+    """pdflatex without inputenc setup stops at a raw Unicode symbol (≥, −, Δ …); an f* in a
+    markdown heading would end its italics."""
+    from markdown_it import MarkdownIt
+
+    for run, tables in (("results/robustness", ["1", "2", "stats", "motion"]), ("results/continuous", ["3"])):
+        for table in tables:
+            assert main(["table", run, "--table", table, "--format", "latex"]) == 0
+            text = capsys.readouterr().out
+            assert text.isascii(), (table, sorted({ch for ch in text if not ch.isascii()}))
+    assert main(["table", "results/robustness", "--table", "stats"]) == 0
+    html = MarkdownIt().render(capsys.readouterr().out)
+    assert "<em>P1a (f* = 1.025086)</em>" in html

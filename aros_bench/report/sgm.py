@@ -6,7 +6,7 @@ SGM = exp(mean over pairs of ln(t + s)) − s, over the (instance, start) pairs 
   without a CPU time — is charged at the pair's time limit: the largest `time_limit_s` that the
   compared solvers ran that pair under. Per-solver limits differ (configs/paper.toml gives SCIP 1 s
   on a Pb, everyone else 60 s); charging each failure at its own limit would let a solver that gives
-  up fast look fast (SCIP solved none of the suite's 150 pairs and came out fifth). When no record
+  up fast look fast (SCIP solved none of the suite's 150 pairs and came out sixth). When no record
   of the pair carries `time_limit_s` (written before records schema 5), the failure is charged at
   the largest `time_limit_s` of the run, or, when no record of the run carries one, at the
   harness's default limit of 60 s; the caption says how many and at what.

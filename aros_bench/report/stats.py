@@ -8,8 +8,8 @@ first repeat of the best cell kind, the median CPU). From them:
   rate k/K comes with the Wilson score interval at 95 % (z = 1.959964): for a share of few trials
   it neither collapses to a point at 0 or 1 nor leaves [0, 1], as the normal one does.
 - **At best**: how many of the K starts succeed within 1e−6 + 1e−6·|f*| of f*, the best known
-  objective: the lowest of any successful unperturbed outcome of that instance, over every solver
-  and start (the tolerance and the f* of `table --starts best`).
+  objective: the lowest of any successful unperturbed record of that instance, over every solver,
+  start and repeat (the tolerance and the f* of `table --starts best`).
 - **CPU**: median and interquartile range (numpy's linear percentiles) over the successful starts;
   no IQR from a single one.
 - **Stability** = the share of the P perturbed copies of start 0 (±1e−7 rad of seeded noise) whose
@@ -28,8 +28,8 @@ import statistics
 import numpy as np
 import pandas as pd
 
-from .cells import TIE_ABS, TIE_REL
-from .pairs import InstanceId, Outcome, every_outcome
+from .cells import OPTIMAL, TIE_ABS, TIE_REL, distinguish_scenes, record_kind, verifiable_objective
+from .pairs import InstanceId, Outcome, every_outcome, instance_of, unperturbed
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 STABLE_SHARE = 7 / 8
@@ -91,13 +91,15 @@ def agrees(copy: Outcome, start0: Outcome) -> bool:
     )
 
 
-def best_known(found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]) -> dict:
-    """f* per instance: the lowest objective of a successful unperturbed outcome."""
+def best_known(records: list[dict]) -> dict[InstanceId, float]:
+    """f* per instance: the lowest objective of any successful unperturbed record, over every
+    solver, start and repeat (as `table --starts best` takes it)."""
     best: dict[InstanceId, float] = {}
-    for (_, instance), mine in found.items():
-        for (_, copy), outcome in mine.items():
-            if copy is None and outcome.solved and outcome.objective is not None:
-                best[instance] = min(outcome.objective, best.get(instance, math.inf))
+    for record in distinguish_scenes(unperturbed(records)):
+        f = verifiable_objective(record)
+        if record_kind(record) == OPTIMAL and f is not None:
+            instance = instance_of(record)
+            best[instance] = min(f, best.get(instance, math.inf))
     return best
 
 
@@ -138,7 +140,7 @@ def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], 
 def stats_rows(records: list[dict]) -> pd.DataFrame:
     """One row per solver × instance, in the tables' order (columns: COLUMNS, then HIDDEN)."""
     found = every_outcome(records)
-    best = best_known(found)
+    best = best_known(records)
     rows = [_cell(solver, instance, mine, best.get(instance)) for (solver, instance), mine in found.items()]
     frame = pd.DataFrame(rows, columns=[*COLUMNS, *HIDDEN])
     for column in ("starts", "successes", "at_best", "own_best_start", "perturbed", "agreeing", *HIDDEN):

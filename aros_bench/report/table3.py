@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..store.records import number_or_none
 from .cells import MARKS, WITH_NUMBER, record_kind, solver_order, verifiable_objective
-from .latex import float_foot, float_head
+from .latex import float_foot, float_head, latex_text
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
 CSV_COLUMNS = (
@@ -141,7 +141,7 @@ def markdown(records: list[dict]) -> str:
 
 
 def latex(records: list[dict]) -> str:
-    from .tables import LATEX, _latex_escape  # the escaping rules of Tables 1–2
+    from .tables import LATEX  # the marks of Tables 1–2
 
     table = rows(records)
     out = [
@@ -150,21 +150,19 @@ def latex(records: list[dict]) -> str:
         ),
         r"\begin{tabular}{llrrrrcc}",
         r"\toprule",
-        " & ".join(_latex_escape(c) for c in COLUMNS) + r" \\",
+        " & ".join(latex_text(c) for c in COLUMNS) + r" \\",
     ]
     for problem, block in table.groupby("problem", sort=False):
-        out += [r"\midrule", rf"\multicolumn{{8}}{{l}}{{\textit{{{_latex_escape(str(problem))}}}}} \\"]
+        out += [r"\midrule", rf"\multicolumn{{8}}{{l}}{{\textit{{{latex_text(str(problem))}}}}} \\"]
         for _, row in block.iterrows():
-            texts = _texts(row)
+            texts = [latex_text(t) for t in _texts(row)]
             mark = MARKS[int(row["_kind"])]
             if mark:
-                plain = texts[2][: -len(mark)]
+                plain = _texts(row)[2][: -len(mark)]
                 texts[2] = plain + (LATEX.mark(mark) if plain else LATEX.symbol(mark))
-            out.append(" & ".join(_latex_escape(t) if i != 2 else t for i, t in enumerate(texts)) + r" \\")
-    note = _latex_escape(NOTES).replace("τ", r"$\tau$").replace("†", r"$\dagger$").replace("‡", r"$\ddagger$")
-    note = note.replace("°", r"$^{\circ}$")
-    out += float_foot(note)
-    return "\n".join(out).replace("Δ", r"$\Delta$") + "\n"
+            out.append(" & ".join(texts) + r" \\")
+    out += float_foot(latex_text(NOTES))
+    return "\n".join(out) + "\n"
 
 
 def csv(records: list[dict]) -> str:

@@ -124,6 +124,13 @@ def coin_flips(records: list[dict]) -> list[str]:
     return lines
 
 
+def start0_status(row: pd.Series) -> str:
+    """Start 0's status, with ° for a Pb that collides between grid points ("–": no start 0)."""
+    if pd.isna(row["_start0_kind"]):
+        return "–"
+    return f"{row['start0_status']}{'°' if int(row['_start0_kind']) == COLLIDES else ''}"
+
+
 SUMMARY_COLUMNS = ["problem", "dt", "grid", "solver", "start 0", "success", "best", "at best", "stability"]
 
 
@@ -137,8 +144,8 @@ def run_summary(records: list[dict]) -> list[dict]:
         best += "" if pd.isna(row["own_best_start"]) else f" (start {int(row['own_best_start'])})"
         stability = (
             ""
-            if pd.isna(row["perturbed"]) or not row["perturbed"]
-            else (f"{int(row['agreeing'])}/{int(row['perturbed'])} {row['verdict']}")
+            if pd.isna(row["agreeing"])
+            else f"{int(row['agreeing'])}/{int(row['perturbed'])} {row['verdict']}"
         )
         success = "‡" if pd.isna(row["successes"]) else f"{int(row['successes'])}/{int(row['starts'])}"
         at_best = "" if pd.isna(row["at_best"]) else f"{int(row['at_best'])}/{int(row['starts'])}"
@@ -148,7 +155,7 @@ def run_summary(records: list[dict]) -> list[dict]:
                 "dt": None if pd.isna(row["dt"]) else f"{row['dt']:g}",
                 "grid": row["grid"],
                 "solver": row["solver"],
-                "start 0": f"{row['start0_status']}{'°' if row['_start0_kind'] == COLLIDES else ''}",
+                "start 0": start0_status(row),
                 "success": success,
                 "best": best or None,
                 "at best": at_best or None,

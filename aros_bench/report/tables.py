@@ -169,7 +169,8 @@ def markdown_blocks(
         return "\n".join([*out, empty]) + "\n"
     for name, rows in blocks:
         escaped = [[t.replace("|", r"\|") for t in row] for row in rows]
-        out += [f"*{name}*", "", *_markdown_grid(header, escaped), ""]
+        shown = name.replace("*", r"\*")  # f* in a heading would end its italics
+        out += [f"*{shown}*", "", *_markdown_grid(header, escaped), ""]
     out.append(notes.replace("#", r"\#"))
     return "\n".join(out) + "\n"
 
