@@ -134,12 +134,12 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
 def table_command(run_dir, which, fmt, starts) -> None:
     """Tables 1–2 of the paper (Table 3: Pb in continuous time; stats: verdict statistics; motion:
     human-likeness) from a run directory's records."""
-    from ..report.tables import render
+    from ..report.tables import render, starts_refusal
     from ..store.reading import read_run_records
 
-    if which in ("3", "stats", "motion") and starts != "first":
-        what = "shows start 0 only" if which == "3" else "has every start already"
-        raise UserError(f"--table {which} {what}: leave out --starts best")
+    refusal = starts_refusal(which, starts)
+    if refusal:
+        raise UserError(refusal)
     records = read_run_records(run_dir)
     table = int(which) if which in ("1", "2", "3") else which
     click.echo(render(records, table=table, fmt=fmt, starts=starts))

@@ -204,14 +204,23 @@ def _verdict_section(records: list[dict]) -> list[str]:
     if not any(int(r.get("start") or 0) > 0 or r.get("perturbation") is not None for r in records):
         return []
     from . import table4
+    from .stats import stats_rows
 
-    flips = table4.coin_flips(records)
+    frame = stats_rows(records)  # once, for the table and its list of coin-flips
+    flips = table4.coin_flips(records, frame)
     said = (
         [f"Coin-flips ({len(flips)}): " + "; ".join(flips) + "."]
         if flips
         else ["No verdict with perturbed copies is a coin-flip."]
     )
-    return ["## Table 4: how far the verdicts hold", "", table4.markdown(records).rstrip(), "", *said, ""]
+    return [
+        "## Table 4: how far the verdicts hold",
+        "",
+        table4.markdown(records, frame).rstrip(),
+        "",
+        *said,
+        "",
+    ]
 
 
 def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int | None = None) -> list[Path]:

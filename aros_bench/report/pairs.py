@@ -120,27 +120,33 @@ def _outcome(
     )
 
 
+Group = tuple[str, InstanceId, int, int | None]  # (solver, instance, start, perturbation)
+
+
+def _groups(records: list[dict]) -> tuple[dict[Group, list[dict]], dict[str, int]]:
+    """The records of each (solver, instance, start, perturbation), and each solver's rank in the
+    tables' order."""
+    groups: dict[Group, list[dict]] = defaultdict(list)
+    for record in distinguish_scenes(records):
+        key = (str(record.get("solver")), instance_of(record), _whole(record.get("start")))
+        groups[(*key, record.get("perturbation"))].append(record)
+    rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
+    return groups, rank
+
+
 def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
     """{(solver, (instance, start)): outcome} of every unperturbed record (of one start, if given),
     in pair order, then the tables' solver order."""
-    groups: dict[tuple[str, InstanceId, int], list[dict]] = defaultdict(list)
-    for record in distinguish_scenes(unperturbed(records)):
-        k = _whole(record.get("start"))
-        if start is None or k == start:
-            groups[(str(record.get("solver")), instance_of(record), k)].append(record)
-    rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
-    ordered = sorted(groups, key=lambda key: (pair_sort_key((key[1], key[2])), rank[key[0]]))
-    return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k)]) for s, inst, k in ordered}
+    groups, rank = _groups(unperturbed(records))
+    keys = [key for key in groups if start is None or key[2] == start]
+    ordered = sorted(keys, key=lambda key: (pair_sort_key((key[1], key[2])), rank[key[0]]))
+    return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k, None)]) for s, inst, k, _ in ordered}
 
 
 def every_outcome(records: list[dict]) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]:
     """{(solver, instance): {(start, perturbation): outcome}} of every record, perturbed copies of
     start 0 included (the stability statistic, report/stats.py), in the order of `outcomes`."""
-    groups: dict[tuple[str, InstanceId, int, int | None], list[dict]] = defaultdict(list)
-    for record in distinguish_scenes(records):
-        key = (str(record.get("solver")), instance_of(record), _whole(record.get("start")))
-        groups[(*key, record.get("perturbation"))].append(record)
-    rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
+    groups, rank = _groups(records)
     found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]] = {}
     for solver, instance, start, copy in sorted(
         groups, key=lambda key: (instance_sort_key(key[1]), rank[key[0]], key[2], key[3] or 0)

@@ -28,7 +28,7 @@ import statistics
 import numpy as np
 import pandas as pd
 
-from .cells import OPTIMAL, TIE_ABS, TIE_REL, distinguish_scenes, record_kind, verifiable_objective
+from .cells import OPTIMAL, _tolerance, _within, distinguish_scenes, record_kind, verifiable_objective
 from .pairs import InstanceId, Outcome, every_outcome, instance_of, unperturbed
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
@@ -71,15 +71,10 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     return low, high
 
 
-def within(f: float | None, best: float | None) -> bool:
-    """f is the best known objective, within the tables' tie tolerance."""
-    return f is not None and best is not None and f <= best + TIE_ABS + TIE_REL * abs(best)
-
-
 def same_objective(a: float | None, b: float | None) -> bool:
     if a is None or b is None:
         return a is None and b is None
-    return abs(a - b) <= TIE_ABS + TIE_REL * abs(b)
+    return abs(a - b) <= _tolerance(b)
 
 
 def agrees(copy: Outcome, start0: Outcome) -> bool:
@@ -108,7 +103,7 @@ def _successes(row: dict, starts: list[Outcome], best: float | None) -> None:
     row["successes"] = len(wins)
     row["success_rate"] = len(wins) / len(starts)
     row["success_low"], row["success_high"] = wilson_interval(len(wins), len(starts))
-    row["at_best"] = sum(within(o.objective, best) for o in wins)
+    row["at_best"] = 0 if best is None else sum(_within(o.objective, best) for o in wins)
     if wins:
         own = min(wins, key=lambda o: (o.objective, o.start))
         row["own_best_objective"], row["own_best_start"] = own.objective, own.start

@@ -84,12 +84,12 @@ def texts(row: pd.Series) -> list[str]:
     ]
 
 
-def markdown(records: list[dict]) -> str:
+def markdown(records: list[dict], frame: pd.DataFrame | None = None) -> str:
+    """Table 4 as markdown (`frame`: the records' stats_rows, when the caller has them already)."""
     from .tables import markdown_blocks
 
-    blocks = [
-        (title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(stats_rows(records))
-    ]
+    frame = stats_rows(records) if frame is None else frame
+    blocks = [(title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(frame)]
     return markdown_blocks(f"**Table 4.** {TITLE}.", blocks, list(HEADER), NOTES, "No records.")
 
 
@@ -112,9 +112,9 @@ def csv(records: list[dict]) -> str:
     return stats_rows(records)[list(COLUMNS)].to_csv(index=False, lineterminator="\n")
 
 
-def coin_flips(records: list[dict]) -> list[str]:
+def coin_flips(records: list[dict], frame: pd.DataFrame | None = None) -> list[str]:
     """One line per verdict that is a coin-flip: instance, solver, start 0's status, agreement."""
-    frame = stats_rows(records)
+    frame = stats_rows(records) if frame is None else frame
     lines = []
     for _, row in frame[frame["verdict"] == COIN_FLIP].iterrows():
         lines.append(

@@ -285,6 +285,15 @@ def _latex(table: Table) -> str:
     return "\n".join(out) + "\n"
 
 
+def starts_refusal(table: int | str | None, starts: str) -> str | None:
+    """Why `--starts best` does not go with this table (None when it does): Table 3 is start 0's,
+    the statistics and the motion table have every start already."""
+    if str(table) not in ("3", "stats", "motion") or starts == "first":
+        return None
+    what = "shows start 0 only" if str(table) == "3" else "has every start already"
+    return f"--table {table} {what}: leave out --starts best"
+
+
 def render(
     records: list[dict], table: int | str | None = None, fmt: str = "markdown", starts: str = "first"
 ) -> str:
@@ -292,10 +301,10 @@ def render(
     statistics ("stats", Table 4) or the motion metrics ("motion"), as markdown, csv or latex."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
+    refusal = starts_refusal(table, starts)
+    if refusal:
+        raise ValueError(refusal)
     if str(table) in ("3", "stats", "motion"):
-        if starts != "first":
-            what = "shows start 0 only" if str(table) == "3" else "has every start already"
-            raise ValueError(f"--table {table} {what}: leave out --starts best")
         if str(table) == "motion":
             from .motion_table import render_motion_table
 
