@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 from aros_bench.harness.config import solver_options
-from aros_bench.harness.prepare import Prepared
-from aros_bench.harness.sweep import Job, SweepContext, solve_isolated
+from aros_bench.harness.jobs import Job, SweepContext, solve_isolated
+from aros_bench.harness.prepare import Prepared, remember_prepared
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.engine import compile_instance
@@ -49,6 +49,7 @@ def main() -> None:
         builds.append(built - began)
         compiles.append(time.process_time() - built)
     prepared = Prepared(instance, problem, nlp, builds[-1] + compiles[-1])
+    remember_prepared(prepared)  # the jobs below solve this one, not one prepared again
     context = SweepContext("bench", 1, Path(tempfile.mkdtemp(prefix="aros-bench-")))
     names = args.solver or [n for n in registry.names() if registry.get(n).available()[0]]
     if "ipopt" in names:  # the reference for the ratios goes first
@@ -67,7 +68,7 @@ def main() -> None:
     for name in names:
         options = solver_options(name, {})
         records = [
-            solve_isolated(Job(prepared, name, options, 0, r, args.time_limit), context)
+            solve_isolated(Job(instance, name, options, 0, r, args.time_limit), context)
             for r in range(args.repeats)
         ]
         cpu = statistics.median(r.cpu_s for r in records if r.cpu_s is not None)

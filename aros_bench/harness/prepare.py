@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +28,7 @@ class Prepared:
     build_s: float
     _assembly: Assembly | None = field(default=None, repr=False)
     assembly_s: float = 0.0  # CPU its building took (s), once built
+    _starts: list[np.ndarray] = field(default_factory=list, repr=False)  # start_points, once drawn
 
     @property
     def assembly(self) -> Assembly:
@@ -46,8 +48,59 @@ def prepare(instance: Instance) -> Prepared:
     return Prepared(instance, problem, nlp, time.process_time() - began)
 
 
+InstanceKey = tuple
+
+
+def instance_key(instance: Instance) -> InstanceKey:
+    """What makes two Instance objects (one unpickled on a Dask worker, say) the same instance."""
+    grid = instance.grid
+    theta_f = instance.theta_f_rad
+    return (
+        instance.scene.sha256,
+        str(instance.scene.file),
+        instance.part,
+        (grid.dt, grid.n_steps) if grid else None,
+        theta_f.tobytes() if theta_f is not None else None,
+    )
+
+
+_prepared: OrderedDict[InstanceKey, Prepared] = OrderedDict()  # this process's, oldest first
+
+
+def prepared_for(instance: Instance) -> Prepared:
+    """The instance prepared once per process: a local sweep's parent prepares every instance
+    before it forks; a Dask worker prepares each instance it meets once (not once per task)."""
+    key = instance_key(instance)
+    if key not in _prepared:
+        _prepared[key] = prepare(instance)
+    _prepared.move_to_end(key)
+    return _prepared[key]
+
+
+def remember_prepared(prepared: Prepared) -> None:
+    """Let prepared_for hand out this Prepared for its instance (one built by other means)."""
+    _prepared[instance_key(prepared.instance)] = prepared
+
+
+def forget_prepared(keep: int) -> None:
+    """Drop all but the `keep` instances used last (a long-lived Dask worker meets many)."""
+    while len(_prepared) > keep:
+        _prepared.popitem(last=False)
+
+
+STARTS_AHEAD = 64  # start points drawn at once (Sobol's set-up costs more than 64 points)
+
+
 def start_points(prepared: Prepared, count: int) -> list[np.ndarray]:
-    """Start 0 = the model's start; 1 … K−1 = scrambled Sobol (seed 0) over the free bounds."""
+    """Start 0 = the model's start; 1 … K−1 = scrambled Sobol (seed 0) over the free bounds. Drawn
+    once per instance and process (a prefix of the sequence is the same however many are drawn),
+    so that a worker forked after the parent drew them does not draw them again."""
+    if len(prepared._starts) < count:  # drawing is mostly Sobol's set-up: draw ahead
+        prepared._starts = _draw_starts(prepared, max(count, 2 * len(prepared._starts), STARTS_AHEAD))
+    return [start.copy() for start in prepared._starts[:count]]
+
+
+def _draw_starts(prepared: Prepared, count: int) -> list[np.ndarray]:
     nlp = prepared.nlp
     starts = [nlp.x0.copy()]
     if count > 1:

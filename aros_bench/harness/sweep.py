@@ -2,47 +2,35 @@
 worker process (harness/worker.py) under a wall-clock limit, records appended as they finish,
 resumable. `aros-bench bench` runs a config's sweep; `aros-bench run` runs a sweep of one problem.
 
-The parent builds and compiles each instance once; workers are forked from it and inherit the
-compiled NLP. A job whose worker overruns its limit is recorded as time_limit, one whose worker dies
-as error with its signal. Ctrl-C stops the workers and keeps every finished record.
+The jobs run on a backend: forked workers here (harness/local_backend.py, the default) or a Dask
+cluster (harness/dask_backend.py). Either way this process alone writes the records, one whole
+line per finished job. A job whose worker overruns its limit is recorded as time_limit, one whose
+worker dies as error with its signal. Ctrl-C stops the workers and keeps every finished record.
 """
 
 from __future__ import annotations
 
-import contextlib
-import dataclasses
 import json
 import sys
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import Any, Protocol
 
 from ..errors import UserError
 from ..problem.instance import Instance, bounce_posture_instance
-from ..solvers import registry
-from ..solvers.base import Solver
 from ..store.reading import read_records
-from ..store.records import (
-    OPTIONS_FIELD,
-    RECORDS_JSONL,
-    Record,
-    append_record,
-    record_key,
-    resume_key,
-    write_csv,
-)
-from .config import MAX_ROUNDS, SweepConfig
+from ..store.records import RECORDS_JSONL, Record, append_record, record_key, write_csv
+from .config import SweepConfig
+from .jobs import Job, SweepContext, job_key, without_options
+from .local_backend import LocalBackend
 from .planning import Skipped, planned_instances
-from .prepare import Prepared, job_start, prepare
-from .solve import base_record, new_run_id, solve_one
+from .prepare import prepare
+from .solve import base_record, new_run_id
 from .status import Status
-from .worker import Interrupts, Outcome, Worker, run_isolated, wait_any, worker_memory_cap
+from .worker import Interrupts
 
-Progress = Callable[[int, int, str], None]
+Progress = Callable[[int, int, str, int], None]  # (done, total, last label, errors so far)
 # The cost of building a fine grid, measured on the 2-core machine this was written on
 # (P4b: N_T = 200 took 13 s of preparation and 738 MB): roughly linear in N_T.
 LARGE_N_T = 100
@@ -50,155 +38,25 @@ BUILD_S_PER_STEP = 2.1 / 200  # P4b at N_T = 200 on the compiled engine (bench/e
 BUILD_MB_PER_STEP = 282.0 / 200
 
 
-def job_key(
-    instance: Instance,
-    solver: str,
-    options: dict,
-    start: int,
-    repeat: int,
-    grid: str = "fixed",
-    perturbation: int | None = None,
-) -> tuple:
-    return resume_key(
-        scene_sha256=instance.scene.sha256,
-        part=instance.part,
-        n_steps=instance.grid.n_steps if instance.grid else None,
-        grid=grid,
-        solver=solver,
-        options=options,
-        start=start,
-        perturbation=perturbation,
-        repeat=repeat,
-    )
+class Backend(Protocol):
+    """Where a sweep's jobs run: harness/local_backend.py (forked workers) or
+    harness/dask_backend.py (a Dask cluster). The sweep plans and keeps records; a backend only runs."""
 
-
-def _without_options(key: tuple) -> tuple:
-    return key[:OPTIONS_FIELD] + key[OPTIONS_FIELD + 1 :]  # resume_key's fields but the options
-
-
-@dataclass(frozen=True)
-class Job:
-    """One solve of a sweep: a prepared instance, a solver with its checked options, a start (or a
-    perturbed copy of start 0) and a repeat, under a time limit."""
-
-    prepared: Prepared
-    solver: str
-    options: dict[str, Any]
-    start: int
-    repeat: int
-    time_limit_s: float
-    grid: str = "fixed"
-    perturbation: int | None = None
+    name: str
+    jobs: int  # worker processes: every record's `jobs`
 
     @property
-    def key(self) -> tuple:
-        instance, perturbation = self.prepared.instance, self.perturbation
-        return job_key(instance, self.solver, self.options, self.start, self.repeat, self.grid, perturbation)
+    def description(self) -> str:
+        """What the progress display says about it (-j N; the Dask dashboard's address)."""
+        ...
 
-    @property
-    def start_free(self) -> np.ndarray:
-        return job_start(self.prepared, self.start, self.perturbation)
-
-    @property
-    def label(self) -> str:
-        grid = " adaptive" if self.grid == "adaptive" else ""
-        copy = f"p{self.perturbation}" if self.perturbation is not None else ""
-        return f"{self.prepared.instance.name}{grid} {self.solver} s{self.start}{copy} r{self.repeat}"
-
-
-@dataclass(frozen=True)
-class SweepContext:
-    """What every job of one sweep shares: the run id, -j and where the solver logs go."""
-
-    run_id: str
-    jobs: int
-    log_dir: Path | None
-    max_rounds: int = MAX_ROUNDS
-    certify: bool = False
-
-
-def _solve(job: Job, context: SweepContext) -> Record:
-    return solve_one(
-        job.prepared,
-        job.solver,
-        job.options,
-        job.time_limit_s,
-        context.run_id,
-        start=job.start,
-        start_free=job.start_free,
-        perturbation=job.perturbation,
-        repeat=job.repeat,
-        jobs=context.jobs,
-        log_dir=context.log_dir,
-        grid=job.grid,
-        max_rounds=context.max_rounds,
-        certify_fixed=context.certify,
-    )
-
-
-def prepares(solver: str) -> bool:
-    """Whether a solver has problem-only preparation (Solver.prepare) worth sharing."""
-    plugin = registry.get(solver)
-    return type(plugin).prepare is not Solver.prepare and plugin.available()[0]
-
-
-def share_preparation(job: Job) -> None:
-    """The solver's problem-only preparation (a .nl file) done here, in the parent, once per
-    instance and start, so that every worker forked after it inherits it."""
-    solver = registry.get(job.solver)
-    with contextlib.suppress(Exception):  # the worker meets the same failure and records it
-        solver.prepare(dataclasses.replace(job.prepared.nlp, x0=job.start_free))
-
-
-def start_job(job: Job, context: SweepContext) -> Worker:
-    return Worker.start(
-        lambda: _solve(job, context).to_json(), job.time_limit_s, worker_memory_cap(context.jobs)
-    )
-
-
-def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
-    """The record a worker sent, or one that says how the worker ended without sending it."""
-    if outcome.payload and not outcome.timed_out:
-        return Record(**json.loads(outcome.payload))
-    if outcome.timed_out:
-        status = Status.TIME_LIMIT
-        message = f"killed at the wall-clock limit ({job.time_limit_s:g} s + grace)"
-    elif outcome.error is not None:
-        status, message = Status.ERROR, f"the worker failed: {outcome.error}"
-    elif outcome.signal is not None:
-        cap = worker_memory_cap(context.jobs) / (1 << 30)
-        status, message = (
-            Status.ERROR,
-            f"worker killed by signal {outcome.signal} (its memory cap is {cap:.1f} GiB)",
-        )
-    else:
-        status, message = Status.ERROR, f"worker exited with status {outcome.exit_code} and no record"
-    record = base_record(
-        job.prepared,
-        job.solver,
-        context.run_id,
-        repeat=job.repeat,
-        start=job.start,
-        start_x=job.start_free,
-        jobs=context.jobs,
-        options=job.options,
-        status=status,
-        message=message,
-        grid=job.grid,
-        time_limit_s=job.time_limit_s,
-        perturbation=job.perturbation,
-    )
-    record.solver_version = registry.get(job.solver).version()
-    record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
-    return record
-
-
-def solve_isolated(job: Job, context: SweepContext) -> Record:
-    """One job in a worker process, as a sweep runs it: killed at its wall-clock limit, a crash
-    recorded as error; Ctrl-C stops it and leaves no record."""
-    work = lambda: _solve(job, context).to_json()  # noqa: E731
-    outcome = run_isolated(work, job.time_limit_s, worker_memory_cap(context.jobs))
-    return job_record(job, context, outcome)
+    def execute(
+        self,
+        jobs: list[Job],
+        context: SweepContext,
+        finished: Callable[[Job, Record], None],
+        interrupts: Interrupts,
+    ) -> None: ...
 
 
 class Sweep:
@@ -213,21 +71,35 @@ class Sweep:
         on_record: Callable[[Record], None] | None = None,
         run_id: str | None = None,
         note: Callable[[str], None] | None = None,
+        backend: Backend | None = None,
     ):
         self.config = config
         self.out_dir = out_dir
         self.repeats = repeats or config.repeats
-        self.progress = progress or (lambda done, total, label: None)
+        self.progress = progress or (lambda done, total, label, errors: None)
         self.on_record = on_record or (lambda record: None)
         self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
+        self.backend: Backend = backend or LocalBackend(jobs)
         self.context = SweepContext(
-            run_id or new_run_id(), jobs, out_dir / "logs", config.max_rounds, config.certify
+            run_id or new_run_id(), self.backend.jobs, out_dir / "logs", config.max_rounds, config.certify
         )
         held = read_records(out_dir) if resume else []
         self.done_keys = {record_key(r) for r in held}
-        self.held_options = {_without_options(record_key(r)): r["options"] for r in held}
+        self.held_options = {without_options(record_key(r)): r["options"] for r in held}
         self.counts: Counter[str] = Counter()
         self.absent: dict[str, int] = {}  # "P1b ipopt: skipped: why" → how many records say it
+        self.finished = self.total = 0
+
+    @property
+    def errors(self) -> int:
+        """Records so far whose solve did not end on its own: crashed, killed at its limit, lost."""
+        return self.counts[Status.ERROR] + self.counts[Status.TIME_LIMIT]
+
+    def _finished(self, job: Job, record: Record) -> None:
+        """A backend's job has ended: keep its record, show it."""
+        self._keep(record)
+        self.finished += 1
+        self.progress(self.finished, self.total, f"{job.label}: {record.status}", self.errors)
 
     def _keep(self, record: Record) -> None:
         append_record(self.out_dir, record)
@@ -258,7 +130,7 @@ class Sweep:
                 key = job_key(instance, solver, options, start, repeat, grid, copy)
                 if key in self.done_keys:
                     continue
-                held = self.held_options.get(_without_options(key))
+                held = self.held_options.get(without_options(key))
                 if held is not None:
                     raise UserError(
                         f"--resume: {self.out_dir} ran {instance.name} {solver} start {start} with other "
@@ -303,25 +175,8 @@ class Sweep:
                 "took 2.1 s and 282 MB; the flat SX path takes about 6 times as long)"
             )
 
-    @staticmethod
-    def _share(jobs: list[Job]) -> None:
-        """Problem-only preparation (a .nl) that several jobs read is done here, before any worker
-        starts (while workers run, the parent only schedules); a .nl only one job reads is written
-        by its worker, in parallel with the others."""
-
-        def point(job: Job) -> tuple[int, int, int | None]:
-            return id(job.prepared), job.start, job.perturbation
-
-        users = Counter(point(job) for job in jobs if prepares(job.solver))
-        done: set[tuple[int, int, int | None]] = set()
-        for job in jobs:
-            key = point(job)
-            if users[key] > 1 and key not in done and prepares(job.solver):
-                share_preparation(job)
-                done.add(key)
-
     def plan(self) -> list[Job]:
-        """Every job not yet done; each instance is prepared once, and only if it has work left."""
+        """Every job not yet done, instance by instance (the backend prepares them)."""
         planned: list[Job] = []
         for spec in self.config.problems:
             for instance, grids in planned_instances(spec, self.config, self.context.run_id):
@@ -331,41 +186,17 @@ class Sweep:
                 work = list(self._work(instance, grids))
                 if work:
                     self._say_cost(instance)
-                    prepared = prepare(instance)
-                    if any(item[5] == "adaptive" for item in work):
-                        prepared.assembly  # noqa: B018 (built here, so that every forked worker inherits it)
-                    planned.extend(Job(prepared, *item) for item in work)
+                    planned.extend(Job(instance, *item) for item in work)
         return planned
 
     def run(self) -> Counter[str]:
-        running: list[tuple[Worker, Job]] = []
         try:
             with Interrupts() as interrupts:
-                self._loop(running, interrupts)
-        except BaseException:  # Ctrl-C, SIGTERM/SIGHUP, a full disk: no worker outlives the sweep
-            for worker, _ in running:
-                worker.abandon()
-            raise
+                jobs = self.plan()
+                self.total = len(jobs)
+                self.progress(0, self.total, "", 0)
+                self.backend.execute(jobs, self.context, self._finished, interrupts)
         finally:
             if (self.out_dir / RECORDS_JSONL).is_file():
                 write_csv(self.out_dir)  # once, from every line (also after Ctrl-C)
         return self.counts
-
-    def _loop(self, running: list[tuple[Worker, Job]], interrupts: Interrupts) -> None:
-        queue = deque(self.plan())
-        total = len(queue)
-        self._share(list(queue))
-        finished = 0
-        self.progress(0, total, "")
-        while queue or running:
-            interrupts.check()
-            while queue and len(running) < self.context.jobs:
-                job = queue.popleft()
-                running.append((start_job(job, self.context), job))
-            ended = dict(wait_any([w for w, _ in running], timeout=0.2))
-            for worker, job in [pair for pair in running if pair[0] in ended]:
-                running.remove((worker, job))
-                record = job_record(job, self.context, ended[worker])
-                self._keep(record)
-                finished += 1
-                self.progress(finished, total, f"{job.label}: {record.status}")

@@ -13,6 +13,7 @@ and its scratch folder (its TMPDIR: the temporary files of the solve) is removed
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import faulthandler
 import os
 import resource
@@ -86,9 +87,11 @@ class Worker:
         read_end, write_end = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
+        parent = os.getpid()
         pid = os.fork()
         if pid == 0:  # the child: never returns
             os.close(read_end)
+            _die_with(parent)
             _run_child(work, write_end, memory_cap, scratch)
         os.close(write_end)
         return cls(pid, read_end, limit_s, scratch)
@@ -153,6 +156,18 @@ class Worker:
     def poll(self) -> Outcome | None:
         pid, status, usage = os.wait4(self.pid, os.WNOHANG)
         return self._finish(status, usage, timed_out=False) if pid else None
+
+
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with(parent: int) -> None:
+    """The child is killed when the thread that forked it goes (a Dask worker killed mid-task, a
+    sweep killed by SIGKILL): no solve outlives the process that enforces its deadline (Linux)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # it went before the request took effect
+        os._exit(1)
 
 
 def _run_child(work: Callable[[], str], write_end: int, memory_cap: int, scratch: str) -> None:

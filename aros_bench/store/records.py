@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+import socket
 import subprocess
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .files import append_line_atomic, write_text_atomic
+from .files import append_line_atomic, write_bytes_atomic, write_text_atomic
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
@@ -192,6 +193,7 @@ def provenance() -> dict:
         except PackageNotFoundError:
             packages[name] = None
     return {
+        "host": socket.gethostname(),  # where the solve ran (a Dask worker's host on a cluster)
         "platform": platform.platform(),
         "cpu": _cpu_name(),
         "python": platform.python_version(),
@@ -255,6 +257,24 @@ def _json_lines(out_dir: Path) -> list[dict]:
     return found
 
 
-def write_csv(out_dir: Path) -> None:
-    rows = [_flat(r) for r in _json_lines(out_dir)]
-    write_text_atomic(out_dir / RECORDS_CSV, pd.DataFrame(rows).to_csv(index=False))
+def records_frame(out_dir: Path) -> pd.DataFrame:
+    """Every whole line of a run's records.jsonl as one flat row: x and theta_f as x1…x11 and
+    theta_f1…theta_f11, dicts and lists as JSON text (the columns of records.csv)."""
+    return pd.DataFrame([_flat(r) for r in _json_lines(out_dir)])
+
+
+def write_csv(out_dir: Path, target: Path | None = None) -> Path:
+    """records.csv (or `target`) from every line, atomically; a sweep writes it once, at its end."""
+    target = target or out_dir / RECORDS_CSV
+    write_text_atomic(target, records_frame(out_dir).to_csv(index=False))
+    return target
+
+
+def write_parquet(out_dir: Path, target: Path) -> Path:
+    """The same rows as records.csv in a Parquet file (pyarrow), atomically."""
+    import io
+
+    buffer = io.BytesIO()
+    records_frame(out_dir).to_parquet(buffer, index=False, engine="pyarrow")
+    write_bytes_atomic(target, buffer.getvalue())
+    return target

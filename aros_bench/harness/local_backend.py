@@ -1,0 +1,85 @@
+"""The default backend: -j forked worker processes on this machine (harness/worker.py).
+
+The parent prepares every instance first (and any .nl that several jobs read), so that each worker
+forked after it inherits the compiled NLP; while workers run, the parent only schedules.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, deque
+from collections.abc import Callable
+
+from ..store.records import Record
+from .jobs import Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
+from .prepare import instance_key
+from .worker import Interrupts, Worker, wait_any
+
+
+class LocalBackend:
+    """Forked worker processes, `jobs` at once."""
+
+    name = "local"
+
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+
+    @property
+    def description(self) -> str:
+        return f"-j {self.jobs}"
+
+    def execute(
+        self,
+        jobs: list[Job],
+        context: SweepContext,
+        finished: Callable[[Job, Record], None],
+        interrupts: Interrupts,
+    ) -> None:
+        """Run every job; `finished(job, record)` for each as it ends. On any exception (Ctrl-C
+        included) every running worker is killed before it propagates."""
+        for job in jobs:
+            job.prepared  # noqa: B018 (built here, once, so that every forked worker inherits it)
+            if job.grid == "adaptive":
+                job.prepared.assembly  # noqa: B018
+            warm(job)
+        _share(jobs)
+        running: list[tuple[Worker, Job]] = []
+        try:
+            _loop(deque(jobs), running, context, finished, interrupts)
+        except BaseException:  # Ctrl-C, SIGTERM/SIGHUP, a full disk: no worker outlives the sweep
+            for worker, _ in running:
+                worker.abandon()
+            raise
+
+
+def _loop(
+    queue: deque[Job],
+    running: list[tuple[Worker, Job]],
+    context: SweepContext,
+    finished: Callable[[Job, Record], None],
+    interrupts: Interrupts,
+) -> None:
+    while queue or running:
+        interrupts.check()
+        while queue and len(running) < context.jobs:
+            job = queue.popleft()
+            running.append((start_job(job, context), job))
+        ended = dict(wait_any([w for w, _ in running], timeout=0.2))
+        for worker, job in [pair for pair in running if pair[0] in ended]:
+            running.remove((worker, job))
+            finished(job, job_record(job, context, ended[worker]))
+
+
+def _share(jobs: list[Job]) -> None:
+    """Problem-only preparation (a .nl) that several jobs read is done here, before any worker
+    starts; a .nl only one job reads is written by its worker, in parallel with the others."""
+
+    def point(job: Job) -> tuple:
+        return instance_key(job.instance), job.start, job.perturbation
+
+    users = Counter(point(job) for job in jobs if prepares(job.solver))
+    done: set[tuple] = set()
+    for job in jobs:
+        key = point(job)
+        if users[key] > 1 and key not in done and prepares(job.solver):
+            share_preparation(job)
+            done.add(key)
