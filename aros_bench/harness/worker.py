@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 from ..solvers.base import WORKER_ENV
 
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}  # what a sweep stops on
 KILL_GRACE_S = 5.0  # beyond the work's own limit before the child is killed
 MIN_WORKER_MEMORY = 4 << 30  # bytes
 READ_CHUNK = 65536
@@ -88,11 +89,19 @@ class Worker:
         sys.stdout.flush()
         sys.stderr.flush()
         parent = os.getpid()
-        pid = os.fork()
+        # Held while forking: a Ctrl-C inside the interpreter's at-fork hooks (logging's lock)
+        # could only be printed as "Exception ignored"; held, it lands after the fork instead.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        try:
+            pid = os.fork()
+        except BaseException:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+            raise
         if pid == 0:  # the child: never returns
             os.close(read_end)
             _die_with(parent)
-            _run_child(work, write_end, memory_cap, scratch)
+            _run_child(work, write_end, memory_cap, scratch, mask)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(write_end)
         return cls(pid, read_end, limit_s, scratch)
 
@@ -170,7 +179,9 @@ def _die_with(parent: int) -> None:
         os._exit(1)
 
 
-def _run_child(work: Callable[[], str], write_end: int, memory_cap: int, scratch: str) -> None:
+def _run_child(
+    work: Callable[[], str], write_end: int, memory_cap: int, scratch: str, mask: set[int | signal.Signals]
+) -> None:
     os.setpgid(0, 0)  # its own process group, so a kill reaches any solver subprocess too
     os.environ["TMPDIR"] = tempfile.tempdir = scratch  # the solve's temporary files, removed after it
     os.environ[WORKER_ENV] = "1"
@@ -179,6 +190,7 @@ def _run_child(work: Callable[[], str], write_end: int, memory_cap: int, scratch
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     code = 0
     try:
         try:
