@@ -3,8 +3,11 @@ harness, and prints; none of them knows a solver or a model."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -169,7 +172,7 @@ def _end(sweep) -> None:
 @click.command("bench")
 @path_option("--config", "config_file", help="Sweep config, e.g. configs/paper.toml.", required=True)
 @path_option("--out", help="Output directory (default results/runs/<UTC timestamp>).")
-@click.option("-j", "--jobs", type=int, default=1, show_default=True, help="Worker processes at once.")
+@click.option("-j", "--jobs", type=int, default=None, help="Local worker processes at once [default: 1].")
 @click.option("--resume", is_flag=True, help="Continue --out DIR, skipping what it already holds.")
 @click.option("--repeats", type=int, default=None, help="Repeats per solve (overrides the config).")
 @click.option(
@@ -178,16 +181,27 @@ def _end(sweep) -> None:
     help=f"Start --out DIR over when it holds records; run more than {MAX_SOLVES:,} solves.",
 )
 @click.option("--dry-run", is_flag=True, help="Print the plan (solves, time bound) and stop.")
-def bench_command(config_file, out, jobs, resume, repeats, force, dry_run) -> None:
+@click.option(
+    "--backend",
+    type=click.Choice(["local", "dask"]),
+    default="local",
+    show_default=True,
+    help="Where the solves run: forked workers here, or a Dask cluster (docs/distributed.md).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    help="With --backend dask: a running scheduler's ADDRESS (tcp://HOST:PORT), or local:N for a "
+    "LocalCluster of N worker processes started here.",
+)
+def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backend, scheduler) -> None:
     """Run a sweep: every solve in its own worker process under its time limit."""
     from ..harness.config import load_config
     from ..harness.run import sweep_out_dir
     from ..harness.solve import new_run_id
-    from ..harness.sweep import Sweep
-    from .progress import progress_bar
 
-    if jobs < 1:
-        raise UserError(f"-j must be at least 1, got {jobs}")
+    _check_backend(backend, scheduler, jobs)
+    jobs = jobs or 1
     if repeats is not None and repeats < 1:
         raise UserError(f"--repeats must be at least 1, got {repeats}")
     config = load_config(config_file)
@@ -195,16 +209,58 @@ def bench_command(config_file, out, jobs, resume, repeats, force, dry_run) -> No
         _print_plan(config, repeats, jobs)
         return
     config.check_size(repeats, force)
-    out = sweep_out_dir(out, resume, force, new_run_id())
-    out.mkdir(parents=True, exist_ok=True)
-    if jobs > 1:
-        click.echo(f"note: -j {jobs}: solves share the machine, timings are not comparable", err=True)
-    with progress_bar() as update:
-        sweep = Sweep(config, out, jobs, repeats, resume, update)
-        counts = sweep.run()
-    summary = ", ".join(f"{status} {n}" for status, n in sorted(counts.items())) or "nothing left to run"
+    with _backend(backend, scheduler, jobs) as where:  # connected first: --force clears only then
+        out = sweep_out_dir(out, resume, force, new_run_id())
+        out.mkdir(parents=True, exist_ok=True)
+        if where.jobs > 1:
+            click.echo(
+                f"note: {where.jobs} workers: solves share their machines, timings are not comparable",
+                err=True,
+            )
+        sweep = _sweep(config, out, where, repeats, resume)
+    summary = (
+        ", ".join(f"{status} {n}" for status, n in sorted(sweep.counts.items())) or "nothing left to run"
+    )
     click.echo(f"{summary}; records: {out}", err=True)
     _end(sweep)
+
+
+def _check_backend(backend: str, scheduler: str | None, jobs: int | None) -> None:
+    if jobs is not None and jobs < 1:
+        raise UserError(f"-j must be at least 1, got {jobs}")
+    if scheduler is not None and backend != "dask":
+        raise UserError("--scheduler needs --backend dask")
+    if backend == "dask" and scheduler is None:
+        raise UserError("--backend dask needs --scheduler ADDRESS (a running dask scheduler) or local:N")
+    if backend == "dask" and jobs is not None:
+        raise UserError("-j is the local backend's pool; with --backend dask the workers are the cluster's")
+    if backend == "dask":
+        from ..harness.dask_cluster import parse_scheduler
+
+        parse_scheduler(scheduler or "")
+
+
+@contextlib.contextmanager
+def _backend(backend: str, scheduler: str | None, jobs: int) -> Iterator[Any]:
+    if backend == "dask":
+        from ..harness.dask_cluster import dask_backend
+
+        with dask_backend(scheduler or "") as connected:
+            yield connected
+    else:
+        from ..harness.local_backend import LocalBackend
+
+        yield LocalBackend(jobs)
+
+
+def _sweep(config, out: Path, backend, repeats: int | None, resume: bool):
+    from ..harness.sweep import Sweep
+    from .progress import progress_bar
+
+    with progress_bar(backend.description) as update:
+        sweep = Sweep(config, out, backend.jobs, repeats, resume, update, backend=backend)
+        sweep.run()
+    return sweep
 
 
 def _print_plan(config, repeats: int | None, jobs: int) -> None:
