@@ -16,6 +16,7 @@ from .compare import compare_command
 from .options import parse_angles, problem_options
 from .output import emit_json, emit_table
 from .point import verify_point_command
+from .records import records_command
 from .report import plot_command, report_command
 from .scenes import scenes_command
 from .solve import bench_command, reference_command, regress_command, run_command
@@ -38,6 +39,7 @@ COMMANDS = (
     report_command,
     cache_command,
     compare_command,
+    records_command,
 )
 for command in COMMANDS:
     cli.add_command(command)
