@@ -74,6 +74,7 @@ class _Run:
         self.running: dict[Any, tuple[int, Job, int]] = {}
         self.identity = worker_identity()
         self.retired: set[str] = set()
+        self.checked = set(client.nthreads())  # workers whose identity the connection checked
         self.threads = 1
         self.alone_since: float | None = None  # when the cluster last lost its last worker
 
@@ -81,6 +82,7 @@ class _Run:
         """The window and the records' `jobs` follow the workers that are there now."""
         threads = self.client.nthreads()
         self.threads = max(1, sum(threads.values()))
+        self.check(set(threads) - self.checked)
         if threads:
             self.context = dataclasses.replace(self.context, jobs=len(threads))
             self.alone_since = None
@@ -91,6 +93,17 @@ class _Run:
                 f"the Dask cluster has had no worker for {WORKERS_TIMEOUT_S:g} s; the records of the "
                 "solves that finished are kept: continue with bench --resume"
             )
+
+    def check(self, joined: set[str]) -> None:
+        """Workers that joined since: one that runs another aros-bench, or cannot run it at all,
+        is retired before it takes a task (run_task checks again, in case one slips through)."""
+        if not joined:
+            return
+        found = self.client.run(worker_identity, workers=sorted(joined), on_error="return")
+        for address, theirs in found.items():
+            if theirs != self.identity:
+                self.retire(address, f"Dask worker {address} runs {theirs}, the client {self.identity}")
+        self.checked |= joined
 
     def submit(self, index: int, job: Job, submitted: int) -> None:
         topic = attempts_topic(self.context.run_id, index)
@@ -106,6 +119,7 @@ class _Run:
         refreshed = -REFRESH_S
         while queue or self.running:
             interrupts.check()
+            self.connected()
             if time.monotonic() - refreshed > REFRESH_S:
                 self.follow_workers()
                 refreshed = time.monotonic()
@@ -127,14 +141,15 @@ class _Run:
 
     def ended(self, future: Any) -> None:
         index, job, submitted = self.running.pop(future)
-        if future.status == "finished":
-            result: TaskResult = future.result()
+        result, exception = _outcome(future)
+        if result is not None:
             record = _client_record(job, result) if result.record else self.lost(job, result.died_on)
             self.keep(job, record, result)
             return
-        exception = future.exception() if future.status == "error" else None  # None: cancelled, lost
+        why = "each time its Dask worker went away before it started"
         if isinstance(exception, OtherVersion):
             self.retire(*exception.args)
+            why = "each Dask worker it reached ran another aros-bench"
         elif not _worker_lost(exception):
             message = f"the Dask task failed: {type(exception).__name__}: {exception}"
             self.keep(job, unsolved_record(job, self.context, Status.ERROR, message))
@@ -143,7 +158,7 @@ class _Run:
         if len(started) < ATTEMPTS and submitted < MAX_SUBMISSIONS:
             self.submit(index, job, submitted)  # the client's retry (or a start lost with its worker)
         else:
-            self.keep(job, self.lost(job, started, submitted))
+            self.keep(job, self.lost(job, started, f"submitted {submitted} times, {why}"))
 
     def retire(self, address: str, message: str) -> None:
         """A worker that joined with another aros-bench leaves the cluster; its task goes elsewhere."""
@@ -152,14 +167,15 @@ class _Run:
             warnings.warn(f"{message}: retiring it from the cluster", stacklevel=1)
             self.client.retire_workers(workers=[address], close_workers=True)
 
-    def lost(self, job: Job, started: tuple[dict, ...], submitted: int = 0) -> Record:
-        """The error record of a job whose workers kept dying (its `host`: the last one's)."""
+    def lost(self, job: Job, started: tuple[dict, ...], unstarted: str = "") -> Record:
+        """The error record of a job whose workers kept dying (its `host`: the last one's), or
+        that never started (`unstarted` says why)."""
         if started:
             workers = ", ".join(m["worker"] for m in started)
             count = "once" if len(started) == 1 else f"{len(started)} times"
             message = f"the Dask worker running it died {count} ({workers}); not run again"
         else:
-            message = f"submitted {submitted} times, each time its Dask worker went away before it started"
+            message = unstarted
         record = unsolved_record(job, self.context, Status.ERROR, message)
         record.provenance = {**provenance(), "host": started[-1]["host"] if started else None}
         return record
@@ -178,6 +194,16 @@ def _client_record(job: Job, result: TaskResult) -> Record:
     record = Record(**json.loads(result.record))
     record.scene_file = scene_file_label(job.instance.scene.file)
     return record
+
+
+def _outcome(future: Any) -> tuple[TaskResult | None, BaseException | None]:
+    """(what the task returned, None) or (None, the exception it ended with; None when it was
+    cancelled or lost, its result included: a worker can die between finishing and sending)."""
+    if future.status == "finished":
+        with contextlib.suppress(Exception):
+            return future.result(), None
+        return None, None
+    return None, future.exception() if future.status == "error" else None
 
 
 def _worker_lost(exception: BaseException | None) -> bool:

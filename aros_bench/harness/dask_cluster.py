@@ -68,10 +68,16 @@ def dask_backend(scheduler: str) -> Iterator[DaskBackend]:
     """Connect (or start a LocalCluster), check the workers, and close what was opened."""
     kind, value = parse_scheduler(scheduler)
     distributed = _import_distributed()
+    import dask
+
     with contextlib.ExitStack() as stack:
         if kind == "local":
-            cluster = _local_cluster(distributed, int(value))
+            stack.enter_context(dask.config.set(LOCAL_CLUSTER))  # a nanny reads it again at a restart
+            with _interrupts_held() as held:
+                cluster = _local_cluster(distributed, int(value), held)
             stack.callback(cluster.close)
+            if held:
+                raise KeyboardInterrupt
             client = stack.enter_context(distributed.Client(cluster))
         else:
             client = _connect(distributed, str(value))
@@ -80,20 +86,19 @@ def dask_backend(scheduler: str) -> Iterator[DaskBackend]:
         yield DaskBackend(client, client.dashboard_link if _has_dashboard(client) else None)
 
 
-def _local_cluster(distributed: Any, workers: int) -> Any:
-    import dask
-
+def _local_cluster(distributed: Any, workers: int, held: list[int]) -> Any:
     try:
-        with dask.config.set(LOCAL_CLUSTER), _interrupts_held():
-            return distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address="127.0.0.1:0",
-                memory_limit=0,  # every solve has its own cap (harness/worker.py)
-            )
+        return distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            memory_limit=0,  # every solve has its own cap (harness/worker.py)
+        )
     except (OSError, RuntimeError, TimeoutError, ValueError) as exc:
+        if held:  # a Ctrl-C came first
+            raise KeyboardInterrupt from None
         raise UserError(f"--scheduler local:{workers}: the LocalCluster did not start ({exc})") from None
 
 
@@ -117,18 +122,16 @@ def _reachable(address: str) -> None:
 
 
 @contextlib.contextmanager
-def _interrupts_held() -> Iterator[None]:
-    """Ctrl-C while the LocalCluster starts is held and raised once it has started: the workers
-    forked meanwhile inherit this quiet handler (then their preload ignores SIGINT), not the
-    traceback that Python's own would print."""
+def _interrupts_held() -> Iterator[list[int]]:
+    """Ctrl-C while the LocalCluster starts is held (the caller raises it once the cluster can be
+    closed): the workers forked meanwhile inherit this quiet handler, then their preload ignores
+    SIGINT, instead of the traceback that Python's own handler would print in them."""
     held: list[int] = []
     previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
     try:
-        yield
+        yield held
     finally:
         signal.signal(signal.SIGINT, previous)
-    if held:
-        raise KeyboardInterrupt
 
 
 def _connect(distributed: Any, address: str) -> Any:

@@ -97,13 +97,21 @@ class Worker:
         except BaseException:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             raise
-        if pid == 0:  # the child: never returns
-            os.close(read_end)
-            _die_with(parent)
-            _run_child(work, write_end, memory_cap, scratch, mask)
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if pid == 0:  # the child: never returns, whatever fails before its work runs
+            try:
+                os.close(read_end)
+                _die_with(parent)
+                _run_child(work, write_end, memory_cap, scratch, mask)
+            finally:
+                os._exit(1)
         os.close(write_end)
-        return cls(pid, read_end, limit_s, scratch)
+        worker = cls(pid, read_end, limit_s, scratch)
+        try:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a held Ctrl-C is raised here
+        except BaseException:
+            worker.abandon()
+            raise
+        return worker
 
     def _drain(self) -> None:
         while chunk := os.read(self.pipe, READ_CHUNK):
