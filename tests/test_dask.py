@@ -138,6 +138,18 @@ def wait_for_records(out: Path, count: int, timeout_s: float = 120.0) -> None:
         time.sleep(0.05)
 
 
+def pb_bench(tmp_path: Path, out: Path) -> list[str]:
+    """`aros-bench bench` of PB_CONFIG (twelve solves) into `out`, without a backend's flags."""
+    config = tmp_path / "pb.toml"
+    config.write_text(PB_CONFIG)
+    return [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
+
+
+def start(command: list[str], **popen) -> subprocess.Popen:
+    """A command run in the background, its stdout and stderr kept as text."""
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+
+
 def no_duplicates(records: list[dict]) -> None:
     repeated = [key for key, n in Counter(map(record_key, records)).items() if n > 1]
     assert not repeated, repeated
@@ -175,16 +187,8 @@ def test_a_killed_dask_worker_costs_no_record(tmp_path, cluster):
     3, dask's default) and, with allowed-failures 0, this client resubmitting it."""
     for allowed in ("3", "0"):
         here = cluster(2, scheduler_env={"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": allowed})
-        config = tmp_path / "pb.toml"
-        config.write_text(PB_CONFIG)
         out = tmp_path / f"out{allowed}"
-        command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
-        proc = subprocess.Popen(
-            [*command, "--backend", "dask", "--scheduler", here.address],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
         wait_for_records(out, 2)
         here.workers[0].kill()  # mid-solve: each solve takes about a second
         _, err = proc.communicate(timeout=300)
@@ -198,16 +202,8 @@ def test_a_killed_dask_worker_costs_no_record(tmp_path, cluster):
 
 def test_a_lost_scheduler_stops_the_sweep_with_one_line_and_keeps_what_finished(tmp_path, cluster):
     here = cluster(1)
-    config = tmp_path / "pb.toml"
-    config.write_text(PB_CONFIG)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
-    proc = subprocess.Popen(
-        [*command, "--backend", "dask", "--scheduler", here.address],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
     wait_for_records(out, 2)
     here.processes[0].kill()  # the scheduler
     _, err = proc.communicate(timeout=120)
@@ -243,17 +239,9 @@ ON_DASK = ["--backend", "dask", "--scheduler", "local:2"]
 
 @pytest.mark.parametrize(("first", "then"), [(ON_DASK, []), ([], ON_DASK)], ids=["dask-local", "local-dask"])
 def test_ctrl_c_leaves_whole_lines_and_resume_finishes_on_the_other_backend(tmp_path, first, then):
-    config = tmp_path / "pb.toml"
-    config.write_text(PB_CONFIG)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
-    proc = subprocess.Popen(
-        [*command, *first],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=sigint_default,
-    )
+    command = pb_bench(tmp_path, out)
+    proc = start([*command, *first], preexec_fn=sigint_default)
     wait_for_records(out, 2)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
