@@ -76,10 +76,11 @@ def _share(jobs: list[Job]) -> None:
     def point(job: Job) -> tuple:
         return instance_key(job.instance), job.start, job.perturbation
 
-    users = Counter(point(job) for job in jobs if prepares(job.solver))
+    preparing = {solver for solver in {job.solver for job in jobs} if prepares(solver)}  # asked once each
+    users = Counter(point(job) for job in jobs if job.solver in preparing)
     done: set[tuple] = set()
     for job in jobs:
         key = point(job)
-        if users[key] > 1 and key not in done and prepares(job.solver):
+        if users[key] > 1 and key not in done and job.solver in preparing:
             share_preparation(job)
             done.add(key)
