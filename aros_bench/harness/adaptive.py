@@ -7,6 +7,8 @@ or nearly active is located precisely (golden section), and those (τ, sphere, o
 working set that only grows; the next round re-solves, warm-started from the last point. The loop
 stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails
 (after one cold retry), when the time runs out, when nothing new is found, or at `max_rounds`.
+The time is the job's CPU limit, spent by the whole loop (rounds, builds and scans): each round's
+solver gets what is left of it.
 """
 
 from __future__ import annotations
@@ -218,11 +220,12 @@ class Loop:
         return dataclasses.replace(nlp, x0=np.asarray(x0, dtype=float).copy(), lam_g0=lam_g0, lam_x0=lam_x0)
 
     def _limits(self, round_no: int, began: float, retry: bool = False) -> Limits:
+        """The round's limits: the CPU left of the job's (`began`: the loop's start on _cpu)."""
         log = self.limits.log_path
         if log is not None:
             tag = f"_round{round_no}" + ("_retry" if retry else "")
             log = Path(log).with_name(f"{Path(log).stem}{tag}{Path(log).suffix}")
-        return Limits(time_s=max(self.limits.time_s - (time.perf_counter() - began), 1e-3), log_path=log)
+        return Limits(time_s=max(self.limits.time_s - (_cpu() - began), 1e-3), log_path=log)
 
     def _solve_round(
         self, rounds: Rounds, nlp, round_no: int, began: float, retry: bool = False
@@ -248,7 +251,7 @@ class Loop:
         return result
 
     def run(self, start_free: np.ndarray) -> Rounds:
-        began = time.perf_counter()
+        wall0, began = time.perf_counter(), _cpu()
         build0 = _cpu()
         keys: list[RowKey] = []
         nlp = self._nlp(keys, start_free)
@@ -288,7 +291,7 @@ class Loop:
             assert rounds.x is not None  # a usable round has a point
             nlp = self._nlp(keys, rounds.x, result)
             rounds.build_s += _cpu() - build0
-        rounds.wall_s = time.perf_counter() - began
+        rounds.wall_s = time.perf_counter() - wall0
         return rounds
 
     def _stop(self, rounds: Rounds, added: list[RowKey], began: float) -> str | None:
@@ -299,7 +302,7 @@ class Loop:
             return f"round {rounds.rounds} found no row to add, and the certificate fails"
         if rounds.rounds >= self.max_rounds:
             return f"not certified after {rounds.rounds} rounds (the round limit)"
-        if time.perf_counter() - began >= self.limits.time_s:
+        if _cpu() - began >= self.limits.time_s:
             rounds.timed_out = True
             return f"the time limit ran out after {rounds.rounds} rounds"
         return ""

@@ -20,13 +20,13 @@ import numpy as np
 
 from ..problem.instance import Instance
 from ..solvers import registry
-from ..solvers.base import Solver
+from ..solvers.base import Solver, cpu_kill_s
 from ..store.records import OPTIONS_FIELD, Record, provenance, resume_key
 from .config import MAX_ROUNDS
 from .prepare import Prepared, job_start, prepared_for
 from .solve import base_record, solve_one
 from .status import Status
-from .worker import Outcome, Worker, run_isolated, worker_memory_cap
+from .worker import Outcome, Worker, backstop_words, run_isolated, worker_memory_cap
 
 
 def job_key(
@@ -157,7 +157,17 @@ def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
         return Record(**json.loads(outcome.payload))
     if outcome.timed_out:
         status = Status.TIME_LIMIT
-        message = f"killed at the wall-clock limit ({job.time_limit_s:g} s + grace)"
+        message = (
+            f"killed by the wall-clock backstop ({backstop_words(job.time_limit_s)}) after "
+            f"{outcome.cpu_s:.3g} s of CPU: it had not ended on its CPU limit (waiting, hung, or "
+            "starved of CPU)"
+        )
+    elif outcome.over_cpu:
+        status = Status.TIME_LIMIT
+        message = (
+            f"killed by RLIMIT_CPU: the solve passed its {job.time_limit_s:g} s CPU limit "
+            f"(at {cpu_kill_s(job.time_limit_s):g} s of CPU, the allowance included)"
+        )
     elif outcome.error is not None:
         status, message = Status.ERROR, f"the worker failed: {outcome.error}"
     elif outcome.signal is not None:
@@ -195,8 +205,8 @@ def unsolved_record(job: Job, context: SweepContext, status: Status, message: st
 
 
 def solve_isolated(job: Job, context: SweepContext) -> Record:
-    """One job in a worker process, as a sweep runs it: killed at its wall-clock limit, a crash
-    recorded as error; Ctrl-C stops it and leaves no record."""
+    """One job in a worker process, as a sweep runs it: ended at its CPU limit (or the wall-clock
+    backstop) as time_limit, a crash recorded as error; Ctrl-C stops it and leaves no record."""
     work = lambda: solve_job(job, context).to_json()  # noqa: E731
     outcome = run_isolated(work, job.time_limit_s, context.memory_cap)
     return job_record(job, context, outcome)

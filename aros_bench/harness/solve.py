@@ -25,6 +25,7 @@ from ..solvers.base import Claim, Limits, Solver, SolveResult
 from ..store.records import Record, provenance
 from .adaptive import Loop, process_cpu
 from .config import MAX_ROUNDS, solver_options
+from .cpu_limit import cpu_limited
 from .prepare import Prepared, full_x
 from .status import Status, classify
 from .verify import Verification, ends_violated, verify_point
@@ -196,7 +197,8 @@ def solve_one(
             nlp.clock.reset()
             cpu0, wall0 = _cpu(), time.perf_counter()
             try:
-                result = solver.solve(nlp, options, limits)
+                with cpu_limited(limits.time_s):  # the solve alone: not setup, not our checks
+                    result = solver.solve(nlp, options, limits)
             finally:
                 record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
     except Exception as exc:  # a solver's failure is a result, not a crash of the harness
@@ -229,7 +231,8 @@ def solve_adaptive(
         with interrupts_reraised():
             prepared.assembly  # noqa: B018 (built once per instance; a sweep builds it before forking)
             base_s = prepared.assembly_s
-            rounds = Loop(prepared, solver, options, limits, max_rounds).run(start_free)
+            with cpu_limited(limits.time_s):  # one limit for all the rounds, scans included
+                rounds = Loop(prepared, solver, options, limits, max_rounds).run(start_free)
     except Exception as exc:
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record

@@ -4,10 +4,13 @@ work is; harness/sweep.py turns what comes back (an Outcome) into a record.
 
 The child inherits everything the parent prepared (compiled NLPs included), so nothing is pickled,
 and runs its BLAS/OpenMP with one thread.
-A child that overruns its deadline is killed with its whole process group (solver subprocesses
-too); one that dies is reported with its signal, one whose work raises with the exception; Ctrl-C in
-the parent kills every child. Whatever way a child ends, every process left in its group is killed
-and its scratch folder (its TMPDIR: the temporary files of the solve) is removed.
+The work's limit is CPU seconds, which the work enforces itself (harness/cpu_limit.py: RLIMIT_CPU,
+whose SIGXCPU keeps its default action here, ending the child: Outcome.over_cpu). The deadline is
+only a wall-clock backstop, at kill_deadline_s: a multiple of the limit, for a child that neither
+finishes nor spends CPU. A child past it is killed with its whole process group (solver
+subprocesses too); one that dies is reported with its signal, one whose work raises with the
+exception; Ctrl-C in the parent kills every child. Whatever way a child ends, every process left in
+its group is killed and its scratch folder (its TMPDIR: the temporary files of the solve) is removed.
 """
 
 from __future__ import annotations
@@ -27,10 +30,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..solvers.base import WORKER_ENV
+from ..solvers.base import WALL_MULTIPLE, WORKER_ENV, wall_backstop_s
 
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}  # what a sweep stops on
-KILL_GRACE_S = 5.0  # beyond the work's own limit before the child is killed
+KILL_GRACE_S = 10.0  # beyond the backstop: the child's setup before its solve, our checks after it
 MIN_WORKER_MEMORY = 4 << 30  # bytes
 READ_CHUNK = 65536
 ERROR_MARK = "\x00error: "  # what a child sends instead of its result when its work raised
@@ -55,8 +58,15 @@ def worker_memory_cap(jobs: int) -> int:
 
 
 def kill_deadline_s(limit_s: float) -> float:
-    """Seconds after the start at which a child with this limit is killed."""
-    return limit_s + max(KILL_GRACE_S, 0.1 * limit_s)
+    """Wall seconds after the start at which a child whose work has a CPU limit of `limit_s` is
+    killed: WALL_MULTIPLE × the limit (solvers/base.py says why that multiple) + KILL_GRACE_S."""
+    return wall_backstop_s(limit_s) + KILL_GRACE_S
+
+
+def backstop_words(limit_s: float) -> str:
+    """The backstop of a limit, said in a record's message."""
+    deadline = kill_deadline_s(limit_s)
+    return f"{deadline:g} s = {WALL_MULTIPLE:g} × its {limit_s:g} s CPU limit + {KILL_GRACE_S:g} s"
 
 
 @dataclass(frozen=True)
@@ -65,11 +75,16 @@ class Outcome:
 
     payload: str  # the string the work returned ("" when it sent nothing)
     error: str | None  # "Type: message" of the exception the work raised, if it raised
-    timed_out: bool  # killed at its deadline
+    timed_out: bool  # killed at its deadline (the wall-clock backstop)
     signal: str | None  # the signal that ended it (SIGKILL after a timeout included)
     exit_code: int | None
     cpu_s: float  # the child's own CPU (its children's included)
     wall_s: float
+
+    @property
+    def over_cpu(self) -> bool:
+        """Ended by RLIMIT_CPU: its work passed its CPU limit."""
+        return not self.timed_out and self.signal == signal.SIGXCPU.name
 
 
 class Worker:
@@ -198,6 +213,8 @@ def _run_child(
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    signal.signal(signal.SIGXCPU, signal.SIG_DFL)  # RLIMIT_CPU ends the child (harness/cpu_limit.py)
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))  # … and a crash: neither leaves a core file
     signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     code = 0
     try:

@@ -12,6 +12,7 @@ import importlib
 import math
 import os
 import sys
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -62,10 +63,53 @@ class SolveResult:
         self.claim = Claim(self.claim)  # ValueError for anything that is not a claim
 
 
+# A solve's time limit is CPU seconds of the solve (its process's, all threads; a subprocess
+# solver's own), never wall time: a verdict must not depend on what else runs on the machine.
+# A plugin hands it to its solver's own CPU clock where the solver has one, else checks
+# time.process_time() in its callbacks (CpuBudget), else the worker's RLIMIT_CPU ends the solve.
+CPU_ALLOWANCE_S = 5.0  # RLIMIT_CPU ends a solve at its limit plus this much CPU, or …
+CPU_ALLOWANCE_SHARE = 0.1  # … this share of the limit, whichever is more (the margin the wall-clock
+# kill used to give): a solver that checks its own CPU clock only between iterations, or between
+# the steps of a heuristic, stops on it first and returns its point.
+# The wall-clock backstop: a solve that neither finishes nor spends its CPU (it waits, or hangs in a
+# sleep) is killed at WALL_MULTIPLE × its limit (the worker adds a grace for its own setup and
+# checks: harness/worker.kill_deadline_s). Under -j 2 on 2 cores with 2 more busy processes (a
+# `stress-ng --cpu 2`) a solve gets about half a core, a third when the sweep's parent works too:
+# 2–3× its CPU in wall time, so a solve at its CPU limit (60 s, killed at 66 s of CPU) still ends
+# there, after about 200 s, not on the 250 s backstop.
+WALL_MULTIPLE = 4.0
+
+
+def cpu_kill_s(limit_s: float) -> float:
+    """CPU seconds of a solve after which RLIMIT_CPU (SIGXCPU) ends it: the limit and an allowance."""
+    return limit_s + max(CPU_ALLOWANCE_S, CPU_ALLOWANCE_SHARE * limit_s)
+
+
+def wall_backstop_s(limit_s: float) -> float:
+    """Wall seconds after which a solve with this CPU limit is killed whatever its CPU."""
+    return WALL_MULTIPLE * limit_s
+
+
 @dataclass(frozen=True)
 class Limits:
-    time_s: float = 60.0
+    time_s: float = 60.0  # CPU seconds of the solve (see CPU_ALLOWANCE_S above)
     log_path: Path | None = None  # where the solver's own output goes
+
+
+class CpuBudget:
+    """A plugin's own check of its limit, for solvers without a CPU clock of their own: CPU
+    seconds of this process since the budget was made, compared in the solver's callbacks."""
+
+    def __init__(self, limit_s: float):
+        self.limit_s = limit_s
+        self.start = time.process_time()
+        self.ran_out = False  # set once the limit was found spent; it stays set
+
+    def spent(self) -> bool:
+        """Whether the CPU since the start has passed the limit (then remembered in ran_out)."""
+        if not self.ran_out and time.process_time() - self.start > self.limit_s:
+            self.ran_out = True
+        return self.ran_out
 
 
 Probe = Callable[[str, Any], str | None]
