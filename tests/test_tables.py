@@ -452,3 +452,21 @@ def test_tables_1_2_take_fixed_grids_only_and_table_3_shows_both():
     csv_text = render([fixed, adaptive], table=3, fmt="csv")
     assert csv_text.splitlines()[0].startswith("problem,solver,grid,dt,N_T,status,objective")
     assert render([fixed, adaptive], table=3, fmt="latex").count(r"\\") >= 3
+
+
+def test_a_start0_cell_its_perturbed_copies_disagree_with_is_marked_a_coin_flip():
+    """8 copies: ipopt's P1b agree 8/8 (stable), scipy-slsqp's agree 6/8 (a coin-flip, < 7/8)."""
+    records = [record(solver="ipopt"), record(solver="scipy-slsqp", objective=0.5)]
+    records += [record(solver="ipopt", perturbation=p) for p in range(1, 9)]
+    records += [
+        record(solver="scipy-slsqp", perturbation=p, objective=0.5 if p <= 6 else 0.7) for p in range(1, 9)
+    ]
+    text = render(records, table=2)
+    rows = {row[0]: row[1] for row in md_blocks(text, 2)[0][1:]}
+    assert rows["scipy-slsqp"].endswith("?") and not rows["ipopt"].endswith("?")
+    assert "? coin-flip" in text
+    assert "$^{?}$" in render(records, table=2, fmt="latex")
+    frame = pd.read_csv(io.StringIO(render(records, table=2, fmt="csv")))
+    assert frame.set_index("solver")["coin_flip"].to_dict() == {"ipopt": False, "scipy-slsqp": True}
+    plain = render([r for r in records if r["perturbation"] is None], table=2)
+    assert "?" not in plain and "coin-flip" not in plain  # no copies: no verdict to mark

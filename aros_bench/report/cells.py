@@ -17,6 +17,9 @@ Table 1 is Pa (part "a"): one row per solver, one column per Pa problem (natural
   k/n: k of the solver's n starts (each start judged as above) are optimal (Pb: collision-free)
   within 1e-6 + 1e-6·|f*| of the best known f*, the lowest objective of any optimal (Pb: also
   collision-free) record of that instance, over all solvers, starts and repeats.
+- Coin-flips: given the (solver, problem, Δ) whose start-0 verdict is not stable over its perturbed
+  copies (report/stats.py, Table 4's rule), a cell that shows start 0 of one of them is marked `?`
+  after its other marks (`coin_flip`), so that a reader never takes a coin-flip for a fact.
 - `cells()` is the tidy form: one row per (table, solver, problem, dt) cell with the columns
   CSV_COLUMNS — the shown objective at full precision, the median CPU, the mark, whether it is bold,
   the start shown, the repeats behind it and (starts="best") the start counts.
@@ -69,7 +72,9 @@ CSV_COLUMNS = (
     "repeats",
     "starts_run",
     "starts_at_best",
+    "coin_flip",
 )
+COIN_FLIP_MARK = "?"
 TIE_ABS = 1e-6
 TIE_REL = 1e-6
 
@@ -111,6 +116,7 @@ class Cell:
     starts_run: int | None = None
     starts_at_best: int | None = None
     best: bool = False
+    coin_flip: bool = False  # shows start 0, whose verdict its perturbed copies do not share
 
     @property
     def mark(self) -> str:
@@ -282,7 +288,12 @@ def paper_records(records: list[dict]) -> list[dict]:
     return [r for r in records if (r.get("grid") or "fixed") == "fixed" and r.get("perturbation") is None]
 
 
-def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]:
+CellId = tuple[str, str, float | None]  # (solver, problem, Δ): a column's cell of one solver
+
+
+def build_tables(
+    records: list[dict], starts: str = "first", coin_flips: frozenset[CellId] = frozenset()
+) -> dict[int, Table]:
     """Tables 1 and 2 as cells (see the module docstring for the rules)."""
     check_request(None, starts)
     records = distinguish_scenes(paper_records(records))
@@ -293,6 +304,8 @@ def build_tables(records: list[dict], starts: str = "first") -> dict[int, Table]
         if starts == "first":
             chosen = [r for r in chosen if _int(r.get("start")) == 0]
         tables[number] = _build(number, chosen, starts)
+        for (solver, column), cell in tables[number].cells.items():
+            cell.coin_flip = cell.start == 0 and (solver, column.problem, column.dt) in coin_flips
     return tables
 
 
@@ -357,34 +370,29 @@ def _build(number: int, records: list[dict], starts: str) -> Table:
     return Table(number, starts, solvers, list(columns.values()), cells, jobs)
 
 
-def cells(records: list[dict], starts: str = "first", table: int | None = None) -> pd.DataFrame:
+def cells(
+    records: list[dict],
+    starts: str = "first",
+    table: int | None = None,
+    coin_flips: frozenset[CellId] = frozenset(),
+) -> pd.DataFrame:
     """The tidy form: one row per (table, solver, problem, dt) cell, columns CSV_COLUMNS."""
     table = check_request(table, starts)
-    rows = []
-    for number, built in build_tables(records, starts).items():
-        if table is not None and number != table:
-            continue
-        for solver in built.solvers:
-            for column in built.columns:
-                cell = built.cell(solver, column)
-                rows.append(
-                    {
-                        "table": number,
-                        "solver": solver,
-                        "problem": column.problem,
-                        "dt": column.dt,
-                        "M": column.M,
-                        "status": cell.status,
-                        "objective": cell.objective,
-                        "cpu_s": cell.cpu_s,
-                        "mark": cell.mark,
-                        "best": cell.best,
-                        "start": cell.start,
-                        "repeats": cell.repeats,
-                        "starts_run": cell.starts_run,
-                        "starts_at_best": cell.starts_at_best,
-                    }
-                )
+    rows = [
+        {
+            "table": number,
+            "solver": solver,
+            "problem": column.problem,
+            "dt": column.dt,
+            "M": column.M,
+            **{key: getattr(built.cell(solver, column), key) for key in CSV_COLUMNS[5:]},
+        }
+        for number, built in build_tables(records, starts, coin_flips).items()
+        if table is None or number == table
+        for solver in built.solvers
+        for column in built.columns
+    ]
     frame = pd.DataFrame(rows, columns=list(CSV_COLUMNS))
     ints = {k: "Int64" for k in ("table", "M", "start", "repeats", "starts_run", "starts_at_best")}
-    return frame.astype({**ints, "dt": "float64", "objective": "float64", "cpu_s": "float64", "best": bool})
+    floats = dict.fromkeys(("dt", "objective", "cpu_s"), "float64")
+    return frame.astype({**ints, **floats, "best": bool, "coin_flip": bool})

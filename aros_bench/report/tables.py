@@ -10,7 +10,9 @@ Layout decisions:
   header rows, separated by a \\midrule, as in the paper. CSV has no halves: it is `cells()`.
 - Marks: in Table 1 the mark follows the Obj. value, and †, ‡ and a bare # sit in the Obj. column with
   CPU empty; in Table 2 the mark follows the CPU, as in the paper. A missing CPU next to an objective
-  prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after the value.
+  prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after the value. A
+  coin-flip's ? (a run with perturbed copies whose start-0 verdict they do not share, by Table 4's
+  rule) comes last, after the other marks; the legend explains it only when a cell has it.
 - Footnotes (markdown, LaTeX) explain the marks as the paper does; Table 1's leaves out °, which
   cannot occur for Pa. A line warns when any record behind the table ran under -j > 1.
 - LaTeX is written here (booktabs \\toprule/\\midrule/\\bottomrule, one table float with one tabular
@@ -23,8 +25,20 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .cells import ABSENT, TABLES, Cell, Column, Table, build_tables, cells, check_request
+from .cells import (
+    ABSENT,
+    COIN_FLIP_MARK,
+    TABLES,
+    Cell,
+    CellId,
+    Column,
+    Table,
+    build_tables,
+    cells,
+    check_request,
+)
 from .latex import escape, float_head
+from .stats import COIN_FLIP, stats_rows
 
 FORMATS = ("markdown", "csv", "latex")
 PER_HALF = 2  # Table 2: problems per half, as in the paper
@@ -34,6 +48,10 @@ MARK_NOTES = (
     ("°", "collides between grid points (dense check)"),
     ("†", "no feasible solution found"),
     ("‡", "not available here"),
+)
+COIN_FLIP_NOTE = (
+    f"{COIN_FLIP_MARK} coin-flip: fewer than 7/8 of the perturbed copies of start 0 (±1e-7 rad) "
+    "reach its verdict (Table 4: aros-bench table RUN --table stats)"
 )
 DEFINITIONS = (
     "M - number of constraints; Obj. - objective function value; CPU - CPU time in seconds "
@@ -55,7 +73,7 @@ class Style:
 PLAIN = Style(bold=str, mark=str, symbol=str, text=str)
 MARKDOWN = Style(bold=lambda s: f"**{s}**", mark=str, symbol=str, text=lambda s: s.replace("|", r"\|"))
 
-_LATEX_MARK = {"": "", "°": r"$^{\circ}$", "*": r"$^{*}$", "#": r"$^{\#}$"}
+_LATEX_MARK = {"": "", "°": r"$^{\circ}$", "*": r"$^{*}$", "#": r"$^{\#}$", COIN_FLIP_MARK: r"$^{?}$"}
 _LATEX_SYMBOL = {"#": r"\#", "†": r"$\dagger$", "‡": r"$\ddagger$"}
 
 
@@ -71,10 +89,12 @@ LATEX = Style(
 )
 
 
-def _count(cell: Cell) -> str:
+def _count(cell: Cell, style: Style) -> str:
+    """The coin-flip mark and, starts="best", the start count."""
+    flip = style.mark(COIN_FLIP_MARK) if cell.coin_flip else ""
     if cell.starts_run is None or cell.kind == ABSENT:
-        return ""
-    return f" ({cell.starts_at_best}/{cell.starts_run})"
+        return flip
+    return f"{flip} ({cell.starts_at_best}/{cell.starts_run})"
 
 
 def _objective_text(cell: Cell, style: Style) -> str:
@@ -89,16 +109,18 @@ def _cpu_text(cell: Cell, style: Style) -> str:
 def table1_texts(cell: Cell, style: Style = PLAIN) -> tuple[str, str]:
     """(Obj., CPU) texts of a Table 1 cell."""
     if not cell.has_number:
-        return style.symbol(cell.mark) + _count(cell), ""
-    obj = _objective_text(cell, style) + style.mark(cell.mark) + _count(cell)
+        return style.symbol(cell.mark) + _count(cell, style), ""
+    obj = _objective_text(cell, style) + style.mark(cell.mark) + _count(cell, style)
     return obj, _cpu_text(cell, style)
 
 
 def table2_text(cell: Cell, style: Style = PLAIN) -> str:
     """The text "Obj./CPU" of a Table 2 cell, the mark after the CPU as in the paper."""
     if not cell.has_number:
-        return style.symbol(cell.mark) + _count(cell)
-    return f"{_objective_text(cell, style)}/{_cpu_text(cell, style)}{style.mark(cell.mark)}{_count(cell)}"
+        return style.symbol(cell.mark) + _count(cell, style)
+    return (
+        f"{_objective_text(cell, style)}/{_cpu_text(cell, style)}{style.mark(cell.mark)}{_count(cell, style)}"
+    )
 
 
 # ------------------------------------------------------------------------------------------- captions
@@ -123,6 +145,8 @@ def footnotes(table: Table) -> list[str]:
     """Plain-text footnote lines: the marks, the definitions, then what applies to this table."""
     marks = [(m, note) for m, note in MARK_NOTES if table.number == 2 or m != "°"]
     lines = ["; ".join(f"{m} {note}" for m, note in marks), DEFINITIONS]
+    if any(cell.coin_flip for cell in table.cells.values()):
+        lines.insert(1, COIN_FLIP_NOTE)
     extra = ["bold - best objective in the column among optimal runs"]
     if table.number == 2:
         extra[0] += " that are collision-free on the dense check"
@@ -229,6 +253,7 @@ def _latex_row(cells: list[str]) -> str:
 def _latex_note(line: str) -> str:
     for mark, latex in (("°", r"$^{\circ}$"), ("†", r"$\dagger$"), ("‡", r"$\ddagger$")):
         line = line.replace(mark, latex)
+    line = line.replace("±1e-7", r"$\pm 10^{-7}$").replace(f"{COIN_FLIP_MARK} coin-flip", r"$^{?}$ coin-flip")
     line = line.replace("#", r"\#").replace("(k/n)", "($k/n$)").replace("M - ", "$M$ - ")
     line = line.replace("; * ", "; $^{*}$ ").replace("-j N > 1", r"\texttt{-j} $N>1$")
     return line.replace("-j ", r"\texttt{-j} ")
@@ -285,6 +310,18 @@ def _latex(table: Table) -> str:
     return "\n".join(out) + "\n"
 
 
+def coin_flips(records: list[dict]) -> frozenset[CellId]:
+    """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip."""
+    if not any(r.get("perturbation") is not None for r in records):
+        return frozenset()
+    rows = stats_rows(records)
+    flips = rows[(rows["verdict"] == COIN_FLIP) & (rows["grid"] == "fixed")]
+    return frozenset(
+        (row.solver, row.problem, None if row.dt is None or row.dt != row.dt else row.dt)
+        for row in flips.itertuples(index=False)
+    )
+
+
 def starts_refusal(table: int | str | None, starts: str) -> str | None:
     """Why `--starts best` does not go with this table (None when it does): Table 3 is start 0's,
     the statistics and the motion table have every start already."""
@@ -314,9 +351,10 @@ def render(
         module = table3 if str(table) == "3" else table4
         return {"markdown": module.markdown, "csv": module.csv, "latex": module.latex}[fmt](records)
     table = check_request(table, starts)
+    flips = coin_flips(records)
     if fmt == "csv":
-        return cells(records, starts, table).to_csv(index=False, lineterminator="\n")
-    built = build_tables(records, starts)
+        return cells(records, starts, table, flips).to_csv(index=False, lineterminator="\n")
+    built = build_tables(records, starts, flips)
     # both tables by default, but only those with records (a Pa-only run shows Table 1 alone)
     numbers = tuple(n for n in TABLES if built[n].columns) or TABLES if table is None else (table,)
     write = _markdown if fmt == "markdown" else _latex
