@@ -10,12 +10,16 @@ problem.nl/.row/.col (written by `CompiledNLP.write_nl`); stdout and stderr go t
 |---|---|---|
 | any key | the executable's own | on argv as key=str(value); keys with whitespace or '=' are rejected |
 | | | values: one scalar, a number finite (OptionSpec rules 1–2, base.py); nothing else is checked |
-| max_wall_time (ripopt only) | the run's time limit | the smaller one wins |
+| max_wall_time (ripopt only) | the wall-clock backstop (4 × the run's time limit) | the smaller one wins |
 
-The run's time limit is the subprocess timeout; when the executable got the limit itself
-(ripopt's max_wall_time) the timeout allows a grace of GRACE_S seconds more, so that it can stop on
-its own and write its point. On the timeout it is killed with everything it started: claim time_limit,
-x = None. The answer is read from problem.sol (Pyomo's ASL .sol parser; the primal
+The run's time limit is CPU seconds of the executable: its RLIMIT_CPU (set between fork and exec)
+is the limit plus its allowance (base.cpu_kill_s), and SIGXCPU ends it there: claim time_limit, x =
+None. The subprocess timeout is only a wall-clock backstop, base.wall_backstop_s (4 × the limit),
+for an executable that neither finishes nor spends CPU; an executable that takes a wall-clock limit
+of its own (ripopt's max_wall_time: "ripopt enforces wall-clock only", its max_cpu_time is an alias)
+gets the backstop as that limit and GRACE_S seconds more before the timeout, so that it can stop on
+its own and write its point. On the timeout it is killed with everything it started: claim
+time_limit, x = None. The answer is read from problem.sol (Pyomo's ASL .sol parser; the primal
 values come in .nl order, which problem.col names) and mapped back to the NLP's variable order.
 A variable the .nl does not contain (it appears in no kept row nor the objective) keeps its start,
 clipped into its bounds.
@@ -30,8 +34,11 @@ status is the .sol's message plus " (solve_result_num N)". The iteration count i
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib.util
+import math
 import os
+import resource
 import shutil
 import signal
 import subprocess
@@ -47,11 +54,21 @@ from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
 
 from ..errors import UserError
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, option_error, value_problem
+from .base import (
+    Claim,
+    Limits,
+    OptionSpec,
+    Solver,
+    SolveResult,
+    cpu_kill_s,
+    option_error,
+    value_problem,
+    wall_backstop_s,
+)
 
 # (python package, folder inside it) where AMPL executables ship
 KNOWN_FOLDERS: tuple[tuple[str, str], ...] = (("pyomo_ripopt", "bin"),)
-# executables that take the time limit as an option of their own
+# executables that take a wall-clock limit as an option of their own: they get the backstop
 TIME_OPTION = {"ripopt": "max_wall_time"}
 GRACE_S = 1.0
 VERSION_TIMEOUT_S = 5.0
@@ -225,6 +242,15 @@ def _descendants(pid: int) -> list[int]:
     return found
 
 
+def _limit_cpu(seconds: float) -> None:
+    """In the executable's process, before exec: RLIMIT_CPU at `seconds` (whole seconds, rounded
+    up), and SIGXCPU's default action (ending it), whatever the parent did with that signal."""
+    _, hard = resource.getrlimit(resource.RLIMIT_CPU)
+    soft = math.ceil(seconds) if hard == resource.RLIM_INFINITY else min(math.ceil(seconds), hard)
+    resource.setrlimit(resource.RLIMIT_CPU, (soft, hard))
+    signal.signal(signal.SIGXCPU, signal.SIG_DFL)
+
+
 def _kill(process: subprocess.Popen) -> None:
     """The executable and everything it started (it shares the worker's process group, so the
     harness also kills them all if the worker itself is killed)."""
@@ -263,7 +289,7 @@ class AmplSolver(StagedNL, Solver):
         if path is None:
             return SolveResult(None, Claim.FAILED, "not run", message=self.available()[1])
         settings = dict(options)
-        timeout = float(limits.time_s)
+        timeout = wall_backstop_s(float(limits.time_s))
         time_option = TIME_OPTION.get(Path(path).name)
         if time_option is not None:
             given = settings.get(time_option)
@@ -280,6 +306,7 @@ class AmplSolver(StagedNL, Solver):
                     stdin=subprocess.DEVNULL,
                     stdout=log,
                     stderr=subprocess.STDOUT,
+                    preexec_fn=functools.partial(_limit_cpu, cpu_kill_s(float(limits.time_s))),
                     # no group of its own: it stays in the worker's, so whatever way the worker
                     # ends, the harness kills the executable and anything it started with it
                 )
@@ -291,11 +318,20 @@ class AmplSolver(StagedNL, Solver):
                         None,
                         Claim.TIME_LIMIT,
                         "killed",
-                        message=f"{self.executable} killed at the time limit ({limits.time_s:g} s)",
+                        message=f"{self.executable} killed by the wall-clock backstop ({timeout:g} s; its "
+                        f"CPU limit is {limits.time_s:g} s)",
                     )
                 except BaseException:
                     _kill(process)
                     raise
+            if code == -signal.SIGXCPU:
+                return SolveResult(
+                    None,
+                    Claim.TIME_LIMIT,
+                    "killed by SIGXCPU",
+                    message=f"{self.executable} passed its {limits.time_s:g} s CPU limit: RLIMIT_CPU "
+                    f"ended it at {cpu_kill_s(float(limits.time_s)):g} s of CPU",
+                )
             sol_path = work / "problem.sol"
             if not sol_path.exists():
                 return SolveResult(

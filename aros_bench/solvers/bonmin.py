@@ -3,7 +3,7 @@
 | option | default | note |
 |---|---|---|
 | algorithm | Bonmin's own (B-BB) | B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP |
-| time_limit | the run's time limit | Bonmin's wall limit, checked between nodes; the smaller one wins |
+| time_limit | the run's time limit | CPU seconds (Bonmin's clock), checked between nodes; the smaller wins |
 | node_limit, allowable_gap | Bonmin's own | ≥ 0 here (Bonmin itself takes a negative allowable_gap) |
 | num_resolve_at_root | Bonmin's own (0) | extra root solves from random starts (5 gets P1a solved) |
 | max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
@@ -17,10 +17,16 @@ called with the value `{}`; then a one-variable problem is solved with the optio
 scratch log that is deleted), where Bonmin refuses a bad setting ("Invalid options were detected
 by BONMIN", its reason in the log) or fails ("Uncaught error in Bonmin", e.g. linear_solver ma27).
 
-The run's time limit goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time. Status map
-(return_status → claim): SUCCESS → converged; Claim.INFEASIBLE → infeasible; LIMIT_EXCEEDED →
-iteration_limit, or time_limit once the time limit has elapsed; anything else → failed, except
-time_limit once the time limit has elapsed (an exhausted inner Ipopt shows up as MINLP_ERROR).
+The run's time limit (CPU seconds) goes to bonmin.time_limit and to the inner Ipopt's max_cpu_time,
+both on CPU clocks: Bonmin's is CoinCpuTime (Cbc's seconds limit, which Bonmin never switches to
+elapsed time; src/CbcBonmin/BonCbc.cpp), checked between branch-and-bound nodes only, so on these
+continuous problems (one node) it is the inner Ipopt's max_cpu_time, checked every iteration, that
+stops a solve (measured: with a sleeping objective, time_limit = 0.5 let the root solve run 65 s of
+wall time to SUCCESS; max_cpu_time = 0.5 stopped it at 1.3 s of CPU, after 79 s of wall time).
+Status map (return_status → claim): SUCCESS → converged; Claim.INFEASIBLE → infeasible;
+LIMIT_EXCEEDED → iteration_limit, or time_limit once the limit's CPU time is spent; anything else →
+failed, except time_limit once the limit's CPU time is spent (an exhausted inner Ipopt shows up as
+MINLP_ERROR).
 Bonmin reports no iteration count (casadi says 0), so iterations stay unknown. Only SUCCESS and
 LIMIT_EXCEEDED come with a point; on other statuses casadi returns zeros, so x is None.
 """
@@ -107,10 +113,10 @@ class Bonmin(Solver):
             solver = built[1]
         else:
             solver = self._build(nlp, options, budget, limits)
-        wall, cpu = time.perf_counter(), time.process_time()
+        cpu = time.process_time()
         with solver_output_to(limits.log_path):
             solution = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        elapsed = max(time.perf_counter() - wall, time.process_time() - cpu)
+        elapsed = time.process_time() - cpu
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
         claim = STATUS.get(status, Claim.FAILED)

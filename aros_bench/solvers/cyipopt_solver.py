@@ -9,7 +9,8 @@ it against the Ipopt inside the casadi wheel.
 | max_iter | 3000 | |
 | declared | IPOPT's own | the declared keys of the ipopt plugin (acceptable_tol, constr_viol_tol, …) |
 | any other | IPOPT's own | any option this Ipopt has, e.g. hessian_approximation = "limited-memory" |
-| max_wall_time | — | refused: the run's time limit sets it |
+| max_cpu_time | — | refused: the run's time limit sets it |
+| max_wall_time | — | refused: a wall-clock limit would make the verdict depend on the machine's load |
 
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to IPOPT itself (`probe`): a one-variable problem gets the option through
@@ -20,10 +21,12 @@ deleted), which catches a linear solver it cannot load (status −12, Invalid_Op
 IPOPT's setter by the Python type, so an integer for a Number option (tol = 1) is retried as a
 float (`add_option`), in the probe and in the solve alike.
 
-The time limit goes to IPOPT's max_wall_time. Status map (IPOPT ApplicationReturnStatus → claim):
-0 Solve_Succeeded → converged; 1 Solved_To_Acceptable_Level, 6 Feasible_Point_Found → acceptable;
-2 Infeasible_Problem_Detected → infeasible; −1 Maximum_Iterations_Exceeded → iteration_limit;
-−4 Maximum_CpuTime_Exceeded, −5 Maximum_WallTime_Exceeded → time_limit; anything else → failed.
+The time limit (CPU seconds) goes to IPOPT's max_cpu_time, IPOPT's own CPU clock (user CPU since
+the solve began, checked once per iteration; our callbacks' time counts, our sleeps do not).
+Status map (IPOPT ApplicationReturnStatus → claim): 0 Solve_Succeeded → converged;
+1 Solved_To_Acceptable_Level, 6 Feasible_Point_Found → acceptable; 2 Infeasible_Problem_Detected →
+infeasible; −1 Maximum_Iterations_Exceeded → iteration_limit; −4 Maximum_CpuTime_Exceeded,
+−5 Maximum_WallTime_Exceeded → time_limit; anything else → failed.
 """
 
 from __future__ import annotations
@@ -184,7 +187,7 @@ class Cyipopt(Solver):
             cl=finite_bounds(nlp.lbg),
             cu=finite_bounds(nlp.ubg),
         )
-        settings = {"print_level": 5, **options, "max_wall_time": float(limits.time_s)}
+        settings = {"print_level": 5, **options, "max_cpu_time": float(limits.time_s)}
         with solver_output_to(limits.log_path):
             for key, value in settings.items():
                 add_option(problem, key, value)

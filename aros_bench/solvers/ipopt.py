@@ -9,7 +9,8 @@ setting, limited-memory Hessian).
 | declared | IPOPT's own | acceptable_tol, constr_viol_tol, bound_relax_factor (numbers ≥ 0), mu_strategy, |
 | | | linear_solver, nlp_scaling_method, honor_original_bounds (strings) |
 | any other | IPOPT's own | any option IPOPT has, e.g. hessian_approximation = "limited-memory" |
-| max_wall_time | — | refused: the run's time limit sets it (`ipopt-lbfgs`: hessian_approximation too) |
+| max_cpu_time | — | refused: the run's time limit sets it (`ipopt-lbfgs`: hessian_approximation too) |
+| max_wall_time | — | refused: a wall-clock limit would make the verdict depend on the machine's load |
 
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to IPOPT itself (`casadi_probe`): casadi is asked the option's IPOPT type (an Integer,
@@ -25,7 +26,10 @@ by the probe too.
 A re-solve that carries multipliers (CompiledNLP.lam_g0, the adaptive loop's rounds 2 …) is
 warm-started with them and WARM_START's settings, each unless the options set it.
 
-The time limit goes to IPOPT's max_wall_time. Status map (IPOPT return_status → claim):
+The time limit (CPU seconds) goes to IPOPT's max_cpu_time: IPOPT's own CPU clock (the user CPU of
+the process since the solve began, getrusage), checked once per iteration (measured: with a
+sleeping objective, IPOPT stopped at 0.7 s of CPU after 45 s of wall time; max_wall_time stopped it
+after 0.8 s of wall time). Status map (IPOPT return_status → claim):
 Solve_Succeeded → converged; Solved_To_Acceptable_Level, Feasible_Point_Found → acceptable;
 Infeasible_Problem_Detected → infeasible; Maximum_Iterations_Exceeded → iteration_limit;
 Maximum_CpuTime_Exceeded, Maximum_WallTime_Exceeded → time_limit; anything else → failed.
@@ -66,7 +70,11 @@ KINDS: dict[str, type] = {
     "honor_original_bounds": str,
 }
 EXTRA = frozenset(KINDS)
-SET_HERE = {"max_wall_time": "set from the run's time limit (--time-limit)"}
+SET_HERE = {
+    "max_cpu_time": "set from the run's time limit (--time-limit, CPU seconds)",
+    "max_wall_time": "refused: the run's time limit is CPU seconds (max_cpu_time); a wall-clock "
+    "limit would make the verdict depend on the machine's load",
+}
 PROBE_TIME_S = 1.0
 CASADI_KINDS = (('"is_int()"', int), ('"is_double()"', float), ('"is_string()"', str))
 RANGE = re.compile(r"^\S+ <=? \(.*\) <=? \S+$")  # IPOPT's "0 <= (3000) <= +inf"
@@ -193,7 +201,7 @@ class Ipopt(Solver):
     def _build(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> ca.Function:
         settings = {f"ipopt.{k}": v for k, v in options.items()}
         settings.setdefault("ipopt.print_level", 5)
-        settings["ipopt.max_wall_time"] = float(limits.time_s)
+        settings["ipopt.max_cpu_time"] = float(limits.time_s)
         if self.limited_memory:
             settings["ipopt.hessian_approximation"] = "limited-memory"
         if nlp.lam_g0 is not None:

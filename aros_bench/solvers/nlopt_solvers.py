@@ -14,11 +14,16 @@ finite, ≥ 0, maxeval and local_maxeval integers — nlopt's own "≤ 0 = off" 
 
 Rows lbg ≤ g ≤ ubg become equality constraints g − b = 0 (lbg == ubg) and inequality constraints
 lbg − g ≤ 0, g − ubg ≤ 0 (finite sides), each with tolerance 1e-8, with dense Jacobians. x0 is
-clipped into the bounds; the time limit goes to set_maxtime. nlopt reports no iterations; the
-evaluations are counted here. Status map (nlopt result → claim): SUCCESS, STOPVAL_REACHED,
-FTOL_REACHED, XTOL_REACHED → converged; MAXEVAL_REACHED → iteration_limit; MAXTIME_REACHED →
-time_limit; a raised failure (FAILURE, INVALID_ARGS, OUT_OF_MEMORY, ROUNDOFF_LIMITED, FORCED_STOP)
-→ failed, with the best point evaluated so far. nlopt never detects infeasibility.
+clipped into the bounds. The time limit is CPU seconds, and nlopt's own (set_maxtime) is wall time
+(measured: a sleeping objective ended MAXTIME_REACHED with no CPU spent), so it is not used: the
+objective callback compares this process's CPU time since the solve began (time.process_time,
+base.CpuBudget) with the limit and raises nlopt.ForcedStop once it has passed. nlopt reports no
+iterations; the evaluations are counted here. Status map (nlopt result → claim): SUCCESS,
+STOPVAL_REACHED, FTOL_REACHED, XTOL_REACHED → converged; MAXEVAL_REACHED → iteration_limit;
+FORCED_STOP at the CPU limit (and MAXTIME_REACHED, which nothing here sets) → time_limit, with the
+best point evaluated so far; a raised failure (FAILURE, INVALID_ARGS, OUT_OF_MEMORY,
+ROUNDOFF_LIMITED, any other FORCED_STOP) → failed, with the best point evaluated so far. nlopt
+never detects infeasibility.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 try:
     import nlopt
@@ -63,8 +68,9 @@ class _Problem:
     """The NLP's callbacks in nlopt's form, with g and its Jacobian cached per point, evaluation
     counts and the best point seen (least violation first, then least f)."""
 
-    def __init__(self, nlp: CompiledNLP):
+    def __init__(self, nlp: CompiledNLP, budget: CpuBudget):
         self.nlp = nlp
+        self.budget = budget
         self.eq = nlp.equality
         self.lower = np.isfinite(nlp.lbg) & ~self.eq
         self.upper = np.isfinite(nlp.ubg) & ~self.eq
@@ -88,6 +94,8 @@ class _Problem:
         return self._jac[1]
 
     def objective(self, x: np.ndarray, grad: np.ndarray) -> float:
+        if self.budget.spent():
+            raise nlopt.ForcedStop  # nlopt's way out of a callback: optimize() raises it
         self.counts["f"] += 1
         value = self.nlp.f(x)
         if grad.size:
@@ -127,7 +135,7 @@ class NloptSolver(Solver):
     def version(self) -> str | None:
         return None if nlopt is None else str(nlopt.__version__)
 
-    def _optimizer(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> Any:
+    def _optimizer(self, nlp: CompiledNLP, options: dict[str, Any]) -> Any:
         opt = nlopt.opt(nlopt.AUGLAG if self.auglag else nlopt.LD_SLSQP, nlp.n)
         opt.set_lower_bounds(nlp.lbx)
         opt.set_upper_bounds(nlp.ubx)
@@ -135,7 +143,6 @@ class NloptSolver(Solver):
         opt.set_maxeval(int(options["maxeval"]))
         if "xtol_rel" in options:
             opt.set_xtol_rel(float(options["xtol_rel"]))
-        opt.set_maxtime(float(limits.time_s))
         if self.auglag:
             local = nlopt.opt(nlopt.LD_SLSQP, nlp.n)
             local.set_ftol_rel(float(options.get("local_ftol_rel", options["ftol_rel"])))
@@ -145,8 +152,8 @@ class NloptSolver(Solver):
         return opt
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
-        problem = _Problem(nlp)
-        opt = self._optimizer(nlp, options, limits)
+        problem = _Problem(nlp, CpuBudget(limits.time_s))
+        opt = self._optimizer(nlp, options)
         opt.set_min_objective(problem.objective)
         for mask, sign, side, add in (
             (problem.eq, 1.0, nlp.lbg, opt.add_equality_mconstraint),
@@ -165,7 +172,9 @@ class NloptSolver(Solver):
                 x = problem.best[2] if problem.best is not None else x0
         code = int(opt.last_optimize_result())
         status, claim = CODES.get(code, (f"code {code}", Claim.FAILED))
-        if message:
+        if problem.budget.ran_out:
+            claim, message = Claim.TIME_LIMIT, f"stopped at the CPU time limit ({limits.time_s:g} s)"
+        elif message:
             claim = Claim.FAILED
         return SolveResult(
             x=x,  # as nlopt returned it: the harness judges the solver's own point

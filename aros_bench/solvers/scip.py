@@ -13,7 +13,7 @@ contain keeps its start, clipped into its bounds).
 | feastol | SCIP's own (1e-6) | numerics/feastol |
 | node_limit | SCIP's own (unlimited) | limits/nodes (≥ −1: SCIP's −1 is no limit) |
 | any SCIP parameter | SCIP's own | by its own name, e.g. `--option scip.limits/solutions=1` |
-| limits/time | — | refused: the run's time limit sets it |
+| limits/time, timing/clocktype | — | refused: the run's time limit sets them (CPU seconds) |
 
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to SCIP (`probe`): the parameter must be one of Model().getParams(), its value of the
@@ -22,14 +22,16 @@ probe Model's setParam must take it: pyscipopt raises KeyError for an unknown na
 for a value outside SCIP's range (SCIP's "Invalid value … Must be in range […]" line, from a
 scratch log, is quoted). No probe solve: setParam judges every value.
 
-The run's time limit goes to limits/time (wall clock, SCIP's default clock), with the time spent
-reading the .nl counted in it (timing/reading; reading a Pb at Δ = 0.025 takes about 6 s, which
-SCIP's default leaves outside its limit). SCIP's log goes to
-the run's log file (setLogfile, with hideOutput). `iterations` is the number of branch-and-bound
-nodes (over all restarts), not an iteration count. Status map (SCIP status → claim): optimal,
-gaplimit → converged (the gap limit is ours to set); infeasible → infeasible; timelimit →
-time_limit; nodelimit, totalnodelimit, stallnodelimit → iteration_limit; anything else → failed.
-Without a solution, x is None.
+The run's time limit goes to limits/time on SCIP's CPU clock (timing/clocktype = 1, "CPU user
+seconds"; SCIP's default, 2, is the wall clock), with the time spent reading the .nl counted in it
+(timing/reading; reading a Pb at Δ = 0.025 takes about 6 s, which SCIP's default leaves outside its
+limit). SCIP checks its clock between its steps, not inside one (its root multistart heuristic has
+overrun the limit by seconds); the worker's RLIMIT_CPU ends any solve that overruns by more than
+its allowance. SCIP's log goes to the run's log file (setLogfile, with hideOutput). `iterations`
+is the number of branch-and-bound nodes (over all restarts), not an iteration count. Status map
+(SCIP status → claim): optimal, gaplimit → converged (the gap limit is ours to set); infeasible →
+infeasible; timelimit → time_limit; nodelimit, totalnodelimit, stallnodelimit → iteration_limit;
+anything else → failed. Without a solution, x is None.
 """
 
 from __future__ import annotations
@@ -65,7 +67,11 @@ STATUS = {
     "stallnodelimit": Claim.ITERATION_LIMIT,
 }
 PARAMETERS = {"gap": "limits/gap", "feastol": "numerics/feastol", "node_limit": "limits/nodes"}
-SET_HERE = {"limits/time": "set from the run's time limit (--time-limit)"}
+SET_HERE = {
+    "limits/time": "set from the run's time limit (--time-limit)",
+    "timing/clocktype": "set by the plugin: the run's time limit is CPU seconds (clocktype 1)",
+}
+CPU_CLOCK = 1  # timing/clocktype: 1 = CPU user seconds, 2 = wall clock (SCIP's default)
 INFINITY = 1e20
 
 
@@ -146,6 +152,7 @@ class Scip(StagedNL, Solver):
                     model.setLogfile(str(limits.log_path))
                 model.hideOutput(True)
                 model.setParam("timing/reading", True)  # reading a Pb .nl takes seconds: it counts
+                model.setParam("timing/clocktype", CPU_CLOCK)
                 model.setParam("limits/time", float(limits.time_s))
                 model.readProblem(str(path))
                 for key, value in options.items():

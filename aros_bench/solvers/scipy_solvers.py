@@ -20,16 +20,18 @@ option is scipy's to judge (it converts where it can: SLSQP runs with maxiter = 
 declared maxiter is checked to be an integer here).
 
 Rows go in as NonlinearConstraint(g, lbg, ubg) (for SLSQP one for the equality rows, one for the
-rest), bounds as Bounds(lbx, ubx). scipy has no time limit: a callback raises StopIteration once
-the wall time passes limits.time_s (SLSQP then reports status 99). Evaluations: f, grad, hess as
+rest), bounds as Bounds(lbx, ubx). scipy has no time limit: a callback, called once per iteration,
+raises StopIteration once this process's CPU time (time.process_time, base.CpuBudget) since the
+solve began passes limits.time_s, CPU seconds (SLSQP then reports status 99; measured: with a
+sleeping objective both methods converge, whatever the wall time). Evaluations: f, grad, hess as
 scipy counts them, g and jac counted here. Status map:
 SLSQP 0 → converged, 9 → iteration_limit, stopped by the time callback → time_limit, anything else
 (4, inequality constraints incompatible, included: scipy proves no infeasibility) → failed;
 trust-constr 1 (gtol) → converged, 2 (xtol: the trust region collapsed, no KKT test passed) →
-acceptable, 0 → iteration_limit, 3 (the time callback) →
-time_limit, anything else (4, constraint violation exceeds gtol) → failed. With the default gtol
-trust-constr stops on HS071 at f = 17.014034 (barrier parameter still 6e-6); gtol 1e-12, xtol 1e-16,
-barrier_tol 1e-12 reach f* = 17.0140173.
+acceptable, 0 → iteration_limit, 3 (the time callback) → time_limit, anything else (4, constraint
+violation exceeds gtol) → failed. With the default gtol trust-constr stops on HS071 at
+f = 17.014034 (barrier parameter still 6e-6); gtol 1e-12, xtol 1e-16, barrier_tol 1e-12 reach
+f* = 17.0140173.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ import numpy as np
 from scipy import sparse
 
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 
 try:
     import scipy
@@ -71,7 +73,7 @@ def probe(method: str, key: str, value: Any) -> str | None:
     one = sparse.csc_matrix(np.eye(1)) if trust else np.eye(1)
     row = NonlinearConstraint(lambda x: x, -5.0, 5.0, jac=lambda x: one)
     extra: dict[str, Any] = {"hess": lambda x: 2.0 * one} if trust else {}
-    start = time.monotonic()
+    start = time.monotonic()  # wall time: a probe in the parent must end promptly; it is no verdict
 
     def stop(intermediate_result: OptimizeResult) -> None:
         if time.monotonic() - start > PROBE_TIME_S:
@@ -186,13 +188,10 @@ class ScipySolver(Solver):
             zeros = np.zeros(nlp.m)
             extra["hess"] = lambda x: symmetric(nlp.hess(x, 1.0, zeros))
 
-        start = time.monotonic()
-        timed_out = False
+        budget = CpuBudget(limits.time_s)
 
         def stop_at_time_limit(intermediate_result: OptimizeResult) -> None:
-            nonlocal timed_out
-            if time.monotonic() - start > limits.time_s:
-                timed_out = True
+            if budget.spent():
                 raise StopIteration
 
         with solver_output_to(limits.log_path):
@@ -208,10 +207,9 @@ class ScipySolver(Solver):
                 **extra,
             )
         status = int(result.status)
-        if trust:
-            claim = TRUST_CONSTR_STATUS.get(status, Claim.FAILED)
-        else:
-            claim = Claim.TIME_LIMIT if timed_out else SLSQP_STATUS.get(status, Claim.FAILED)
+        claim = (TRUST_CONSTR_STATUS if trust else SLSQP_STATUS).get(status, Claim.FAILED)
+        if budget.ran_out:
+            claim = Claim.TIME_LIMIT
         evaluations = {
             key: int(result[name])
             for key, name in (("f", "nfev"), ("grad", "njev"), ("hess", "nhev"))

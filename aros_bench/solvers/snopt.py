@@ -10,7 +10,7 @@ derivatives are handed over through AutoDiffXd, Drake never differentiates anyth
 | major_optimality_tolerance | SNOPT's own | Major optimality tolerance |
 | major_feasibility_tolerance | SNOPT's own | Major feasibility tolerance |
 | iterations_limit | SNOPT's own | Iterations limit (minor) |
-| time_limit | the run's time limit | Time limit (the smaller one wins; SNOPT 7.4 may not act on it) |
+| time_limit | the run's time limit | Time limit (the smaller one wins; SNOPT 7.4 does not act on it) |
 | scale_option | SNOPT's own (0) | Scale option (2 scales the nonlinear rows too; P1a needs it) |
 
 Only these keys, no probe: Drake hands options to SNOPT without a word on a bad one — measured
@@ -19,6 +19,14 @@ option and an out-of-range value (Major optimality tolerance −1) are all dropp
 nothing in the print file. So OptionSpec's checks are all there is (rules in base.py): the limits
 and scale_option are integers, the tolerances and time_limit numbers, all ≥ 0, and scale_option
 in [0, 2] (SNOPT ignores other values unannounced).
+
+The time limit (CPU seconds) is handed to SNOPT's `Time limit`, which SNOPT 7.4 echoes in its print
+file ("Time limit (secs)") but does not act on (measured with drake 1.51.1: on HS071 with an
+objective that burns 0.1 s of CPU per call, 1.9 s of CPU to INFO 1 under a 0.5 s limit; on P4b
+Δ = 0.025 it was still running after 3.9 s of CPU under a 0.5 s limit). Drake offers no way to
+stop SNOPT from a callback, so the limit that holds is the worker's RLIMIT_CPU
+(harness/cpu_limit.py): the solve is ended at the limit plus its allowance, a `time_limit` record
+without a point. Outside a worker SNOPT runs unlimited.
 
 The SNOPT print file is the run's log. Status map (SNOPT INFO → claim): 1 → converged;
 2, 3 → acceptable; 11–16 → infeasible; 31, 32, 33 → iteration_limit; 34 → time_limit;

@@ -6,7 +6,7 @@ Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L 
 | option | default | note |
 |---|---|---|
 | max_iterations, primal_tolerance, dual_tolerance | Uno's own (preset filtersqp) | |
-| time_limit | the run's time limit | seconds; the smaller one wins |
+| time_limit | the run's time limit | CPU seconds, checked by the plugin (below); the smaller one wins |
 | any other | Uno's own (preset filtersqp) | any option Uno has, e.g. globalization_mechanism = "LS" |
 
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
@@ -18,10 +18,16 @@ optimize(), a bad strategy name ends EVALUATION_ERROR, and hessian_model = "bogu
 segfault on a one-variable problem, which must not happen in the parent), so an undeclared
 option's value is Uno's to judge in the worker; the declared ones have OptionSpec's ranges.
 
-Status map (optimization_status / solution_status → claim): SUCCESS with FEASIBLE_KKT_POINT →
-converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT) or FEASIBLE_SMALL_STEP → acceptable;
-INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP → infeasible; Claim.ITERATION_LIMIT →
-iteration_limit; Claim.TIME_LIMIT → time_limit; anything else → failed.
+The time limit is CPU seconds. Uno's own time_limit is wall time (uno/tools/Timer.cpp reads
+std::chrono::steady_clock since "Improved timer", #847; measured with unopy 0.4.16: a sleeping
+objective ended TIME_LIMIT after 0.6 s of wall time and 0.01 s of CPU), so it is not handed over:
+Uno's termination callback, called once per iteration, ends the solve (USER_TERMINATION, with the
+current iterate) once this process's CPU time since the solve began (time.process_time,
+base.CpuBudget) has passed the limit. Status map (optimization_status / solution_status → claim):
+SUCCESS with FEASIBLE_KKT_POINT → converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT)
+or FEASIBLE_SMALL_STEP → acceptable; INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP →
+infeasible; ITERATION_LIMIT → iteration_limit; TIME_LIMIT, or USER_TERMINATION by the CPU check →
+time_limit; anything else → failed.
 """
 
 from __future__ import annotations
@@ -32,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..nlp.compiled import CompiledNLP
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
+from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
 
 KINDS: dict[str, type] = {
     "max_iterations": int,
@@ -148,16 +154,21 @@ class Uno(Solver):
 
         solver = unopy.UnoSolver()
         solver.set_preset(self.preset)
-        settings = {**options, "time_limit": min(options.get("time_limit", np.inf), limits.time_s)}
-        for key, value in settings.items():
-            set_option(solver, key, value)
+        for key, value in options.items():
+            if key != "time_limit":  # Uno's is wall time: the budget below is CPU
+                set_option(solver, key, value)
+        budget = CpuBudget(min(options.get("time_limit", np.inf), limits.time_s))
+        solver.set_termination_callback(lambda *iterate: budget.spent())
         with solver_output_to(limits.log_path):
             solver.set_logger_stream(sys.stdout)
             result = solver.optimize(model)
         optimization, solution = result.optimization_status.name, result.solution_status.name
+        claim = claim_of(optimization, solution)
+        if budget.ran_out and optimization == "USER_TERMINATION":
+            claim = Claim.TIME_LIMIT
         return SolveResult(
             x=np.asarray(result.primal_solution, dtype=float).ravel(),
-            claim=claim_of(optimization, solution),
+            claim=claim,
             solver_status=f"{optimization}/{solution}",
             iterations=int(result.number_iterations),
             evaluations={
