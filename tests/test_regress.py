@@ -3,7 +3,8 @@ import pytest
 from click.testing import CliRunner
 
 from aros_bench.cli.app import cli
-from aros_bench.report.regress import compare, read_baseline
+from aros_bench.report.regress import compare, read_baseline, write_baseline
+from aros_bench.store.reading import read_records
 
 
 @pytest.fixture(scope="module")
@@ -18,6 +19,8 @@ def baseline(tmp_path_factory):
         [
             "regress",
             "--update",
+            "--kernels",
+            "native,other",
             "--baseline",
             str(path),
             "--config",
@@ -43,16 +46,28 @@ def test_unchanged_baseline_passes(baseline):
     assert "4 rows match" in result.stderr
 
 
+def test_update_ran_another_kernel_and_pinned_what_it_shown_stable(baseline):
+    folder, _, path = baseline
+    other = [d for d in (folder / "first").iterdir() if d.is_dir() and (d / "records.jsonl").is_file()]
+    assert len(other) == 1
+    kernels = {r["provenance"]["blas"] for r in read_records(other[0])}
+    assert kernels <= {other[0].name, "Haswell"}  # Zen runs OpenBLAS's Haswell kernels
+    frame = read_baseline(path)
+    assert frame["pinned"].any()
+    assert frame.loc[frame["pinned"], "why"].str.startswith("stable over start 0 under").all()
+
+
 def test_objective_moved_by_one_percent_fails_naming_the_row(baseline):
     folder, config, path = baseline
     moved = folder / "moved.csv"
     frame = read_baseline(path)
-    row = frame.index[(frame["problem"] == "P3b") & (frame["solver"] == "ipopt")][0]
+    row = frame.index[frame["pinned"] & (frame["problem"] == "P3b")][0]
+    label = f"P3b N_T=10 {frame.loc[row, 'solver']}"
     frame.loc[row, "objective"] *= 1.01
-    frame.to_csv(moved, index=False, float_format="%.17g")
+    write_baseline(frame, moved)
     result = run_regress(folder, config, moved, "moved")
     assert result.exit_code == 1
-    assert "P3b N_T=10 ipopt" in result.stdout
+    assert label in result.stdout
     assert "objective" in result.stdout
     assert "P1a" not in result.stdout
 

@@ -17,6 +17,7 @@ from ..harness.worker import kill_deadline_s
 from .options import parse_angles, path_option, problem_options
 from .output import emit_table
 
+UPDATE_PERTURBED = 4  # regress --update: perturbed copies of start 0 a pinned row agrees with
 RUN_COLUMNS = [
     "problem",
     "dt",
@@ -298,38 +299,82 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     show_default=True,
 )
 @path_option("--out", help="Where the re-run's records go (default results/runs/<UTC timestamp>).")
-@click.option("--update", is_flag=True, help="Rewrite the baseline from this run, on purpose.")
-def regress_command(baseline_file, config_file, out, update) -> None:
+@click.option(
+    "--update",
+    is_flag=True,
+    help="Rewrite the baseline from this run, on purpose: rows pinned only where shown stable.",
+)
+@click.option(
+    "--kernels",
+    "kernel_names",
+    multiple=True,
+    help="OpenBLAS kernels to run under (comma-separated or repeated): native (this machine's), other "
+    "(one more this CPU runs), all, or Haswell, Zen, Prescott, SkylakeX. Default: native; with "
+    "--update, all.",
+)
+@click.option(
+    "--perturbed",
+    type=click.IntRange(min=1),
+    default=UPDATE_PERTURBED,
+    show_default=True,
+    help="With --update: perturbed copies of start 0 that a pinned row must agree with.",
+)
+def regress_command(baseline_file, config_file, out, update, kernel_names, perturbed) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
     from ..harness.config import load_config
+    from ..harness.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
     from ..harness.run import sweep_out_dir
     from ..harness.solve import new_run_id
-    from ..harness.sweep import Sweep
+    from ..report.pinning import pinned_baseline
     from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
-    from ..store.reading import read_records
     from .progress import progress_bar
 
     config = load_config(config_file)
+    names = [n.strip() for given in kernel_names for n in given.split(",") if n.strip()]
+    kernels = resolve_kernels(
+        names or [ALL if update else NATIVE], lambda text: click.echo(f"note: {text}", err=True)
+    )
     baseline = None if update else read_baseline(baseline_file)
+    for kernel in kernels[1:]:
+        probe(kernel)  # before any solve: a kernel OpenBLAS does not take fails at once
     out = sweep_out_dir(out, False, False, new_run_id(), can_resume=False, can_force=False)
     out.mkdir(parents=True, exist_ok=True)
+    records = {}
     with progress_bar() as show:
-        Sweep(config, out, jobs=1, repeats=1, resume=False, progress=show).run()
-    current = baseline_rows(read_records(out))
+        records[kernels[0]] = run_native(config, out, perturbed if update else 0, show)
+    for kernel in kernels[1:]:
+        click.echo(
+            f"regress: {config.file} again under OPENBLAS_CORETYPE={kernel} ({out / kernel})", err=True
+        )
+        records[kernel] = run_under(kernel, config.file or config_file, out / kernel)
     if update:
-        write_baseline(current, baseline_file)
-        click.echo(f"baseline {baseline_file} rewritten: {len(current)} rows from {out}", err=True)
+        frame = pinned_baseline(kernels[0], records)
+        write_baseline(frame, baseline_file)
+        pinned = int(frame["pinned"].sum())
+        click.echo(
+            f"baseline {baseline_file} rewritten: {len(frame)} rows from {out}, {pinned} pinned "
+            f"(stable under {', '.join(kernels)} and {perturbed} perturbed copies), {len(frame) - pinned} "
+            "by status class only",
+            err=True,
+        )
         return
-    result = compare(baseline, current)
-    for line in result.warnings:
-        click.echo(f"warning: {line}", err=True)
-    for line in result.improvements:
-        click.echo(f"improvement: {line}")
-    if result.failures:
-        click.echo(failure_table(result.failures))
-        click.echo(f"{len(result.failures)} of {result.compared} rows regressed; records: {out}", err=True)
+    failures, compared = [], 0
+    for kernel, kept in records.items():
+        result = compare(baseline, baseline_rows(kept), kernel if len(records) > 1 else None)
+        for line in result.warnings:
+            click.echo(f"warning: {line}", err=True)
+        for line in result.improvements:
+            click.echo(f"improvement: {line}")
+        failures += result.failures
+        compared += result.compared
+        if len(records) > 1:
+            matched = result.compared - len(result.failures)
+            click.echo(f"{kernel}: {matched} of {result.compared} rows match", err=True)
+    if failures:
+        click.echo(failure_table(failures))
+        click.echo(f"{len(failures)} of {compared} rows regressed; records: {out}", err=True)
         raise SystemExit(1)
-    click.echo(f"{result.compared} rows match the baseline; records: {out}", err=True)
+    click.echo(f"{compared} rows match the baseline under {', '.join(records)}; records: {out}", err=True)
 
 
 @click.command("reference")

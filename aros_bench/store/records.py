@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .files import append_line_atomic, write_bytes_atomic, write_text_atomic
+from .kernels import native_kernel
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
@@ -196,6 +197,7 @@ def provenance() -> dict:
         "host": socket.gethostname(),  # where the solve ran (a Dask worker's host on a cluster)
         "platform": platform.platform(),
         "cpu": _cpu_name(),
+        "blas": native_kernel(),  # the OpenBLAS kernel (store/kernels.py): results may depend on it
         "python": platform.python_version(),
         "packages": packages,
         "git_commit": _git_commit(),
