@@ -54,7 +54,7 @@ def test_default_export_file_is_in_the_run(run, capsys):
         (["records", "EMPTY"], "holds no records"),
         (["records", "RUN", "--format", "xlsx"], "'xlsx' is not one of"),
         (["records", "RUN", "--out", "EMPTY"], "is a directory"),
-        (["records", "RUN", "--out", "RUN/records.jsonl"], "is the run's own records.jsonl"),
+        (["records", "RUN", "--out", "RUN/records.jsonl"], "records.jsonl is never written over"),
     ],
 )
 def test_bad_export_input_is_one_line(run, tmp_path, capsys, args, says):

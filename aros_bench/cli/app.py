@@ -98,7 +98,8 @@ def list_command(what: str, as_json: bool) -> None:
 @problem_options
 @click.option("--format", "fmt", type=click.Choice(["nl", "gms"]), required=True)
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output file.")
-def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None:
+@click.option("--force", is_flag=True, help="Overwrite existing files.")
+def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out, force) -> None:
     """Write the full model as AMPL .nl (with .row/.col) or GAMS .gms, for NEOS as the paper did."""
     from ..harness.reference import problem_instance
     from ..models.catalog import resolve_scene
@@ -109,8 +110,13 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out) -> None
     instance = problem_instance(scene, part, dt, parse_angles(theta_f_deg))
     target = out or Path(default_export_name(instance.name, dt, fmt))
     problem_model = build_model(instance)
-    for path in write_model(problem_model.model, target, fmt):
-        click.echo(str(path), err=True)
+    from ..store.targets import check_target
+
+    check_target(target, force=force)
+    written = write_model(
+        problem_model.model, target, fmt, check=lambda path: check_target(path, force=force)
+    )
+    click.echo(f"wrote {', '.join(str(path) for path in written)}", err=True)
 
 
 @cli.command("table")

@@ -16,17 +16,16 @@ from .options import path_option
 @click.argument("run_dir", type=click.Path(path_type=Path))
 @click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv", show_default=True)
 @path_option("--out", help="The file to write (default RUN/records.csv or RUN/records.parquet).")
-def records_command(run_dir: Path, fmt: str, out: Path | None) -> None:
+@click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
+def records_command(run_dir: Path, fmt: str, out: Path | None, force: bool) -> None:
     """Export a run's records as CSV or Parquet."""
     from ..store.reading import read_run_records
-    from ..store.records import RECORDS_JSONL, write_csv, write_parquet
+    from ..store.records import write_csv, write_parquet
+    from ..store.targets import RUN_TABLES, check_target
 
     count = len(read_run_records(run_dir))  # bad input (no run, no records, two sweeps in one) first
     target = out or run_dir / f"records.{fmt}"
-    if target.is_dir():
-        raise UserError(f"--out {target} is a directory; give a file name")
-    if target.resolve() == (run_dir / RECORDS_JSONL).resolve():
-        raise UserError(f"--out {target} is the run's own {RECORDS_JSONL}; give another file name")
+    check_target(target, force=force, own_defaults=[run_dir / name for name in RUN_TABLES], run_dir=run_dir)
     if fmt == "parquet":
         try:
             import pyarrow  # noqa: F401

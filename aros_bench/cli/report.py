@@ -130,10 +130,16 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
 @path_option(
     "--out", help="The Markdown page (default RUN/report.md); the HTML and <stem>-figures/ go beside it."
 )
-def report_command(run_dir, out) -> None:
+@click.option("--force", is_flag=True, help="Overwrite an existing --out page (and its HTML).")
+def report_command(run_dir, out, force) -> None:
     """One Markdown page (and HTML) with Tables 1–2, performance profiles and motion figures."""
     from ..report.page import write_report
+    from ..store.targets import check_target
 
+    if out is not None:
+        defaults = [Path(run_dir) / "report.md", Path(run_dir) / "report.html"]
+        for target in (Path(out), Path(out).with_suffix(".html")):
+            check_target(target, force=force, own_defaults=defaults, run_dir=run_dir)
     paths = write_report(run_dir, out)
     click.echo(f"{paths[0]}", err=True)
     click.echo(f"{paths[1]}", err=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import pyomo.environ as pyo
@@ -24,8 +25,11 @@ def default_export_name(problem: str, dt: float | None, fmt: str) -> str:
     return f"{problem}{suffix}.{fmt}"
 
 
-def write_model(model: pyo.ConcreteModel, path: Path, fmt: str) -> list[Path]:
-    """Write into a scratch folder beside the target, then move into place (nothing half written)."""
+def write_model(
+    model: pyo.ConcreteModel, path: Path, fmt: str, check: Callable[[Path], None] = lambda path: None
+) -> list[Path]:
+    """Write into a scratch folder beside the target, then move into place (nothing half written);
+    `check` may refuse any of the files to be replaced (.nl, .row, .col) before one is moved."""
     if fmt not in FORMATS:
         raise UserError(f"unknown export format {fmt!r}: use nl or gms")
     path = Path(path)
@@ -39,11 +43,11 @@ def write_model(model: pyo.ConcreteModel, path: Path, fmt: str) -> list[Path]:
         options = NL_OPTIONS if fmt == "nl" else {"symbolic_solver_labels": True}
         with deep_recursion():
             model.write(str(staged), format=PYOMO_WRITER[fmt], io_options=options)
-        written = []
-        for produced in sorted(scratch.iterdir()):
-            final = path.parent / produced.name
-            os.replace(produced, final)
-            written.append(final)
-        return written
+        produced = sorted(scratch.iterdir())
+        for staged_file in produced:
+            check(path.parent / staged_file.name)
+        for staged_file in produced:
+            os.replace(staged_file, path.parent / staged_file.name)
+        return [path.parent / staged_file.name for staged_file in produced]
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
