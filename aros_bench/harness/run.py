@@ -15,6 +15,7 @@ from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.motion import time_grid
 from ..solvers import registry
+from ..store.files import hold_folder_lock
 from ..store.records import GRIDS, RECORDS_CSV, RECORDS_JSONL, Record
 from .config import (
     ADAPTIVE_DT,
@@ -75,7 +76,9 @@ def sweep_out_dir(
     can_force: bool = True,
 ) -> Path:
     """Where a sweep writes: a new directory, the one --resume continues, or (--force) one that is
-    started over. A directory that already holds records is never appended to by accident."""
+    started over. A directory that already holds records is never appended to by accident, and
+    one that another aros-bench process is writing is refused (its lock is taken here, before
+    anything is judged or cleared, and held while this process lives)."""
     if resume and force:
         raise UserError("--resume continues a run and --force starts it over: give one of them")
     if resume:
@@ -83,10 +86,12 @@ def sweep_out_dir(
             raise UserError("--resume needs --out DIR (the run to continue)")
         if not out.is_dir():
             raise UserError(f"--resume: no run directory {out}")
+        hold_folder_lock(out)
         return out
     out = out or default_out_dir(run_id)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out} exists and is not a directory")
+    hold_folder_lock(out)
     held = out / RECORDS_JSONL
     if held.is_file() and held.stat().st_size > 0:
         if not force:

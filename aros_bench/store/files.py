@@ -1,10 +1,16 @@
-"""Write files so that a reader never sees half of one."""
+"""Write files so that a reader never sees half of one, and one writer per run folder."""
 
 from __future__ import annotations
 
+import fcntl
 import os
 import tempfile
 from pathlib import Path
+
+from ..errors import UserError
+
+LOCK_FILE = ".aros-bench.lock"
+_held: dict[Path, int] = {}  # folder → descriptor whose flock this process holds until it exits
 
 
 def _new_file_mode() -> int:
@@ -48,3 +54,27 @@ def append_line_atomic(path: Path, line: str) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def hold_folder_lock(folder: Path) -> None:
+    """Take the folder's exclusive lock for the rest of this process (fcntl.flock on LOCK_FILE, so
+    it goes when the process does, however it ends; forked solve workers die with it). A folder
+    this process holds already is fine; one another process holds is a UserError naming it."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    key = folder.resolve()
+    if key in _held:
+        return
+    fd = os.open(folder / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise UserError(
+            f"{folder} is being written by another aros-bench (pid {holder}); wait for it to end, or "
+            "give another --out"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    _held[key] = fd

@@ -1,0 +1,54 @@
+"""One writer per run folder (issue 22, item 17): a second bench, --resume or --force on a folder
+that another aros-bench is writing gets one line and exit 2, and touches none of its records."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from aros_bench.store.files import LOCK_FILE, hold_folder_lock
+
+CONFIG = 'problems = ["P1a"]\nsolvers = ["ipopt"]\n'
+
+
+@pytest.fixture
+def held(tmp_path) -> Path:
+    """A run folder whose lock another process holds (a child that locks it and waits)."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "records.jsonl").write_text('{"kept": true}\n')
+    code = (
+        "import sys, time; from aros_bench.store.files import hold_folder_lock; "
+        f"hold_folder_lock({str(folder)!r}); print('locked', flush=True); time.sleep(600)"
+    )
+    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        line = holder.stdout.readline()  # waits for the event, not for a time
+        assert line.strip() == "locked", f"the holder never said it held the lock (got {line!r})"
+        yield folder
+    finally:
+        holder.kill()
+        holder.wait(timeout=60)
+
+
+@pytest.mark.parametrize("extra", [[], ["--resume"], ["--force"]])
+def test_a_second_writer_is_refused_in_one_line(held, tmp_path, extra):
+    config = tmp_path / "c.toml"
+    config.write_text(CONFIG)
+    args = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(held), *extra]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "being written by another aros-bench" in done.stderr
+    assert (held / "records.jsonl").read_text() == '{"kept": true}\n'
+
+
+def test_the_lock_goes_with_its_process(tmp_path):
+    folder = tmp_path / "run"
+    code = f"from aros_bench.store.files import hold_folder_lock; hold_folder_lock({str(folder)!r})"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=300)
+    hold_folder_lock(folder)  # the first process has ended: free (LOCK_NB would raise otherwise)
+    assert (folder / LOCK_FILE).is_file()
+    hold_folder_lock(folder)  # this process again: still its own
