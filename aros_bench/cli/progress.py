@@ -1,5 +1,6 @@
-"""Progress of a sweep on stderr, as a callback update(done, total, label, errors): a rich bar with
-ETA on a terminal, plain lines (done/total, elapsed, ETA, errors, the last solve) anywhere else —
+"""Progress of a sweep on stderr, as a callback update(done, total, label, trouble): a rich bar with
+ETA on a terminal, plain lines (done/total, elapsed, ETA, the solves killed at a limit or crashed
+by status, the last solve) anywhere else —
 CI, `2>log`, `tee`. Both name the backend (for Dask, its dashboard's address)."""
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import click
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-Update = Callable[[int, int, str, int], None]
+Update = Callable[[int, int, str, str], None]
 
 
 @contextlib.contextmanager
@@ -35,9 +36,8 @@ def progress_bar(backend: str = "") -> Iterator[Update]:
     with Progress(*columns, console=console, transient=False) as progress:
         task = progress.add_task("sweep", total=None, last="", errors="")
 
-        def update(done: int, total: int, label: str, errors: int) -> None:
-            shown = f"{errors} errors" if errors else ""
-            progress.update(task, completed=done, total=total, last=label, errors=shown)
+        def update(done: int, total: int, label: str, trouble: str) -> None:
+            progress.update(task, completed=done, total=total, last=label, errors=trouble)
 
         yield update
 
@@ -49,10 +49,10 @@ def _clock(seconds: float) -> str:
 
 def plain_lines(backend: str = "") -> Update:
     """One line per finished solve: `[  3/12] 0:00:05 eta 0:00:15 P1a ipopt s0 r0: optimal`, with
-    `2 errors` (crashed, killed or lost solves) once there are any."""
+    `1 time_limit, 2 error` (killed at a limit; crashed or lost) once there are any."""
     began = time.monotonic()
 
-    def update(done: int, total: int, label: str, errors: int) -> None:
+    def update(done: int, total: int, label: str, trouble: str) -> None:
         if not label:  # the start: say how much there is, and where it runs
             where = f" ({backend})" if backend else ""
             click.echo(f"sweep: {total} solves to run{where}", err=True)
@@ -60,7 +60,7 @@ def plain_lines(backend: str = "") -> Update:
         elapsed = time.monotonic() - began
         eta = f" eta {_clock(elapsed / done * (total - done))}" if done else ""
         width = len(str(total))
-        shown = f" {errors} errors" if errors else ""
+        shown = f" {trouble}" if trouble else ""
         click.echo(f"[{done:>{width}}/{total}] {_clock(elapsed)}{eta}{shown} {label}", err=True)
 
     return update

@@ -30,7 +30,7 @@ from .solve import base_record, new_run_id
 from .status import Status
 from .worker import Interrupts
 
-Progress = Callable[[int, int, str, int], None]  # (done, total, last label, errors so far)
+Progress = Callable[[int, int, str, str], None]  # (done, total, last label, Sweep.trouble so far)
 # The cost of building a fine grid, measured on the 2-core machine this was written on
 # (P4b: N_T = 200 took 13 s of preparation and 738 MB): roughly linear in N_T.
 LARGE_N_T = 100
@@ -76,7 +76,7 @@ class Sweep:
         self.config = config
         self.out_dir = out_dir
         self.repeats = repeats or config.repeats
-        self.progress = progress or (lambda done, total, label, errors: None)
+        self.progress = progress or (lambda done, total, label, trouble: None)
         self.on_record = on_record or (lambda record: None)
         self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
         self.backend: Backend = backend or LocalBackend(jobs)
@@ -91,15 +91,17 @@ class Sweep:
         self.finished = self.total = 0
 
     @property
-    def errors(self) -> int:
-        """Records so far whose solve did not end on its own: crashed, killed at its limit, lost."""
-        return self.counts[Status.ERROR] + self.counts[Status.TIME_LIMIT]
+    def trouble(self) -> str:
+        """The solves so far that did not end on their own, by status as the summary names them:
+        "29 time_limit, 2 error" (killed at a limit; crashed or lost), or ""."""
+        shown = [(status, self.counts[status]) for status in (Status.TIME_LIMIT, Status.ERROR)]
+        return ", ".join(f"{n} {status}" for status, n in shown if n)
 
     def _finished(self, job: Job, record: Record) -> None:
         """A backend's job has ended: keep its record, show it."""
         self._keep(record)
         self.finished += 1
-        self.progress(self.finished, self.total, f"{job.label}: {record.status}", self.errors)
+        self.progress(self.finished, self.total, f"{job.label}: {record.status}", self.trouble)
 
     def _keep(self, record: Record) -> None:
         append_record(self.out_dir, record)
@@ -194,7 +196,7 @@ class Sweep:
             with Interrupts() as interrupts:
                 jobs = self.plan()
                 self.total = len(jobs)
-                self.progress(0, self.total, "", 0)
+                self.progress(0, self.total, "", "")
                 self.backend.execute(jobs, self.context, self._finished, interrupts)
         finally:
             if (self.out_dir / RECORDS_JSONL).is_file():

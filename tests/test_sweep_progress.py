@@ -1,0 +1,53 @@
+"""The progress line counts troubled solves by status, as the summary does (issue 22, item 4): a
+solve stopped at its limit is `time_limit`, not an "error"."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+from fake_solvers import FakeSolver
+
+from aros_bench.cli.progress import plain_lines
+from aros_bench.harness.config import load_config
+from aros_bench.harness.sweep import Sweep
+from aros_bench.solvers import registry
+from aros_bench.solvers.base import Claim, SolveResult
+
+
+class OutOfTime(FakeSolver):
+    name = "test-out-of-time"
+
+    def solve(self, nlp, options, limits):
+        return SolveResult(x=None, claim=Claim.TIME_LIMIT, solver_status="stopped at its limit")
+
+
+class Crashes(FakeSolver):
+    name = "test-crashes"
+
+    def solve(self, nlp, options, limits):
+        os.kill(os.getpid(), signal.SIGABRT)
+        return SolveResult(x=None, claim=Claim.CONVERGED, solver_status="unreachable")
+
+
+@pytest.fixture
+def troubled():
+    for plugin in (OutOfTime, Crashes):
+        registry.register(plugin.name, plugin)
+    yield
+    for plugin in (OutOfTime, Crashes):
+        registry.unregister(plugin.name)
+
+
+def test_progress_names_time_limits_and_errors_apart(tmp_path, troubled, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["test-out-of-time", "test-crashes", "ipopt"]\n')
+    sweep = Sweep(
+        load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False, progress=plain_lines()
+    )
+    counts = sweep.run()
+    assert counts["time_limit"] == 1 and counts["error"] == 1 and counts["optimal"] == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "1 time_limit, 1 error" in last
+    assert "errors" not in last
