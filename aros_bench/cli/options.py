@@ -13,6 +13,11 @@ import click
 from ..errors import UserError
 
 
+def listed(values: tuple[str, ...]) -> list[str]:
+    """A list flag's values, repeated or comma-separated alike: ("a,b", "c") → ["a", "b", "c"]."""
+    return [item.strip() for value in values for item in value.split(",") if item.strip()]
+
+
 def path_option(*names: str, help: str, required: bool = False):
     """A file or folder flag (a Path, None when not given; a required one missing is bad input)."""
     if required:  # click 8.5 does not enforce required=True on an option with default=None

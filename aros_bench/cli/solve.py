@@ -14,7 +14,7 @@ import click
 from ..errors import UserError
 from ..harness.config import MAX_SOLVES
 from ..harness.worker import kill_deadline_s
-from .options import parse_angles, path_option, problem_options
+from .options import listed, parse_angles, path_option, problem_options
 from .output import emit_table
 
 UPDATE_PERTURBED = 4  # regress --update: perturbed copies of start 0 a pinned row agrees with
@@ -49,7 +49,12 @@ def _cell(record: dict, key: str) -> str | None:
 
 @click.command("run")
 @problem_options
-@click.option("--solver", "solvers", multiple=True, help="Solver name (repeatable); 'all' = every available.")
+@click.option(
+    "--solver",
+    "solvers",
+    multiple=True,
+    help="Solver name (repeatable, or comma-separated: ipopt,uno-filtersqp); 'all' = every available.",
+)
 @click.option("--starts", type=int, default=1, show_default=True, help="Deterministic multi-start count K.")
 @click.option(
     "--perturbed",
@@ -118,7 +123,7 @@ def run_command(
         scene_file=scene_file,
         part=part,
         dt=dt,
-        solvers=solvers,
+        solvers=listed(solvers),
         starts=starts,
         perturbed=perturbed,
         options=parse_options(options),
@@ -330,7 +335,7 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
     from .progress import progress_bar
 
     config = load_config(config_file)
-    names = [n.strip() for given in kernel_names for n in given.split(",") if n.strip()]
+    names = listed(kernel_names)
     kernels = resolve_kernels(
         names or [ALL if update else NATIVE], lambda text: click.echo(f"note: {text}", err=True)
     )

@@ -1,5 +1,5 @@
-"""The progress line counts troubled solves by status, as the summary does (issue 22, item 4): a
-solve stopped at its limit is `time_limit`, not an "error"."""
+"""A new user's rough edges (issue 22), one test each: the progress line counts troubled solves by
+status as the summary does (item 4), and lists may be comma-separated (item 6)."""
 
 from __future__ import annotations
 
@@ -51,3 +51,14 @@ def test_progress_names_time_limits_and_errors_apart(tmp_path, troubled, capsys)
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert "1 time_limit, 1 error" in last
     assert "errors" not in last
+
+
+def test_solver_lists_may_be_comma_separated(tmp_path, capsys):
+    """Issue 22, item 6: `--solver a,b` is `--solver a --solver b`."""
+    from aros_bench.cli.app import main
+
+    out = tmp_path / "run"
+    args = ["run", "--problem", "P1a", "--solver", "ipopt,uno-filtersqp", "--solver", "scipy-slsqp"]
+    assert main([*args, "--json", "--out", str(out)]) == 0
+    solvers = [line.split('"solver": "')[1].split('"')[0] for line in capsys.readouterr().out.splitlines()]
+    assert solvers == ["ipopt", "uno-filtersqp", "scipy-slsqp"]
