@@ -62,3 +62,13 @@ def test_solver_lists_may_be_comma_separated(tmp_path, capsys):
     assert main([*args, "--json", "--out", str(out)]) == 0
     solvers = [line.split('"solver": "')[1].split('"')[0] for line in capsys.readouterr().out.splitlines()]
     assert solvers == ["ipopt", "uno-filtersqp", "scipy-slsqp"]
+
+
+def test_table_4_is_the_verdict_statistics(capsys):
+    """Item 11: the docs call it Table 4, so `--table 4` prints what `--table stats` does."""
+    from aros_bench.cli.app import main
+
+    assert main(["table", "results/robustness", "--table", "4"]) == 0
+    four = capsys.readouterr().out
+    assert main(["table", "results/robustness", "--table", "stats"]) == 0
+    assert four == capsys.readouterr().out and "Verdicts over K starts" in four

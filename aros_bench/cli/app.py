@@ -124,10 +124,10 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out, force) 
 @click.option(
     "--table",
     "which",
-    type=click.Choice(["1", "2", "3", "stats", "motion"]),
+    type=click.Choice(["1", "2", "3", "4", "stats", "motion"]),
     default=None,
-    help="Default: 1 and 2; 3 = continuous time; stats = verdicts over starts (Table 4); motion = "
-    "human-likeness of each Pb motion.",
+    help="Default: 1 and 2; 3 = continuous time; 4 or stats = verdicts over starts (Table 4); "
+    "motion = human-likeness of each Pb motion.",
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
@@ -145,6 +145,7 @@ def table_command(run_dir, which, fmt, starts) -> None:
     from ..report.tables import render, starts_refusal
     from ..store.reading import read_run_records
 
+    which = "stats" if which == "4" else which  # Table 4 is the verdict statistics, as the docs call it
     refusal = starts_refusal(which, starts)
     if refusal:
         raise UserError(refusal)
