@@ -72,3 +72,21 @@ def test_table_4_is_the_verdict_statistics(capsys):
     four = capsys.readouterr().out
     assert main(["table", "results/robustness", "--table", "stats"]) == 0
     assert four == capsys.readouterr().out and "Verdicts over K starts" in four
+
+
+def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path, capsys):
+    """Item 5: with the target moved, [reference] no longer holds, but Pa does not use it."""
+    from pathlib import Path
+
+    from aros_bench.cli.app import main
+
+    text = (Path(__file__).parents[1] / "problems" / "P1.toml").read_text()
+    moved = tmp_path / "moved.toml"
+    moved.write_text(text.replace("position = [-600.0, 500.0, 1075.0]", "position = [-600.0, 450.0, 1075.0]"))
+    assert main(["run", "--scene", str(moved), "--part", "a", "--out", str(tmp_path / "a")]) == 0
+    capsys.readouterr()
+    args = ["run", "--scene", str(moved), "--part", "b", "--dt", "0.1", "--out", str(tmp_path / "b")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert "not a feasible final posture" in err and f"aros-bench reference {moved}" in err

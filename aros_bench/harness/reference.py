@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..models.catalog import resolve_instance
+from ..models.catalog import reference_posture, resolve_instance
 from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, load_scene
@@ -69,7 +69,7 @@ def reference_final_posture(
 def reference_theta_f(scene: Scene, run_id: str, time_limit_s: float = 60.0) -> tuple[np.ndarray | None, str]:
     """Pb's θf for a scene: its [reference], else the reference Pa solve; (None, why) if that fails."""
     if scene.reference is not None:
-        return scene.reference.theta_f_rad, ""
+        return reference_posture(scene), ""
     solve = reference_final_posture(scene, f"--scene {scene.shown} --part a", time_limit_s, run_id)
     return solve.theta_f_rad, solve.reason
 

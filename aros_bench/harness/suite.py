@@ -121,7 +121,7 @@ def _judge(candidate: Candidate, name: str, path: Path) -> tuple[str, KeptScene 
     final = replace_reference(text, reference_table(solve.theta_f_rad, solve.obtained))
     path.write_text(final, encoding="utf-8")
     try:
-        scene, _ = resolve_scene(None, path, "a")  # the loader's own check of [reference]
+        scene, _ = resolve_scene(None, path, "b")  # the loader's own check of [reference]
     except UserError:
         return NOT_A_SCENE, None
     if scene.reference is None:

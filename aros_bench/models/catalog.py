@@ -76,9 +76,23 @@ def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str 
     scene = load_scene(path)
     for text in scene_warnings(scene):
         warnings.warn(text, SceneWarning, stacklevel=2)
-    if scene.reference is not None:
-        check_final_posture(scene, scene.reference.theta_f_rad, f"{scene.shown}: reference.theta_f_deg")
+    if part == "b":
+        reference_posture(scene)
     return scene, part
+
+
+def reference_posture(scene: Scene) -> np.ndarray | None:
+    """The scene's [reference] θf, checked to be a final posture (None without one). Only a Pb uses
+    it, so only a Pb is refused for a stale one (a scene whose target moved), and the message names
+    the fix."""
+    if scene.reference is None:
+        return None
+    try:
+        return check_final_posture(
+            scene, scene.reference.theta_f_rad, f"{scene.shown}: reference.theta_f_deg"
+        )
+    except UserError as exc:
+        raise UserError(f"{exc}; recompute it with: aros-bench reference {scene.shown}") from None
 
 
 def resolve_instance(
@@ -98,10 +112,11 @@ def resolve_instance(
         theta_f = check_final_posture(
             scene, np.radians(np.asarray(theta_f_deg, dtype=float)), "--theta-f-deg"
         )
-    elif scene.reference is not None:
-        theta_f = scene.reference.theta_f_rad  # checked when the scene was resolved
     else:
-        raise UserError(f"{scene.name}b needs θf: {scene.shown} has no [reference]; give --theta-f-deg")
+        reference = reference_posture(scene)
+        if reference is None:
+            raise UserError(f"{scene.name}b needs θf: {scene.shown} has no [reference]; give --theta-f-deg")
+        theta_f = reference
     return bounce_posture_instance(scene, grid, theta_f)
 
 
