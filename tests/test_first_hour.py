@@ -90,3 +90,14 @@ def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path, capsys
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1
     assert "not a feasible final posture" in err and f"aros-bench reference {moved}" in err
+
+
+def test_run_certify_shows_the_certificates_margin(tmp_path, capsys):
+    """Item 8: `certified False` alone does not say by how much; the table shows the margin."""
+    from aros_bench.cli.app import main
+
+    args = ["run", "--problem", "P1b", "--dt", "0.1", "--certify", "--out", str(tmp_path / "c")]
+    assert main(args) == 0
+    header, *rows = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
+    assert header.split()[-1] == "certified_min_margin"  # the last column: blank cells shift no index
+    assert float(rows[-1].split()[-1]) > 0

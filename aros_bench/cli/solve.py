@@ -31,7 +31,7 @@ RUN_COLUMNS = [
     "collision_free",
 ]
 
-CONTINUOUS_COLUMNS = ["grid", "rounds", "rows_final", "check_s", "certified"]
+CONTINUOUS_COLUMNS = ["grid", "rounds", "rows_final", "check_s", "certified", "certified_min_margin"]
 
 
 def _cell(record: dict, key: str) -> str | None:
@@ -44,6 +44,8 @@ def _cell(record: dict, key: str) -> str | None:
         return f"{value:.3f}"
     if key == "max_violation":
         return f"{value:.1e}"
+    if key == "certified_min_margin":
+        return f"{value:.6g}"
     return str(value)
 
 
