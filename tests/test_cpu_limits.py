@@ -9,6 +9,7 @@ bounds asserted follow from the limits (a kill cannot come before its deadline).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -129,17 +130,23 @@ def test_the_limits_and_the_backstop():
 
 
 def test_rlimit_is_set_for_the_solve_alone_and_only_in_a_worker(monkeypatch):
-    before = resource.getrlimit(resource.RLIMIT_CPU)
     monkeypatch.delenv(WORKER_ENV, raising=False)
+    before = resource.getrlimit(resource.RLIMIT_CPU)
     with cpu_limited(2.0):
         assert resource.getrlimit(resource.RLIMIT_CPU) == before  # it would end this very process
-    monkeypatch.setenv(WORKER_ENV, "1")
-    low = soft_limit_s(2.0, used_cpu_s())
-    with cpu_limited(2.0):
-        soft, hard = resource.getrlimit(resource.RLIMIT_CPU)
-        high = soft_limit_s(2.0, used_cpu_s())
+
+    def in_a_worker() -> str:  # a forked child, as a solve runs (an armed CPU timer stays with it)
+        before = resource.getrlimit(resource.RLIMIT_CPU)
+        low = soft_limit_s(2.0, used_cpu_s())
+        with cpu_limited(2.0):
+            inside = resource.getrlimit(resource.RLIMIT_CPU)
+            high = soft_limit_s(2.0, used_cpu_s())
+        return json.dumps([before, low, inside, high, resource.getrlimit(resource.RLIMIT_CPU)])
+
+    outcome = worker.run_isolated(in_a_worker, limit_s=10.0, memory_cap=4 << 30)
+    before, low, (soft, hard), high, after = json.loads(outcome.payload)
     assert low <= soft <= high and hard == before[1]  # relative to the CPU used when the solve starts
-    assert resource.getrlimit(resource.RLIMIT_CPU) == before  # our checks after it are not charged
+    assert after == before  # our checks after it are not charged
 
 
 # --- in a worker, as a sweep runs a solve -----------------------------------------------------------

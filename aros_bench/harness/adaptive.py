@@ -179,9 +179,12 @@ def meets_rows(nlp, x: np.ndarray) -> bool:
 
 
 def process_cpu() -> float:
-    """CPU of this process and of the children it waited for (a subprocess solver's), s."""
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + children.ru_utime + children.ru_stime
+    """CPU of this process and of the children it waited for (a subprocess solver's), s. From
+    getrusage, not time.process_time: once a process has a CPU timer armed (a worker's RLIMIT_CPU,
+    harness/cpu_limit.py), Linux answers CLOCK_PROCESS_CPUTIME_ID from a sample updated every
+    scheduler tick (steps of 3–4 ms measured), while getrusage stays exact."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 _cpu = process_cpu

@@ -86,12 +86,14 @@ class Buffered(Bound):
         self.clock = clock
 
     def __call__(self, *args: Any) -> np.ndarray:
-        began = time.process_time()
+        # the calling thread's CPU: exact, where the process clock turns tick-coarse (3–4 ms steps)
+        # while a worker's RLIMIT_CPU is armed (harness/cpu_limit.py)
+        began = time.thread_time()
         for array, value in zip(self.inputs, args, strict=True):
             array[:] = value
         self.run()
         out = self.output.copy()
-        self.clock.cpu_s += time.process_time() - began
+        self.clock.cpu_s += time.thread_time() - began
         self.clock.calls += 1
         return out
 
