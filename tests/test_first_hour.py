@@ -101,3 +101,22 @@ def test_run_certify_shows_the_certificates_margin(tmp_path, capsys):
     header, *rows = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
     assert header.split()[-1] == "certified_min_margin"  # the last column: blank cells shift no index
     assert float(rows[-1].split()[-1]) > 0
+
+
+def test_a_deeply_nested_toml_is_one_line(tmp_path, capsys):
+    """Item 22: 2000 levels of nesting were a RecursionError traceback."""
+    from aros_bench.cli.app import main
+
+    config = tmp_path / "deep.toml"
+    config.write_text("x = " + "[" * 2000 + "]" * 2000 + "\n")
+    assert main(["bench", "--config", str(config), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "nested too deeply" in err
+
+
+def test_small_words():
+    """Item 29: "local:2 " (a shell variable with a space) is local:2, not "needs N ≥ 1"."""
+    from aros_bench.harness.dask_cluster import parse_scheduler
+
+    assert parse_scheduler("local:2 ") == ("local", 2)
+    assert parse_scheduler(" local: 1") == ("local", 1)

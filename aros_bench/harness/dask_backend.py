@@ -49,7 +49,7 @@ class DaskBackend:
     @property
     def description(self) -> str:
         board = f", dashboard {self.dashboard}" if self.dashboard else ""
-        return f"dask, {self.jobs} workers{board}"
+        return f"dask, {self.jobs} worker{'' if self.jobs == 1 else 's'}{board}"
 
     def execute(
         self,

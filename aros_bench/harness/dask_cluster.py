@@ -32,8 +32,9 @@ LOCAL_CLUSTER = {
 
 def parse_scheduler(scheduler: str) -> tuple[str, int | str]:
     """('local', N) for local:N, ('address', ADDRESS) otherwise; bad input is a UserError."""
+    scheduler = scheduler.strip()  # "local:2 " from a shell variable is local:2
     if scheduler.startswith(LOCAL_PREFIX):
-        count = scheduler.removeprefix(LOCAL_PREFIX)
+        count = scheduler.removeprefix(LOCAL_PREFIX).strip()
         if not count.isdigit() or int(count) < 1:
             raise UserError(f"--scheduler {scheduler}: local:N needs N ≥ 1 worker processes")
         cores = os.cpu_count() or 1

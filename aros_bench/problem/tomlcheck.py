@@ -21,6 +21,8 @@ def load_toml(path: Path) -> dict[str, Any]:
         raise UserError(f"{path}: is a directory, not a TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise UserError(f"{path}: not a scene or config: nested too deeply to read") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise UserError(f"{path}: cannot be read: {exc}") from None
 
