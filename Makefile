@@ -15,7 +15,7 @@ setup:
 # regress under this machine's OpenBLAS kernel and one other (a baseline one CPU alone passes fails)
 test: lint
 	$(BIN)/python -m pytest -q
-	$(BIN)/aros-bench regress --kernels native,other --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
+	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
 lint:
 	$(BIN)/ruff check .

@@ -137,3 +137,15 @@ def test_objectives_are_compared_on_the_same_engine_only(old, now, fails, warned
     result = compare(frame(**old), frame(**now))
     assert bool(result.failures) == fails
     assert any("another engine" in w for w in result.warnings) == warned
+
+
+def test_regress_runs_in_parallel_with_the_same_verdict(baseline):
+    """Issue 22, item 13: -j on regress; single-threaded solves give the same rows at -j 2."""
+    folder, config, path = baseline
+    result = CliRunner().invoke(
+        cli,
+        ["regress", "--baseline", str(path), "--config", str(config), "--out", str(folder / "j2"), "-j", "2"],
+    )
+    assert result.exit_code == 0, result.output
+    assert "4 rows match" in result.stderr
+    assert {r["jobs"] for r in read_records(folder / "j2")} == {2}

@@ -326,7 +326,10 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     show_default=True,
     help="With --update: perturbed copies of start 0 that a pinned row must agree with.",
 )
-def regress_command(baseline_file, config_file, out, update, kernel_names, perturbed) -> None:
+@click.option(
+    "-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes at once."
+)
+def regress_command(baseline_file, config_file, out, update, kernel_names, perturbed, jobs) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
     from ..harness.config import load_config
     from ..harness.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
@@ -348,12 +351,12 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
     out.mkdir(parents=True, exist_ok=True)
     records = {}
     with progress_bar() as show:
-        records[kernels[0]] = run_native(config, out, perturbed if update else 0, show)
+        records[kernels[0]] = run_native(config, out, perturbed if update else 0, show, jobs)
     for kernel in kernels[1:]:
         click.echo(
             f"regress: {config.file} again under OPENBLAS_CORETYPE={kernel} ({out / kernel})", err=True
         )
-        records[kernel] = run_under(kernel, config.file or config_file, out / kernel)
+        records[kernel] = run_under(kernel, config.file or config_file, out / kernel, jobs)
     if update:
         frame = pinned_baseline(kernels[0], records)
         write_baseline(frame, baseline_file)

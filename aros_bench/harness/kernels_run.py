@@ -67,10 +67,11 @@ def resolve_kernels(names: Sequence[str], note: Callable[[str], None]) -> list[s
     return chosen
 
 
-def run_native(config: SweepConfig, out: Path, perturbed: int, progress) -> list[dict]:
-    """The config in this process, with `perturbed` copies of start 0 as well."""
+def run_native(config: SweepConfig, out: Path, perturbed: int, progress, jobs: int = 1) -> list[dict]:
+    """The config in this process, with `perturbed` copies of start 0 as well (-j `jobs`: solves are
+    single-threaded each, so their results do not depend on it)."""
     config = dataclasses.replace(config, perturbed=max(perturbed, config.perturbed))
-    Sweep(config, out, jobs=1, repeats=1, resume=False, progress=progress).run()
+    Sweep(config, out, jobs=jobs, repeats=1, resume=False, progress=progress).run()
     return read_records(out)
 
 
@@ -94,10 +95,11 @@ def probe(kernel: str) -> str:
     return reported
 
 
-def run_under(kernel: str, config_file: Path, out: Path) -> list[dict]:
+def run_under(kernel: str, config_file: Path, out: Path, jobs: int = 1) -> list[dict]:
     """The config's start-0 solves in a new process whose OpenBLAS runs `kernel`."""
     reported = probe(kernel)
     command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config_file), "--out", str(out)]
+    command += ["-j", str(jobs)]
     done = subprocess.run(
         command, env=_environment(kernel), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL
     )
