@@ -120,3 +120,13 @@ def test_small_words():
 
     assert parse_scheduler("local:2 ") == ("local", 2)
     assert parse_scheduler(" local: 1") == ("local", 1)
+
+
+def test_starts_best_on_a_one_start_run_says_so(capsys):
+    """Item 12: --starts best on a run of start 0 alone says it has one start."""
+    from aros_bench.cli.app import main
+
+    assert main(["table", "results/paper", "--starts", "best"]) == 0
+    assert "has one start per solve" in capsys.readouterr().err
+    assert main(["table", "results/robustness", "--starts", "best"]) == 0
+    assert "one start" not in capsys.readouterr().err

@@ -150,6 +150,10 @@ def table_command(run_dir, which, fmt, starts) -> None:
     if refusal:
         raise UserError(refusal)
     records = read_run_records(run_dir)
+    if starts == "best" and max((r.get("start") or 0 for r in records), default=0) == 0:
+        click.echo(
+            f"note: {run_dir} has one start per solve (start 0): --starts best shows start 0", err=True
+        )
     table = int(which) if which in ("1", "2", "3") else which
     click.echo(render(records, table=table, fmt=fmt, starts=starts))
 
