@@ -130,3 +130,21 @@ def test_starts_best_on_a_one_start_run_says_so(capsys):
     assert "has one start per solve" in capsys.readouterr().err
     assert main(["table", "results/robustness", "--starts", "best"]) == 0
     assert "one start" not in capsys.readouterr().err
+
+
+def test_dry_run_estimates_from_a_past_run_of_the_same_cells(capsys):
+    """Item 12: the paper sweep took about 2 minutes, its bound says 90; with --out naming a run of
+    the same cells, the dry run also says what those records took, and writes nothing there."""
+    import re
+    from pathlib import Path
+
+    from aros_bench.cli.app import main
+
+    before = sorted(p.name for p in Path("results/paper").iterdir())
+    args = ["bench", "--config", "configs/paper.toml", "--dry-run", "-j", "2", "--out", "results/paper"]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    bound = float(re.search(r"at most about ([\d.]+) min", err)[1])
+    estimate = float(re.search(r"about ([\d.]+) min judging by the records in results/paper", err)[1])
+    assert 0 < estimate < bound / 10
+    assert sorted(p.name for p in Path("results/paper").iterdir()) == before

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -13,7 +14,7 @@ import click
 
 from ..errors import UserError
 from ..harness.config import MAX_SOLVES
-from ..harness.worker import kill_deadline_s
+from ..solvers.base import WALL_MULTIPLE, cpu_kill_s
 from .options import listed, parse_angles, path_option, problem_options
 from .output import emit_table
 
@@ -214,7 +215,7 @@ def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backe
         raise UserError(f"--repeats must be at least 1, got {repeats}")
     config = load_config(config_file)
     if dry_run:
-        _print_plan(config, repeats, jobs)
+        _print_plan(config, repeats, jobs, out)
         return
     config.check_size(repeats, force)
     with _backend(backend, scheduler, jobs) as where:  # connected first: --force clears only then
@@ -271,8 +272,9 @@ def _sweep(config, out: Path, backend, repeats: int | None, resume: bool):
     return sweep
 
 
-def _print_plan(config, repeats: int | None, jobs: int) -> None:
-    """The sweep's cells, its solve count and a bound on its time (every solve at its limit)."""
+def _print_plan(config, repeats: int | None, jobs: int, out: Path | None = None) -> None:
+    """The sweep's cells, its solve count and a bound on its time (every solve at its limit); and,
+    when --out holds a run of the same cells, the time its records took."""
     cells = config.planned(repeats)
     rows = [
         {"problem": p, "dt": dt, "solver": s, "solves": n, "time_limit_s": limit}
@@ -282,11 +284,39 @@ def _print_plan(config, repeats: int | None, jobs: int) -> None:
     solves = sum(n for _, _, _, n, _ in cells)
     if solves > MAX_SOLVES:
         click.echo(f"note: more than {MAX_SOLVES:,} solves: bench refuses them without --force", err=True)
-    bound = sum(n * kill_deadline_s(limit) for _, _, _, n, limit in cells) / jobs
+    cores = min(jobs, os.cpu_count() or 1)  # limits are CPU seconds: more workers than cores share them
+    bound = sum(n * cpu_kill_s(limit) for _, _, _, n, limit in cells) / cores
     click.echo(
-        f"{solves:,} solves; at most about {bound / 60:.1f} min at -j {jobs} (every solve killed at its "
-        "limit plus grace; building the instances and reference solves not counted)",
+        f"{solves:,} solves; at most about {bound / 60:.1f} min at -j {jobs} (every solve stopped at its "
+        f"CPU limit plus allowance, on {cores} core{'s' * (cores > 1)}; building the instances and "
+        "reference solves not counted, and a solve that waits without CPU is killed only at its "
+        f"wall-clock backstop, {WALL_MULTIPLE:g}× its limit)",
         err=True,
+    )
+    past = _past_wall_s(out, cells)
+    if past is not None:
+        click.echo(f"about {past / cores / 60:.1f} min judging by the records in {out}", err=True)
+
+
+def _past_wall_s(out: Path | None, cells) -> float | None:
+    """Wall seconds the cells would take at the median wall time their records in `out` took (an
+    absent solver's 0 s; cells without records at their CPU limit); None without such records."""
+    from statistics import median
+
+    from ..store.reading import read_records
+
+    held = read_records(out) if out is not None and (out / "records.jsonl").is_file() else []
+    walls: dict[tuple, list[float]] = {}
+    for r in held:
+        if (r.get("grid") or "fixed") == "fixed":  # an absent solver's record has no wall time: 0 s
+            wall = r.get("wall_s") if isinstance(r.get("wall_s"), int | float) else 0.0
+            walls.setdefault((r.get("problem"), r.get("dt"), r.get("solver")), []).append(wall)
+    known = [(n, walls.get((p, dt, s))) for p, dt, s, n, _ in cells]
+    if not any(w for _, w in known):
+        return None
+    limits = [limit for *_, limit in cells]
+    return sum(
+        n * (median(w) if w else cpu_kill_s(limit)) for (n, w), limit in zip(known, limits, strict=True)
     )
 
 
