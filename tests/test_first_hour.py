@@ -148,3 +148,40 @@ def test_dry_run_estimates_from_a_past_run_of_the_same_cells(capsys):
     estimate = float(re.search(r"about ([\d.]+) min judging by the records in results/paper", err)[1])
     assert 0 < estimate < bound / 10
     assert sorted(p.name for p in Path("results/paper").iterdir()) == before
+
+
+def _quick_start() -> list[list[str]]:
+    import shlex
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    block = text.split("## Quick start", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    lines = [line.split(" #", 1)[0].strip() for line in block.splitlines()]
+    return [shlex.split(line)[1:] for line in lines if line.startswith("aros-bench ")]
+
+
+def test_the_quick_start_parses_and_writes_only_under_the_users_folders():
+    """Item 1: every quick-start line is a command line the CLI takes (click parses it), every sweep
+    has its own --out under results/mine/, and the configs it names exist."""
+    from pathlib import Path
+
+    import click
+
+    from aros_bench.cli.app import cli
+
+    commands = _quick_start()
+    assert len(commands) > 20
+    outs = []
+    for args in commands:
+        command = cli.get_command(click.Context(cli), args[0])
+        assert command is not None, args
+        if isinstance(command, click.Group):
+            command, args = command.get_command(click.Context(command), args[1]), args[1:]
+        command.make_context(args[0], list(args[1:]))  # raises on an unknown flag or a bad choice
+        if "--out" in args:
+            outs.append(args[args.index("--out") + 1])
+        if "--config" in args:
+            assert Path(args[args.index("--config") + 1]).is_file()
+    assert all(out.startswith("results/mine/") for out in outs), outs
+    sweeps = [args[args.index("--out") + 1] for args in commands if args[0] == "bench" and "--out" in args]
+    assert len(sweeps) == len(set(sweeps)), "two sweeps into one folder"
