@@ -185,3 +185,14 @@ def test_the_quick_start_parses_and_writes_only_under_the_users_folders():
     assert all(out.startswith("results/mine/") for out in outs), outs
     sweeps = [args[args.index("--out") + 1] for args in commands if args[0] == "bench" and "--out" in args]
     assert len(sweeps) == len(set(sweeps)), "two sweeps into one folder"
+
+
+def test_a_billion_starts_is_refused_even_forced(tmp_path, capsys):
+    """Item 25: `run --starts 1000000000 --force` built the plan in memory (a MemoryError at 5.5 GB)."""
+    from aros_bench.cli.app import main
+
+    args = ["run", "--problem", "P1a", "--starts", "1000000000", "--force", "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "even --force runs" in err
+    assert not (tmp_path / "o").exists()

@@ -33,6 +33,8 @@ from ..solvers import registry
 from ..store.records import GRIDS
 
 MAX_SOLVES = 100_000  # a sweep or run planning more is refused unless forced
+MAX_FORCED_SOLVES = 10_000_000  # refused even when forced: the plan is held in memory (about 1 kB a
+# solve), and at a second a solve it would run for months
 ADAPTIVE_DT = 0.1
 MAX_ROUNDS = 30
 MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
@@ -110,6 +112,11 @@ class SweepConfig:
     def check_size(self, repeats: int | None, force: bool) -> int:
         """The number of solves planned; UserError above MAX_SOLVES unless forced."""
         count = sum(cell[3] for cell in self.planned(repeats))
+        if count > MAX_FORCED_SOLVES:
+            raise UserError(
+                f"this plans {count:,} solves, more than {MAX_FORCED_SOLVES:,} even --force runs "
+                "(the plan is held in memory): split it into several sweeps"
+            )
         if count > MAX_SOLVES and not force:
             raise UserError(
                 f"this plans {count:,} solves (more than {MAX_SOLVES:,}); add --force to run them"
