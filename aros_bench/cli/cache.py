@@ -3,7 +3,8 @@
 - `info`: the folder and its entries with their sizes.
 - `clear`: removes every entry; the next Pb compiles again (about 10 s per object count).
 - `warm`: compiles the engine for the packaged scenes now (`make setup` runs it), so the first
-  solve does not pay for it; without a C compiler it says so and the flat SX path is used.
+  solve does not pay for it; without a C compiler it loads what the cache holds, else says so and
+  the flat SX path is used. A cache folder that is not the user's own is an error (exit 2).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import time
 
 import click
 
+from ..errors import UserError
 from ..models.catalog import PAPER_SCENES, resolve_scene
 from ..nlp import cache
 from ..nlp.engine import compiled_point
@@ -28,6 +30,8 @@ def info_command() -> None:
     """Where the cache is and what it holds."""
     found = cache.info()
     click.echo(f"cache folder: {found.folder}")
+    if found.unsafe:
+        click.echo(f"aros-bench: warning: {found.unsafe}", err=True)
     for name, size in found.entries:
         click.echo(f"  {name}  {size / 1e6:.1f} MB")
     count = len(found.entries)
@@ -52,6 +56,8 @@ def warm_command() -> None:
     try:
         for count, robot in sorted(wanted.items()):
             compiled_point(robot, count)
+    except cache.UnsafeCache as exc:  # asked for explicitly: an error, not a fallback
+        raise UserError(str(exc)) from None
     except cache.EngineUnavailable as exc:
         click.echo(
             f"aros-bench: warning: {exc}; Pb will be evaluated with casadi's SX virtual machine", err=True

@@ -38,6 +38,7 @@ from .point import (
 
 ENGINE_ENV = "AROS_BENCH_ENGINE"
 SELF_CHECK_TOL = 1e-12
+PROBE_TOL = 1e-9  # relative to the sum of |outputs| a probe records
 
 
 class EngineWarning(UserWarning):
@@ -66,25 +67,83 @@ def _source(functions: PointFunctions, name: str) -> str:
 
 
 def recipe(robot: Robot, n_objects: int) -> str:
-    """A hash of everything the generated C source depends on (and of the compiler), cheap enough
-    to find a cached engine without generating its source."""
-    parts = [dist_version("casadi"), robot_key(robot), str(n_objects), cache.compiler_identity()]
+    """A hash of everything the generated C source depends on, cheap enough to find a cached engine
+    without generating its source (the cache matches the compiler itself, when there is one)."""
+    parts = [dist_version("casadi"), robot_key(robot), str(n_objects)]
     parts.extend(Path(module.__file__ or "").read_text() for module in RECIPE_MODULES)
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
 
+def _sizes(fn: ca.Function) -> list[list[int]]:
+    return [[fn.nnz_in(i) for i in range(fn.n_in())], [fn.nnz_out(i) for i in range(fn.n_out())]]
+
+
+def _outputs_at_check_point(fn: ca.Function) -> np.ndarray | None:
+    """The function's outputs, end to end, at a fixed random point of its own sizes."""
+    rng = np.random.default_rng(7)
+    args = [rng.uniform(0.1, 1.0, fn.nnz_in(i)) for i in range(fn.n_in())]
+    try:
+        return np.concatenate([np.asarray(v).ravel(order="F") for v in fn.call(args)])
+    except RuntimeError:
+        return None
+
+
 def _agrees(functions: PointFunctions, externals: list[ca.Function]) -> bool:
     """The library computes what the SX functions compute, at a fixed random point."""
-    rng = np.random.default_rng(7)
     for reference, loaded in zip(functions.functions(), externals, strict=True):
-        args = [rng.uniform(0.1, 1.0, reference.nnz_in(i)) for i in range(reference.n_in())]
-        want = np.concatenate([np.asarray(v).ravel(order="F") for v in reference.call(args)])
-        got = np.concatenate([np.asarray(v).ravel(order="F") for v in loaded.call(args)])
-        if want.shape != got.shape or not np.all(
-            np.abs(want - got) <= SELF_CHECK_TOL * max(1.0, float(np.max(np.abs(want), initial=0.0)))
-        ):
+        if _sizes(reference) != _sizes(loaded):  # another object count: casadi would refuse the call
+            return False
+        want, got = _outputs_at_check_point(reference), _outputs_at_check_point(loaded)
+        if want is None or got is None:
+            return False
+        scale = max(1.0, float(np.max(np.abs(want), initial=0.0)))
+        if not np.all(np.abs(want - got) <= SELF_CHECK_TOL * scale):
             return False
     return True
+
+
+def _probe(fn: ca.Function) -> dict | None:
+    """The function's sizes and two sums of its outputs at the check point: enough to tell its
+    library from another one without building the functions it was made from."""
+    got = _outputs_at_check_point(fn)
+    if got is None:
+        return None
+    weights = np.random.default_rng(8).uniform(0.5, 1.5, got.size)
+    return {"sizes": _sizes(fn), "sums": [float(weights @ got), float(np.abs(got).sum())]}
+
+
+def _probes_match(externals: list[ca.Function], recorded: object) -> bool:
+    """The library computes what it computed when it was checked (`recorded` in its manifest)."""
+    if not isinstance(recorded, list) or len(recorded) != len(externals):
+        return False
+    try:
+        for fn, want in zip(externals, recorded, strict=True):
+            got = _probe(fn)
+            if got is None or got["sizes"] != want["sizes"]:
+                return False
+            scale = max(1.0, abs(float(want["sums"][1])))
+            if any(
+                abs(g - float(w)) > PROBE_TOL * scale for g, w in zip(got["sums"], want["sums"], strict=True)
+            ):
+                return False
+    except (KeyError, TypeError, ValueError, IndexError):
+        return False
+    return True
+
+
+def _found(library: Path, manifest: dict, n_objects: int) -> CompiledPoint | None:
+    """The library an entry found by its recipe holds, if its manifest is whole and the library
+    still computes what it computed when it was checked against its functions."""
+    try:
+        shape = PointShape.from_json(manifest["shape"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    if shape.n_objects != n_objects:
+        return None
+    externals = _load(library)
+    if externals is None or not _probes_match(externals, manifest.get("probes")):
+        return None
+    return CompiledPoint(shape, *externals[:3])
 
 
 def _load(library: Path) -> list[ca.Function] | None:
@@ -97,23 +156,22 @@ def _load(library: Path) -> list[ca.Function] | None:
 def compiled_point(robot: Robot, n_objects: int) -> CompiledPoint:
     """The one-point functions as compiled C, loaded once per process; EngineUnavailable if not.
 
-    A cached entry made from the same recipe is loaded directly; otherwise the functions are built,
-    their C source generated and compiled (or found by its hash), and the library checked against
-    the functions it was made from before it is used."""
+    A cached entry made from the same recipe is loaded directly (and checked against what it
+    computed when it was made); otherwise the functions are built, their C source generated and
+    compiled (or found by its hash), and the library checked against the functions it was made from
+    before it is used. A library that fails a check is removed (one line) and never used."""
     key = (robot_key(robot), n_objects)
     if key in _LOADED:
         return _LOADED[key]
     name = f"aros_point_{n_objects}"
     made_from = recipe(robot, n_objects)
     found = cache.lookup(name, made_from)
-    if found is not None and (externals := _load(found[0])) is not None:
-        try:
-            shape = PointShape.from_json(found[1]["shape"])
-        except (KeyError, TypeError, ValueError):  # an old or damaged manifest: build as if not found
-            shape = None
-        if shape is not None:
-            _LOADED[key] = CompiledPoint(shape, *externals[:3])
-            return _LOADED[key]
+    if found is not None:
+        if (loaded := _found(*found, n_objects)) is not None:
+            _LOADED[key] = loaded
+            return loaded
+        cache.discard(found[0].parent, "its library failed the self-check its manifest records")
+    cache.compiler_identity()  # without a compiler, say so before building the functions
     functions = point_functions(robot, n_objects)
     source = _source(functions, name)
     for _attempt in range(2):
@@ -121,10 +179,11 @@ def compiled_point(robot: Robot, n_objects: int) -> CompiledPoint:
         externals = _load(library)
         if externals is not None and _agrees(functions, externals):
             # only a checked library is findable by its recipe
-            cache.annotate(library, {"recipe": made_from, "shape": functions.shape.to_json()})
+            probes = [_probe(fn) for fn in functions.functions()]
+            cache.annotate(library, made_from, {"shape": functions.shape.to_json(), "probes": probes})
             _LOADED[key] = CompiledPoint(functions.shape, *externals[:3])
             return _LOADED[key]
-        cache.discard(library.parent)  # a bad entry is rebuilt, never used
+        cache.discard(library.parent, "its library does not compute what its source does")
     raise cache.EngineUnavailable(f"the compiled engine in {cache.cache_dir()} disagrees with its source")
 
 
