@@ -196,3 +196,27 @@ def test_a_billion_starts_is_refused_even_forced(tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "even --force runs" in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("scheme", "says"), [("tls", "TLS needs the client's certificates"), ("ucx", "ucx://")]
+)
+def test_tls_and_ucx_schedulers_are_one_line(tmp_path, capsys, scheme, says):
+    """Item 23: they were tracebacks (TLS expects a ssl_context; an abstract UCXConnector).
+    Port 1 on loopback: nothing listens there, and nothing is reached."""
+    from aros_bench.cli.app import main
+
+    pytest.importorskip("distributed")
+    args = [
+        "bench",
+        "--config",
+        "configs/smoke.toml",
+        "--backend",
+        "dask",
+        "--scheduler",
+        f"{scheme}://127.0.0.1:1",
+    ]
+    assert main([*args, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and says in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()

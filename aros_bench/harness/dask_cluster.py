@@ -135,14 +135,42 @@ def _interrupts_held() -> Iterator[list[int]]:
         signal.signal(signal.SIGINT, previous)
 
 
+TLS_KEYS = ("ca-file", "client.cert", "client.key")  # distributed.comm.tls.*: what a tls:// client needs
+
+
 def _connect(distributed: Any, address: str) -> Any:
     _reachable(address)
+    _tls_configured(address)
     try:
         return distributed.Client(address, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         raise UserError(
             f"--scheduler {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s ({exc})"
         ) from None
+    except (TypeError, NotImplementedError, ImportError) as exc:  # ucx:// without its package, …
+        scheme = address.partition("://")[0]
+        raise UserError(
+            f"--scheduler {address}: distributed cannot connect over {scheme}:// here "
+            f"({type(exc).__name__}: {exc}); use tcp:// or tls:// (docs/distributed.md)"
+        ) from None
+
+
+def _tls_configured(address: str) -> None:
+    """A tls:// scheduler needs the client's certificates in Dask's configuration; without them
+    distributed fails with a TypeError about an ssl_context, so say what to set instead."""
+    if not address.startswith("tls://"):
+        return
+    import dask
+
+    missing = [k for k in TLS_KEYS if not dask.config.get(f"distributed.comm.tls.{k}", default=None)]
+    if missing:
+        variables = ", ".join(
+            "DASK_DISTRIBUTED__COMM__TLS__" + k.upper().replace(".", "__").replace("-", "_") for k in missing
+        )
+        raise UserError(
+            f"--scheduler {address}: TLS needs the client's certificates in Dask's config "
+            f"(distributed.comm.tls.{', .'.join(missing)}; e.g. the variables {variables})"
+        )
 
 
 def _check_workers(client: Any, scheduler: str) -> None:
