@@ -220,3 +220,27 @@ def test_tls_and_ucx_schedulers_are_one_line(tmp_path, capsys, scheme, says):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and says in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+class ExitsQuietly(FakeSolver):
+    """Ends its worker as a solver does that outgrows the address-space cap inside C code."""
+
+    name = "test-exits"
+
+    def solve(self, nlp, options, limits):
+        os._exit(1)
+
+
+def test_a_worker_that_exits_without_a_record_names_the_memory_cap(tmp_path):
+    """Item 29: "exited with status 1 and no record" alone did not say a cap was in force."""
+    from aros_bench.store.reading import read_records
+
+    registry.register(ExitsQuietly.name, ExitsQuietly)
+    try:
+        config = tmp_path / "c.toml"
+        config.write_text('problems = ["P1a"]\nsolvers = ["test-exits"]\n')
+        Sweep(load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False).run()
+    finally:
+        registry.unregister(ExitsQuietly.name)
+    (record,) = read_records(tmp_path / "run")
+    assert record["status"] == "error" and "memory cap is" in record["message"]

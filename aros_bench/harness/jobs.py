@@ -177,7 +177,12 @@ def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
             f"worker killed by signal {outcome.signal} (its memory cap is {cap:.1f} GiB)",
         )
     else:
-        status, message = Status.ERROR, f"worker exited with status {outcome.exit_code} and no record"
+        cap = context.memory_cap / (1 << 30)
+        status, message = (
+            Status.ERROR,
+            f"worker exited with status {outcome.exit_code} and no record (its memory cap is "
+            f"{cap:.1f} GiB: a solve that outgrows it can end so)",
+        )
     record = unsolved_record(job, context, status, message)
     record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
     return record

@@ -41,7 +41,7 @@ NOTES = (
     "rows wherever the exchange method finds them needed (k rounds). CPU - the solver's calls "
     "(summed over rounds); Check - the dense check, the loop's scans and the certificate. "
     "Collision-free - no sphere inside an object at τ = j/1000 (clearance 0); Certified - every row "
-    "with the model's clearances proven ≥ 1 − 1e−6 on all of (0, 1); – not asked. "
+    "with the model's clearances proven ≥ 1 − 1e−6 on all of [0, 1]; – not asked. "
     "Marks as in Table 2: ° optimal on its grid but colliding between grid points (dense check); "
     "* feasible, not converged (an adaptive loop that ran out of rounds); # local infeasibility; "
     "† no feasible solution; ‡ not available here (adaptive: also a scene whose continuous problem "
