@@ -280,11 +280,17 @@ def discard(entry: Path, why: str | None = None) -> None:
     """Remove an entry that must not be used (saying `why` in one line, if given): renamed away
     first, so that a process building the same entry at this moment never loses the one it has just
     put in place."""
+    hidden = entry.with_name(f".discarded-{entry.name}-{os.getpid()}-{time.monotonic_ns()}")
+    try:
+        entry.rename(hidden)
+    except OSError as exc:  # gone already, or a cache we cannot write: it stays unused all the same
+        if why is not None and not isinstance(exc, FileNotFoundError):
+            said = f"the engine cache entry {entry} is not used ({why}) and cannot be removed: {exc.strerror}"
+            warnings.warn(said, CacheWarning, stacklevel=2)
+        return
     if why is not None:
         warnings.warn(f"the engine cache entry {entry} was removed: {why}", CacheWarning, stacklevel=2)
     with contextlib.suppress(OSError):
-        hidden = entry.with_name(f".discarded-{entry.name}-{os.getpid()}-{time.monotonic_ns()}")
-        entry.rename(hidden)
         if hidden.is_dir() and not hidden.is_symlink():
             shutil.rmtree(hidden, ignore_errors=True)
         else:
