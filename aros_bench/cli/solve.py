@@ -309,7 +309,7 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
     walls: dict[tuple, list[float]] = {}
     for r in held:
         if (r.get("grid") or "fixed") == "fixed":  # an absent solver's record has no wall time: 0 s
-            wall = r.get("wall_s") if isinstance(r.get("wall_s"), int | float) else 0.0
+            wall = float(r["wall_s"]) if isinstance(r.get("wall_s"), int | float) else 0.0
             walls.setdefault((r.get("problem"), r.get("dt"), r.get("solver")), []).append(wall)
     known = [(n, walls.get((p, dt, s))) for p, dt, s, n, _ in cells]
     if not any(w for _, w in known):
