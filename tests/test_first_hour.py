@@ -244,3 +244,29 @@ def test_a_worker_that_exits_without_a_record_names_the_memory_cap(tmp_path):
         registry.unregister(ExitsQuietly.name)
     (record,) = read_records(tmp_path / "run")
     assert record["status"] == "error" and "memory cap is" in record["message"]
+
+
+def test_list_runs_finds_every_run_under_a_folder(tmp_path, capsys):
+    """Item 13: `list runs` shows each run with its date, record count and status summary."""
+    import json
+    from pathlib import Path
+
+    from aros_bench.cli.app import main
+
+    held = [json.loads(line) for line in Path("results/paper/records.jsonl").read_text().splitlines()[:3]]
+    statuses = ("optimal", "optimal", "time_limit")
+    for name in ("a", "deeper/b"):
+        folder = tmp_path / name
+        folder.mkdir(parents=True)
+        records = [
+            r | {"timestamp": "2026-12-21T08:00:00+00:00", "status": s}
+            for r, s in zip(held, statuses, strict=True)
+        ]
+        (folder / "records.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    (tmp_path / "empty").mkdir()
+    assert main(["list", "runs", "--under", str(tmp_path), "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["run"] for r in rows] == [str(tmp_path / "a"), str(tmp_path / "deeper/b")]
+    assert rows[0]["records"] == 3 and rows[0]["statuses"] == "optimal 2, time_limit 1"
+    assert rows[0]["date"] == "2026-12-21"
+    assert main(["list", "runs", "--under", str(tmp_path / "nowhere")]) == 2

@@ -62,11 +62,22 @@ def docs_command(topic: str | None) -> None:
 
 
 @cli.command("list")
-@click.argument("what", type=click.Choice(["problems", "solvers"]))
+@click.argument("what", type=click.Choice(["problems", "solvers", "runs"]))
 @click.option("--json", "as_json", is_flag=True, help="JSON lines on stdout.")
-def list_command(what: str, as_json: bool) -> None:
-    """List the problem instances (with n_vars and M) or the solvers."""
-    if what == "problems":
+@click.option(
+    "--under",
+    type=click.Path(path_type=Path),
+    default=Path("results"),
+    show_default=True,
+    help="runs: the folder searched (every folder below it holding records).",
+)
+def list_command(what: str, as_json: bool, under: Path) -> None:
+    """List the problem instances (with n_vars and M), the solvers, or the runs under a folder."""
+    if what == "runs":
+        from .runs import RUN_COLUMNS, run_rows
+
+        rows, columns = run_rows(under), RUN_COLUMNS
+    elif what == "problems":
         from ..models.catalog import problem_listing
 
         rows = problem_listing()
