@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
-from .cells import solver_order
+from .cells import distinguish_scenes, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import instance_of, instance_sort_key
 from .tables import FORMATS, _markdown_grid
@@ -72,10 +72,11 @@ def _largest(excursion: list | None) -> tuple[float | None, int | None]:
 
 
 def rows(records: list[dict]) -> pd.DataFrame:
-    """One row per Pb record with a point (repeat 0), in the record's units."""
+    """One row per Pb record with a point (repeat 0), in the record's units; a problem name that
+    two scene files share is told apart by its scene, as in the other tables."""
     chosen = [
         r
-        for r in records
+        for r in distinguish_scenes(records)
         if r.get("part") == "b"
         and r.get("x") is not None
         and int(r.get("repeat") or 0) == 0

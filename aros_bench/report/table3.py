@@ -4,7 +4,8 @@ For every Pb problem and solver, one row per grid the records hold: each fixed Î
 and the adaptive loop. Columns: objective (marked as in Table 2), the solver's CPU, the checks'
 CPU (dense check, scans, certificate), the rows the solver saw, collision-free on the dense check
 (clearance 0) and certified (the model's clearances, proven on all of [0, 1]; "â€“" where not asked).
-Start 0 only; CPU is the median over repeats. Markdown and LaTeX print one block per problem;
+Start 0 only; CPU is the median over repeats. Problems that share a name but not a scene file
+get rows of their own (`cells.distinguish_scenes`). Markdown and LaTeX print one block per problem;
 CSV is the long table itself.
 """
 
@@ -16,7 +17,7 @@ from collections import defaultdict
 import pandas as pd
 
 from ..store.records import number_or_none
-from .cells import MARKS, WITH_NUMBER, record_kind, solver_order, verifiable_objective
+from .cells import MARKS, WITH_NUMBER, distinguish_scenes, record_kind, solver_order, verifiable_objective
 from .latex import float_foot, float_head, latex_text
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
@@ -60,9 +61,10 @@ def _grid_key(record: dict) -> tuple:
 
 
 def rows(records: list[dict]) -> pd.DataFrame:
-    """One row per (problem, solver, grid) of the Pb records, start 0."""
+    """One row per (problem, solver, grid) of the Pb records, start 0; a problem name that two scene
+    files share is told apart by its scene, as in Tables 1, 2 and 4."""
     groups: dict[tuple, list[dict]] = defaultdict(list)
-    for record in records:
+    for record in distinguish_scenes(records):
         start0 = int(record.get("start") or 0) == 0 and record.get("perturbation") is None
         if record.get("part") == "b" and start0:
             grid = record.get("grid") or "fixed"
