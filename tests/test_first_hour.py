@@ -270,3 +270,15 @@ def test_list_runs_finds_every_run_under_a_folder(tmp_path, capsys):
     assert rows[0]["records"] == 3 and rows[0]["statuses"] == "optimal 2, time_limit 1"
     assert rows[0]["date"] == "2026-12-21"
     assert main(["list", "runs", "--under", str(tmp_path / "nowhere")]) == 2
+
+
+def test_report_without_figures_keeps_the_tables_and_draws_nothing(tmp_path):
+    """Item 13: `report --no-figures`: the page in seconds, every section but the figures."""
+    from aros_bench.cli.app import main
+
+    page = tmp_path / "r.md"
+    assert main(["report", "results/paper", "--out", str(page), "--no-figures"]) == 0
+    text = page.read_text()
+    assert "## Tables 1–2" in text and "Shifted geometric mean" in text
+    assert "![" not in text and "Not drawn (`report --no-figures`)" in text
+    assert not (tmp_path / "r-figures").exists() or not any((tmp_path / "r-figures").iterdir())

@@ -131,8 +131,13 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     "--out", help="The Markdown page (default RUN/report.md); the HTML and <stem>-figures/ go beside it."
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing --out page (and its HTML).")
-def report_command(run_dir, out, force) -> None:
-    """One Markdown page (and HTML) with Tables 1–2, performance profiles and motion figures."""
+@click.option("--no-figures", "no_figures", is_flag=True, help="Tables and text only, no figures (seconds).")
+def report_command(run_dir, out, force, no_figures) -> None:
+    """One Markdown page (and HTML) of a run: what it is (machine, packages); Tables 1–2; where each
+    solver's CPU goes; performance profiles of CPU time and objectives relative to the best; the
+    shifted geometric mean of CPU; Table 4 (several starts or perturbed copies); Table 3 (adaptive
+    or certified records); and per Pb instance its best motion: the scene in 3-D, the joint angles,
+    the hand speed and the clearance margins over τ."""
     from ..report.page import write_report
     from ..store.targets import check_target
 
@@ -140,7 +145,7 @@ def report_command(run_dir, out, force) -> None:
         defaults = [Path(run_dir) / "report.md", Path(run_dir) / "report.html"]
         for target in (Path(out), Path(out).with_suffix(".html")):
             check_target(target, force=force, own_defaults=defaults, run_dir=run_dir)
-    paths = write_report(run_dir, out)
+    paths = write_report(run_dir, out, draw=not no_figures)
     click.echo(f"{paths[0]}", err=True)
     click.echo(f"{paths[1]}", err=True)
     click.echo(f"{len(paths) - 2} figure files in {paths[0].parent / (paths[0].stem + '-figures')}", err=True)

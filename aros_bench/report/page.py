@@ -161,6 +161,9 @@ def _motion_text(record: dict) -> str:
     return f"Objective {record['objective']:.6f}, CPU {cpu_text}; {verdict}."
 
 
+NOT_DRAWN = "Not drawn (`report --no-figures`)."
+
+
 def _cpu_section(records: list[dict]) -> list[str]:
     return [
         "## Where the CPU goes",
@@ -223,8 +226,11 @@ def _verdict_section(records: list[dict]) -> list[str]:
     ]
 
 
-def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int | None = None) -> list[Path]:
-    """Write the report page of a run directory; returns every file written (page, HTML, figures)."""
+def write_report(
+    run_dir: Path, out_file: Path | None = None, max_motions: int | None = None, draw: bool = True
+) -> list[Path]:
+    """Write the report page of a run directory; returns every file written (page, HTML, figures).
+    `draw=False` (--no-figures): the tables and text only, in a second instead of minutes."""
     run_dir = Path(run_dir)
     records = read_run_records(run_dir)
     page = Path(out_file) if out_file is not None else run_dir / "report.md"
@@ -239,9 +245,13 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
     md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
     md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
     md += _cpu_section(records)
-    profile_md, profile_files = _profile_section(everything, folder, page)
-    md += profile_md
-    written += profile_files
+    if draw:
+        profile_md, profile_files = _profile_section(everything, folder, page)
+        md += profile_md
+        written += profile_files
+    else:
+        md += ["## Performance profiles of CPU time", "", NOT_DRAWN, ""]
+        max_motions = 0
     md += _sgm_section(everything)
     md += _verdict_section(everything)
 
@@ -278,7 +288,8 @@ def write_report(run_dir: Path, out_file: Path | None = None, max_motions: int |
             md += [f"### {label}", "", "No optimal record: nothing to draw.", ""]
             continue
         if max_motions is not None and drawn >= max_motions:
-            md += [f"### {label}", "", f"Not drawn (the page draws at most {max_motions} motions).", ""]
+            why = NOT_DRAWN if not draw else f"Not drawn (the page draws at most {max_motions} motions)."
+            md += [f"### {label}", "", why, ""]
             continue
         try:
             instance, theta_b = record_instance(record)
