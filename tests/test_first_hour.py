@@ -282,3 +282,12 @@ def test_report_without_figures_keeps_the_tables_and_draws_nothing(tmp_path):
     assert "## Tables 1–2" in text and "Shifted geometric mean" in text
     assert "![" not in text and "Not drawn (`report --no-figures`)" in text
     assert not (tmp_path / "r-figures").exists() or not any((tmp_path / "r-figures").iterdir())
+    # item 13: a contents line whose links reach the page's sections, in Markdown and HTML alike
+    from aros_bench.report.page import heading_slug
+
+    contents = next(line for line in text.splitlines() if line.startswith("**Contents:**"))
+    sections = [line[3:] for line in text.splitlines() if line.startswith("## ")]
+    assert contents.count("](#") == len(sections) > 3
+    html = page.with_suffix(".html").read_text()
+    assert all(f'<h2 id="{heading_slug(title)}"' in html for title in sections)
+    assert heading_slug("Tables 1–2") == "tables-12" and heading_slug("Motions (Pb)") == "motions-pb"

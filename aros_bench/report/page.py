@@ -27,6 +27,7 @@ About 1.5 s of plotting per Pb instance; `max_motions` limits how many are drawn
 from __future__ import annotations
 
 import html
+import itertools
 import os
 from pathlib import Path
 
@@ -312,6 +313,8 @@ def write_report(
             md += [_image(paths[kind], page, f"{label}: {alt}"), ""]
             written += paths[kind]
 
+    first = next((i for i, line in enumerate(md) if line.startswith("## ")), len(md))
+    md[first:first] = _contents(md)  # after the title and the run summary
     text = "\n".join(md).rstrip() + "\n"
     write_text_atomic(page, text)
     html_page = page.with_suffix(".html")
@@ -329,15 +332,33 @@ code{background:#f4f4f4;padding:0 0.2rem}"""
 _MARKDOWN = MarkdownIt("commonmark", {"html": False}).enable("table")
 
 
+def heading_slug(title: str) -> str:
+    """The anchor GitHub gives a heading (lower case, punctuation dropped, spaces to hyphens), which
+    the HTML page gives its h2 too, so the contents' links work in both."""
+    kept = "".join(ch for ch in title.lower() if ch.isalnum() or ch in " -_")
+    return kept.replace(" ", "-")
+
+
+def _contents(md: list[str]) -> list[str]:
+    """A linked list of the page's sections: the page runs to tens of thousands of pixels."""
+    titles = [line[3:] for line in md if line.startswith("## ")]
+    return ["**Contents:** " + " · ".join(f"[{t}](#{heading_slug(t)})" for t in titles), ""] if titles else []
+
+
 def markdown_to_html(text: str, title: str = "aros-bench report") -> str:
-    """A standalone HTML page of the Markdown (CommonMark with pipe tables, by markdown-it-py)."""
+    """A standalone HTML page of the Markdown (CommonMark with pipe tables, by markdown-it-py); each
+    h2 has the id its contents link names."""
+    tokens = _MARKDOWN.parse(text)
+    for opening, inline in itertools.pairwise(tokens):
+        if opening.type == "heading_open" and opening.tag == "h2":
+            opening.attrSet("id", heading_slug(inline.content))
     return "\n".join(
         [
             "<!DOCTYPE html>",
             '<html lang="en"><head><meta charset="utf-8">',
             f"<title>{html.escape(title)}</title>",
             f"<style>{_STYLE}</style></head><body>",
-            _MARKDOWN.render(text).rstrip(),
+            _MARKDOWN.renderer.render(tokens, _MARKDOWN.options, {}).rstrip(),
             "</body></html>",
             "",
         ]
