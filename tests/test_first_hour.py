@@ -291,3 +291,20 @@ def test_report_without_figures_keeps_the_tables_and_draws_nothing(tmp_path):
     html = page.with_suffix(".html").read_text()
     assert all(f'<h2 id="{heading_slug(title)}"' in html for title in sections)
     assert heading_slug("Tables 1–2") == "tables-12" and heading_slug("Motions (Pb)") == "motions-pb"
+
+
+def test_reference_takes_its_solver_starts_and_limit(tmp_path, capsys):
+    """Item 13: `reference --solver --starts --time-limit`; the file says how θf was obtained."""
+    import shutil
+
+    from aros_bench.cli.app import main
+
+    scene = tmp_path / "mine.toml"
+    shutil.copy("problems/P2.toml", scene)
+    args = ["reference", str(scene), "--solver", "uno-filtersqp", "--starts", "2", "--time-limit", "10"]
+    assert main(args) == 0
+    assert "--solver uno-filtersqp --starts 2" in scene.read_text()
+    before = scene.read_text()
+    assert main(["reference", str(scene), "--solver", "nosuch"]) == 2
+    assert main(["reference", str(scene), "--time-limit", "-1"]) == 2
+    assert scene.read_text() == before

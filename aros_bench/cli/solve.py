@@ -419,9 +419,20 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
 
 @click.command("reference")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(path_type=Path))
-def reference_command(scenes) -> None:
+@click.option("--solver", default="ipopt", show_default=True, help="The solver of the reference Pa solve.")
+@click.option(
+    "--starts", type=click.IntRange(min=1), default=16, show_default=True, help="Its start count K."
+)
+@click.option(
+    "--time-limit", "time_limit", type=float, default=60.0, show_default=True, help="Per solve, CPU seconds."
+)
+def reference_command(scenes, solver, starts, time_limit) -> None:
     """Solve each scene's Pa (ipopt, 16 starts) and write its θf into the file's [reference]."""
     from ..harness.reference import write_reference
+    from ..harness.run import check_time_limit
+    from ..solvers import registry
 
+    registry.get(solver)  # an unknown solver is bad input, before any solve
+    check_time_limit(time_limit)
     for scene in scenes:
-        click.echo(f"{scene}: {write_reference(scene)}", err=True)
+        click.echo(f"{scene}: {write_reference(scene, solver, starts, time_limit)}", err=True)

@@ -38,17 +38,23 @@ class ReferenceSolve:
 
 
 def reference_final_posture(
-    scene: Scene, problem_flag: str, time_limit_s: float = 60.0, run_id: str | None = None
+    scene: Scene,
+    problem_flag: str,
+    time_limit_s: float = 60.0,
+    run_id: str | None = None,
+    solver: str = REFERENCE_SOLVER,
+    starts: int = REFERENCE_STARTS,
 ) -> ReferenceSolve:
-    """Best verified-optimal ipopt result over the deterministic 16-start set (θ0 first)."""
+    """Best verified-optimal result of `solver` (ipopt) over the deterministic `starts`-start set
+    (16; θ0 first)."""
     prepared = prepare(final_posture_instance(scene))
     run_id = run_id or new_run_id()
     records = [
-        solve_one(prepared, REFERENCE_SOLVER, None, time_limit_s, run_id, start=k, start_free=x0)
-        for k, x0 in enumerate(start_points(prepared, REFERENCE_STARTS))
+        solve_one(prepared, solver, None, time_limit_s, run_id, start=k, start_free=x0)
+        for k, x0 in enumerate(start_points(prepared, starts))
     ]
     optimal = [r for r in records if r.status == Status.OPTIMAL]
-    command = f"aros-bench run {problem_flag} --solver {REFERENCE_SOLVER} --starts {REFERENCE_STARTS}"
+    command = f"aros-bench run {problem_flag} --solver {solver} --starts {starts}"
     if not optimal:
         statuses = sorted({r.status for r in records})
         return ReferenceSolve(
@@ -122,7 +128,9 @@ def replace_reference(text: str, table: str) -> str:
     return updated
 
 
-def write_reference(path: Path) -> str:
+def write_reference(
+    path: Path, solver: str = REFERENCE_SOLVER, starts: int = REFERENCE_STARTS, time_limit_s: float = 60.0
+) -> str:
     """Solve the scene's Pa and write its θf into the file (the file a link points to, in place)."""
     path = Path(path).resolve()
     scene = load_scene(path)
@@ -131,7 +139,7 @@ def write_reference(path: Path) -> str:
     flag = (
         f"--problem {scene.name}a" if path.resolve().parent.name == "problems" else f"--scene {path} --part a"
     )
-    solve = reference_final_posture(scene, flag)
+    solve = reference_final_posture(scene, flag, time_limit_s, solver=solver, starts=starts)
     if solve.theta_f_rad is None:
         raise UserError(f"{path}: {solve.reason}")
     write_text_atomic(

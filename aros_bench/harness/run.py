@@ -105,6 +105,14 @@ def sweep_out_dir(
     return out
 
 
+def check_time_limit(seconds: float) -> None:
+    """--time-limit is a number of (CPU) seconds in (0, a week]: UserError otherwise."""
+    if not 0 < seconds <= MAX_TIME_LIMIT_S:
+        raise UserError(
+            f"--time-limit must be a number of seconds in (0, {MAX_TIME_LIMIT_S:g}], got {seconds}"
+        )
+
+
 def sweep_config(request: RunRequest) -> SweepConfig:
     """The request as a sweep of one problem; everything that can be bad input is found here,
     before the first solve or file."""
@@ -115,11 +123,7 @@ def sweep_config(request: RunRequest) -> SweepConfig:
         raise UserError(f"--perturbed must be 0 or more, got {request.perturbed}")
     if request.jobs < 1:
         raise UserError(f"-j must be at least 1, got {request.jobs}")
-    if not 0 < request.time_limit_s <= MAX_TIME_LIMIT_S:
-        raise UserError(
-            f"--time-limit must be a number of seconds in (0, {MAX_TIME_LIMIT_S:g}], "
-            f"got {request.time_limit_s}"
-        )
+    check_time_limit(request.time_limit_s)
     for solver, overrides in request.options.items():
         if solver not in names:
             raise UserError(f"--option for {solver}, which is not among the solvers of this run")
