@@ -13,7 +13,7 @@ import click
 from ..errors import UserError
 from .cache import cache_command
 from .compare import compare_command
-from .options import parse_angles, problem_options
+from .options import kept_records, parse_angles, problem_options, record_filters
 from .output import emit_json, emit_table
 from .point import verify_point_command
 from .records import records_command
@@ -150,7 +150,8 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out, force) 
     show_default=True,
     help="Start 0 only, or each solver's best verified start.",
 )
-def table_command(run_dir, which, fmt, starts) -> None:
+@record_filters
+def table_command(run_dir, which, fmt, starts, only_problems, only_solvers) -> None:
     """Tables 1–2 of the paper (Table 3: Pb in continuous time; stats: verdict statistics; motion:
     human-likeness) from a run directory's records."""
     from ..report.tables import render, starts_refusal
@@ -160,7 +161,7 @@ def table_command(run_dir, which, fmt, starts) -> None:
     refusal = starts_refusal(which, starts)
     if refusal:
         raise UserError(refusal)
-    records = read_run_records(run_dir)
+    records = kept_records(read_run_records(run_dir), only_problems, only_solvers)
     if starts == "best" and max((r.get("start") or 0 for r in records), default=0) == 0:
         click.echo(
             f"note: {run_dir} has one start per solve (start 0): --starts best shows start 0", err=True

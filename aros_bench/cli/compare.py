@@ -14,6 +14,7 @@ from pathlib import Path
 
 import click
 
+from .options import kept_records, record_filters
 from .output import emit_json
 
 
@@ -24,13 +25,14 @@ from .output import emit_json
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
 )
 @click.option("--json", "as_json", is_flag=True, help="JSON lines on stdout, one per row.")
-def compare_command(run_a: Path, run_b: Path, fmt: str, as_json: bool) -> None:
+@record_filters
+def compare_command(run_a: Path, run_b: Path, fmt: str, as_json: bool, only_problems, only_solvers) -> None:
     """What changed between two runs, per (instance, solver) at start 0: status class, objective, CPU."""
     from ..report.compare import as_dicts, compare_runs, render, summary
     from ..store.reading import read_run_records
 
-    records_a = read_run_records(run_a)
-    records_b = read_run_records(run_b)
+    records_a = kept_records(read_run_records(run_a), only_problems, only_solvers)
+    records_b = kept_records(read_run_records(run_b), only_problems, only_solvers)
     rows = compare_runs(records_a, records_b)
     if as_json:
         emit_json(as_dicts(rows))

@@ -18,6 +18,37 @@ def listed(values: tuple[str, ...]) -> list[str]:
     return [item.strip() for value in values for item in value.split(",") if item.strip()]
 
 
+def record_filters(func):
+    """--problem and --solver on commands that read runs: keep only those records (repeatable or
+    comma-separated; a Pb problem name keeps all its Δ and grids)."""
+    func = click.option(
+        "--solver", "only_solvers", multiple=True, help="Only these solvers' records (repeatable, or a,b)."
+    )(func)
+    return click.option(
+        "--problem", "only_problems", multiple=True, help="Only these problems' records (P1a, P2b, …)."
+    )(func)
+
+
+def kept_records(records: list[dict], problems: tuple[str, ...], solvers: tuple[str, ...]) -> list[dict]:
+    """The records the filters keep; UserError when they keep none (a misspelt name says so)."""
+    wanted_p, wanted_s = set(listed(problems)), set(listed(solvers))
+    kept = [
+        r
+        for r in records
+        if (not wanted_p or r.get("problem") in wanted_p) and (not wanted_s or r.get("solver") in wanted_s)
+    ]
+    if not kept:
+        have = (
+            sorted({str(r.get("problem")) for r in records}),
+            sorted({str(r.get("solver")) for r in records}),
+        )
+        raise UserError(
+            f"--problem/--solver keep no record; the run has problems {', '.join(have[0])} and solvers "
+            f"{', '.join(have[1])}"
+        )
+    return kept
+
+
 def path_option(*names: str, help: str, required: bool = False):
     """A file or folder flag (a Path, None when not given; a required one missing is bad input)."""
     if required:  # click 8.5 does not enforce required=True on an option with default=None

@@ -27,7 +27,7 @@ import click
 
 from ..errors import UserError
 from ..harness.status import Status
-from .options import parse_angles, path_option, problem_options
+from .options import kept_records, parse_angles, path_option, problem_options, record_filters
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
 TIME_LIMIT_S = 60.0
@@ -132,7 +132,8 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing --out page (and its HTML).")
 @click.option("--no-figures", "no_figures", is_flag=True, help="Tables and text only, no figures (seconds).")
-def report_command(run_dir, out, force, no_figures) -> None:
+@record_filters
+def report_command(run_dir, out, force, no_figures, only_problems, only_solvers) -> None:
     """One Markdown page (and HTML) of a run: what it is (machine, packages); Tables 1–2; where each
     solver's CPU goes; performance profiles of CPU time and objectives relative to the best; the
     shifted geometric mean of CPU; Table 4 (several starts or perturbed copies); Table 3 (adaptive
@@ -145,7 +146,12 @@ def report_command(run_dir, out, force, no_figures) -> None:
         defaults = [Path(run_dir) / "report.md", Path(run_dir) / "report.html"]
         for target in (Path(out), Path(out).with_suffix(".html")):
             check_target(target, force=force, own_defaults=defaults, run_dir=run_dir)
-    paths = write_report(run_dir, out, draw=not no_figures)
+    paths = write_report(
+        run_dir,
+        out,
+        draw=not no_figures,
+        keep=lambda records: kept_records(records, only_problems, only_solvers),
+    )
     click.echo(f"{paths[0]}", err=True)
     click.echo(f"{paths[1]}", err=True)
     click.echo(f"{len(paths) - 2} figure files in {paths[0].parent / (paths[0].stem + '-figures')}", err=True)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import html
 import itertools
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from markdown_it import MarkdownIt
@@ -228,12 +229,16 @@ def _verdict_section(records: list[dict]) -> list[str]:
 
 
 def write_report(
-    run_dir: Path, out_file: Path | None = None, max_motions: int | None = None, draw: bool = True
+    run_dir: Path,
+    out_file: Path | None = None,
+    max_motions: int | None = None,
+    draw: bool = True,
+    keep: Callable[[list[dict]], list[dict]] = lambda records: records,
 ) -> list[Path]:
     """Write the report page of a run directory; returns every file written (page, HTML, figures).
     `draw=False` (--no-figures): the tables and text only, in a second instead of minutes."""
     run_dir = Path(run_dir)
-    records = read_run_records(run_dir)
+    records = keep(read_run_records(run_dir))  # `keep`: report --problem/--solver
     page = Path(out_file) if out_file is not None else run_dir / "report.md"
     if page.is_dir():
         raise UserError(f"--out {page} is a directory; give the page's file name")
