@@ -14,12 +14,13 @@ from ..models.catalog import resolve_scene
 from ..models.certificate import Certificate
 from ..models.margins import RowKey
 from ..models.motion_metrics import MotionMetrics
-from ..problem.instance import bounce_posture_instance, final_posture_instance
+from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
 from ..store.records import number_or_none
 from .status import Status
+from .structure import schema_problem, structure_problems, working_rows
 from .verify import verify_point
 
 NEEDS_FEASIBLE = {Status.OPTIMAL, Status.FEASIBLE}
@@ -32,11 +33,30 @@ def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 
     return not math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
 
 
-def recheck_record(record: dict) -> list[str]:
-    """What today's checks say differently about one record (empty: they agree)."""
+def record_label(record: dict) -> str:
     grid = f" dt={record['dt']:g}" if record["part"] == "b" and record.get("dt") is not None else ""
     grid += " adaptive" if record.get("grid") == "adaptive" else ""
-    label = f"{record['problem']}{grid} {record['solver']} start {record['start']} repeat {record['repeat']}"
+    copy = f" perturbation {record['perturbation']}" if record.get("perturbation") is not None else ""
+    start = f"start {record['start']}{copy} repeat {record['repeat']}"
+    return f"{record['problem']}{grid} {record['solver']} {start}"
+
+
+def _instance(record: dict, path: Path) -> Instance | None:
+    """The record's instance, or None when it cannot be built from the record (a Pb without θf)."""
+    if record["part"] == "b" and (record.get("theta_f") is None or record.get("dt") is None):
+        return None
+    scene, _ = resolve_scene(None, path, record["part"])
+    if record["part"] == "a":
+        return final_posture_instance(scene)
+    return bounce_posture_instance(scene, time_grid(record["dt"]), np.array(record["theta_f"]))
+
+
+def recheck_record(record: dict) -> list[str]:
+    """What today's checks say differently about one record (empty: they agree)."""
+    label = record_label(record)
+    unknown = schema_problem(record)
+    if unknown:  # its keys may mean what this code does not know: nothing else is judged
+        return [f"{label}: {unknown}"]
     path = scene_file_path(record["scene_file"])
     if not path.is_file():
         return [f"{label}: scene file {path} is gone"]
@@ -44,19 +64,24 @@ def recheck_record(record: dict) -> list[str]:
         return [f"{label}: scene file {path} has changed since the run"]
     if record["part"] == "a" and any(record[k] is not None for k in ("collision_free", "dense_min_margin")):
         return [f"{label}: a Pa record carries dense-check fields"]
+    instance = _instance(record, path)
+    working: list[RowKey] = []
+    problems: list[str] = []
+    if instance is not None:
+        working, problems = working_rows(record, instance) if instance.part == "b" else ([], [])
+        problems += structure_problems(record, instance, working)
+    return [f"{label}: {p}" for p in problems + _recheck_point(record, instance, working)]
+
+
+def _recheck_point(record: dict, instance: Instance | None, working: list[RowKey]) -> list[str]:
+    """The point's rows, objective, status, dense check, metrics and certificate, judged again."""
     if record.get("x") is None:
         if record["status"] in NEEDS_FEASIBLE:
-            return [f"{label}: status {record['status']} but the record has no point to check"]
+            return [f"status {record['status']} but the record has no point to check"]
         return []
-    if record["part"] == "b" and (record.get("theta_f") is None or record.get("dt") is None):
-        return [f"{label}: a Pb record with a point needs its theta_f and dt to be checked"]
-    scene, _ = resolve_scene(None, path, record["part"])
-    if record["part"] == "a":
-        instance = final_posture_instance(scene)
-    else:
-        instance = bounce_posture_instance(scene, time_grid(record["dt"]), np.array(record["theta_f"]))
+    if instance is None:
+        return ["a Pb record with a point needs its theta_f and dt to be checked"]
     x = np.array(record["x"], dtype=float)
-    working = [RowKey(float(t), int(sphere), str(obj)) for t, sphere, obj in record.get("working_set") or []]
     certify_from = None
     if record.get("certified") is not None:  # the certificate again, from the record's own instants
         adaptive = record.get("grid") == "adaptive"
@@ -80,7 +105,7 @@ def recheck_record(record: dict) -> list[str]:
     problems += _recheck_metrics(record, check.metrics)
     if check.certificate is not None:
         problems += _recheck_certificate(record, check.certificate)
-    return [f"{label}: {p}" for p in problems]
+    return problems
 
 
 def _recheck_dense(record: dict, dense) -> list[str]:
@@ -140,5 +165,13 @@ def recheck_run(out_dir: Path, on_start: Callable[[int], None] = lambda count: N
     """(records checked, disagreements); on_start(count) is called once the records are read."""
     records = read_run_records(Path(out_dir))
     on_start(len(records))
-    disagreements = [line for record in records for line in recheck_record(record)]
+    disagreements = [line for record in records for line in _guarded(record)]
     return len(records), disagreements
+
+
+def _guarded(record: dict) -> list[str]:
+    """recheck_record, with anything it did not foresee in a record as one line, not a traceback."""
+    try:
+        return recheck_record(record)
+    except Exception as exc:
+        return [f"{record_label(record)}: could not be re-checked ({type(exc).__name__}: {exc})"]

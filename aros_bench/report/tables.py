@@ -37,6 +37,7 @@ from .cells import (
     cells,
     check_request,
 )
+from .faces import refuse_contradictions
 from .latex import escape, float_head
 from .stats import COIN_FLIP, stats_rows
 
@@ -341,6 +342,7 @@ def render(
     refusal = starts_refusal(table, starts)
     if refusal:
         raise ValueError(refusal)
+    refuse_contradictions(records)
     if str(table) in ("3", "stats", "motion"):
         if str(table) == "motion":
             from .motion_table import render_motion_table
