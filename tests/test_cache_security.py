@@ -24,7 +24,7 @@ import pytest
 from aros_bench.cli import app
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
-from aros_bench.nlp import cache, engine
+from aros_bench.nlp import cache, compile_notice, engine
 from aros_bench.nlp.cache import CacheWarning
 from aros_bench.nlp.engine import EngineWarning, compile_instance
 
@@ -336,7 +336,7 @@ def warmed(tmp_path_factory) -> Path:
         patch.setattr(engine, "_LOADED", {})
         previous = os.umask(0o002)
         try:
-            assert app.main(["cache", "warm"]) == 0
+            assert app.main(["cache", "warm", "--objects", "2-3"]) == 0  # P1–P4's
         finally:
             os.umask(previous)
     names = sorted(p.name.rpartition("-")[0] for p in root.iterdir())
@@ -357,7 +357,7 @@ def test_a_warmed_cache_serves_without_a_compiler(warmed, fresh, monkeypatch, tm
     no_compiler(monkeypatch, tmp_path)
     nlp, removed, fallback = recorded(lambda: compile_instance(p1b()))
     assert nlp.engine == "c" and removed == [] and fallback == []
-    code, out, err = run_cli(["cache", "warm"], capsys)
+    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
     assert code == 0 and "compiled engine ready for 2 and 3 objects" in out and err == ""
 
 
@@ -365,9 +365,11 @@ def test_the_3_object_entry_in_the_2_object_folder_is_removed_and_rebuilt(warmed
     entries = warmed_copy(warmed, fresh)
     shutil.rmtree(entries[2])
     shutil.copytree(entries[3], entries[2])
-    code, out, err = run_cli(["cache", "warm"], capsys)
+    monkeypatch.setattr(compile_notice, "_said", set())  # a new process, as the command would be
+    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
     assert code == 0 and "compiled engine ready" in out
-    assert err.count("\n") == 1 and "not named by the key" in err and str(entries[2]) in err
+    assert err.count("\n") == 2 and "not named by the key" in err and str(entries[2]) in err
+    assert "compiling the engine for 2 objects (once, about" in err  # then rebuilt
     monkeypatch.setattr(engine, "_LOADED", {})
     nlp, removed, fallback = recorded(lambda: compile_instance(p1b()))  # the rebuilt one, found
     assert nlp.engine == "c" and removed == [] and fallback == []
@@ -399,6 +401,6 @@ def test_a_fifo_in_a_warmed_entry_neither_hangs_nor_breaks_warm(warmed, fresh, m
     link_to_dev_zero(entries[3] / cache.LIBRARY)
     no_compiler(monkeypatch, tmp_path)
     with deadline(60):
-        code, _, err = run_cli(["cache", "warm"], capsys)
+        code, _, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
     assert code == 0 and "not a regular file" in err and "no C compiler" in err
     assert len(err.splitlines()) == 2  # the entry removed, then why Pb takes the SX path

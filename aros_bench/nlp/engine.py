@@ -4,12 +4,15 @@ assembled into the reduced NLP that the flat path would give (same rows, bounds 
 
 `compile_instance` picks the engine: "c" for a Pb when a C compiler and a writable cache are at
 hand, else the flat SX translation (one line says why); `AROS_BENCH_ENGINE=sx` forces the flat path.
+A first compile for an object count says so on stderr first, with how long it should take
+(nlp/compile_notice.py).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import time
 import warnings
 from importlib.metadata import version as dist_version
 from pathlib import Path
@@ -25,7 +28,7 @@ from ..problem import motion
 from ..robot import data as robot_data
 from ..robot import frames, kinematics
 from ..robot.data import Robot
-from . import cache, point
+from . import cache, compile_notice, point
 from .assembly import Assembly, CompiledPoint, assemble, assembly
 from .compiled import CompiledNLP, compile_model
 from .point import (
@@ -171,16 +174,22 @@ def compiled_point(robot: Robot, n_objects: int) -> CompiledPoint:
             _LOADED[key] = loaded
             return loaded
         cache.discard(found[0].parent, "its library failed the self-check its manifest records")
-    cache.compiler_identity()  # without a compiler, say so before building the functions
+    identity = cache.compiler_identity()  # without a compiler, say so before building the functions
+    began = time.perf_counter()
     functions = point_functions(robot, n_objects)
     source = _source(functions, name)
+    compiles = not (cache.cache_dir() / cache.entry_name(name, source, identity)).is_dir()
+    if compiles:
+        compile_notice.say_compiling(key[0], n_objects)
     for _attempt in range(2):
         library = cache.library(name, source)
+        timed = {compile_notice.COMPILE_S: round(time.perf_counter() - began, 1)} if compiles else {}
         externals = _load(library)
         if externals is not None and _agrees(functions, externals):
             # only a checked library is findable by its recipe
             probes = [_probe(fn) for fn in functions.functions()]
-            cache.annotate(library, made_from, {"shape": functions.shape.to_json(), "probes": probes})
+            made = {"shape": functions.shape.to_json(), "probes": probes, **timed}
+            cache.annotate(library, made_from, made)
             _LOADED[key] = CompiledPoint(functions.shape, *externals[:3])
             return _LOADED[key]
         cache.discard(library.parent, "its library does not compute what its source does")
