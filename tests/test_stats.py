@@ -315,7 +315,7 @@ def test_a_verdict_is_the_cell_tables_show():
         (["run", "--problem", "P1a", "--starts", "0"], "--starts must be at least 1"),
         (["run", "--problem", "P1a", "--perturbed", "-1"], "--perturbed must be 0 or more"),
         (["run", "--problem", "P1a", "--starts", "60000", "--perturbed", "40001"], "100,001 solves"),
-        (["table", "RUN", "--table", "4"], "Invalid value for '--table'"),
+        (["table", "RUN", "--table", "5"], "Invalid value for '--table'"),
     ],
 )
 def test_bad_input(args, words, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""The commands that solve: run, bench, regress, reference. Each checks its flags, calls the
+"""The commands that solve: run, bench, reference (regress: cli/regress.py). Each checks its flags, calls the
 harness, and prints; none of them knows a solver or a model."""
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from ..solvers.base import WALL_MULTIPLE, cpu_kill_s
 from .options import listed, parse_angles, path_option, problem_options
 from .output import emit_table
 
-UPDATE_PERTURBED = 4  # regress --update: perturbed copies of start 0 a pinned row agrees with
 RUN_COLUMNS = [
     "problem",
     "dt",
@@ -318,103 +317,6 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
     return sum(
         n * (median(w) if w else cpu_kill_s(limit)) for (n, w), limit in zip(known, limits, strict=True)
     )
-
-
-@click.command("regress")
-@click.option(
-    "--baseline",
-    "baseline_file",
-    type=click.Path(path_type=Path),
-    default=Path("results/baseline.csv"),
-    show_default=True,
-)
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(path_type=Path),
-    default=Path("configs/ci.toml"),
-    show_default=True,
-)
-@path_option("--out", help="Where the re-run's records go (default results/runs/<UTC timestamp>).")
-@click.option(
-    "--update",
-    is_flag=True,
-    help="Rewrite the baseline from this run, on purpose: rows pinned only where shown stable.",
-)
-@click.option(
-    "--kernels",
-    "kernel_names",
-    multiple=True,
-    help="OpenBLAS kernels to run under (comma-separated or repeated): native (this machine's), other "
-    "(one more this CPU runs), all, or Haswell, Zen, Prescott, SkylakeX. Default: native; with "
-    "--update, all.",
-)
-@click.option(
-    "--perturbed",
-    type=click.IntRange(min=1),
-    default=UPDATE_PERTURBED,
-    show_default=True,
-    help="With --update: perturbed copies of start 0 that a pinned row must agree with.",
-)
-@click.option(
-    "-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes at once."
-)
-def regress_command(baseline_file, config_file, out, update, kernel_names, perturbed, jobs) -> None:
-    """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
-    from ..harness.config import load_config
-    from ..harness.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
-    from ..harness.run import sweep_out_dir
-    from ..harness.solve import new_run_id
-    from ..report.pinning import pinned_baseline
-    from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
-    from .progress import progress_bar
-
-    config = load_config(config_file)
-    names = listed(kernel_names)
-    kernels = resolve_kernels(
-        names or [ALL if update else NATIVE], lambda text: click.echo(f"note: {text}", err=True)
-    )
-    baseline = None if update else read_baseline(baseline_file)
-    for kernel in kernels[1:]:
-        probe(kernel)  # before any solve: a kernel OpenBLAS does not take fails at once
-    out = sweep_out_dir(out, False, False, new_run_id(), can_resume=False, can_force=False)
-    out.mkdir(parents=True, exist_ok=True)
-    records = {}
-    with progress_bar() as show:
-        records[kernels[0]] = run_native(config, out, perturbed if update else 0, show, jobs)
-    for kernel in kernels[1:]:
-        click.echo(
-            f"regress: {config.file} again under OPENBLAS_CORETYPE={kernel} ({out / kernel})", err=True
-        )
-        records[kernel] = run_under(kernel, config.file or config_file, out / kernel, jobs)
-    if update:
-        frame = pinned_baseline(kernels[0], records)
-        write_baseline(frame, baseline_file)
-        pinned = int(frame["pinned"].sum())
-        click.echo(
-            f"baseline {baseline_file} rewritten: {len(frame)} rows from {out}, {pinned} pinned "
-            f"(stable under {', '.join(kernels)} and {perturbed} perturbed copies), {len(frame) - pinned} "
-            "by status class only",
-            err=True,
-        )
-        return
-    failures, compared = [], 0
-    for kernel, kept in records.items():
-        result = compare(baseline, baseline_rows(kept), kernel if len(records) > 1 else None)
-        for line in result.warnings:
-            click.echo(f"warning: {line}", err=True)
-        for line in result.improvements:
-            click.echo(f"improvement: {line}")
-        failures += result.failures
-        compared += result.compared
-        if len(records) > 1:
-            matched = result.compared - len(result.failures)
-            click.echo(f"{kernel}: {matched} of {result.compared} rows match", err=True)
-    if failures:
-        click.echo(failure_table(failures))
-        click.echo(f"{len(failures)} of {compared} rows regressed; records: {out}", err=True)
-        raise SystemExit(1)
-    click.echo(f"{compared} rows match the baseline under {', '.join(records)}; records: {out}", err=True)
 
 
 @click.command("reference")
