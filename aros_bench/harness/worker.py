@@ -29,6 +29,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from ..solvers.base import WALL_MULTIPLE, WORKER_ENV, wall_backstop_s
 
@@ -266,24 +267,50 @@ def run_isolated(work: Callable[[], str], limit_s: float, memory_cap: int) -> Ou
 
 class Interrupts:
     """Ctrl-C both raised where it lands and kept as a flag that the sweep's loop checks at every
-    turn: an interrupt that lands inside a finalizer (a __del__, where Python can only print
-    "Exception ignored") still stops the sweep within one turn (0.2 s)."""
+    turn: an interrupt that lands inside a finalizer (a __del__, an at-fork hook, where Python can
+    only report it as "Exception ignored") still stops the sweep within one turn (0.2 s). So is a
+    SIGTERM or SIGHUP whose handler raises KeyboardInterrupt (the CLI's: they stop it as Ctrl-C
+    does). An interrupt kept so is not also reported: no "Exception ignored … Traceback" on stderr."""
 
     def __enter__(self) -> Interrupts:
         self.hit = False
-        self.previous = None
+        self.previous: dict[signal.Signals, Any] = {}
+        self.hook: Callable[[Any], object] | None = None
         if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._on_interrupt)
+            self.previous[signal.SIGINT] = signal.signal(signal.SIGINT, self._on_interrupt)
+            for sig in (signal.SIGTERM, signal.SIGHUP):
+                handler = signal.getsignal(sig)
+                if callable(handler):  # SIG_DFL, which ends the process, is left as it is
+                    self.previous[sig] = signal.signal(sig, self._flagging(handler))
+            self.hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         return self
 
     def _on_interrupt(self, signum, frame) -> None:
         self.hit = True
         raise KeyboardInterrupt
 
+    def _flagging(self, handler: Callable[[int, Any], Any]) -> Callable[[int, Any], None]:
+        def flagged(signum: int, frame: Any) -> None:
+            try:
+                handler(signum, frame)
+            except KeyboardInterrupt:
+                self.hit = True
+                raise
+
+        return flagged
+
+    def _unraisable(self, unraisable: Any) -> None:
+        if self.hit and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return  # kept as the flag: the sweep stops at its next turn
+        if self.hook is not None:
+            self.hook(unraisable)
+
     def check(self) -> None:
         if self.hit:
             raise KeyboardInterrupt
 
     def __exit__(self, *exc) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        if self.hook is not None and sys.unraisablehook == self._unraisable:
+            sys.unraisablehook = self.hook
