@@ -4,7 +4,9 @@ cache (nlp/cache.py) and the fallback when it cannot be had."""
 import json
 import os
 import shutil
+import signal
 import stat
+import subprocess
 import sys
 import threading
 import warnings
@@ -12,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from interruptible import children, finish, sigint_default, wait_for
 
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.models.pyomo_model import build_model
@@ -184,6 +187,31 @@ def test_concurrent_builds_agree_on_one_entry(fresh_engine, monkeypatch, tmp_pat
     assert len(found) == 4 and len(set(found)) == 1
     assert [p.name for p in fresh_engine.iterdir()] == [found[0].parent.name]  # no build folder left
     assert found[0].read_text() == "int x;"
+
+
+def test_an_interrupted_compile_leaves_no_compiler_running(fresh_engine, tmp_path):
+    """Ctrl-C while the compiler runs (in a session of its own): it goes too, and so does its folder."""
+    pid_file = tmp_path / "cc.pid"
+    stuck = write_script(
+        tmp_path / "stuckcc",
+        "import os, sys, time\nif '--version' in sys.argv: print('stuckcc 1.0'); sys.exit(0)\n"
+        f"open({str(pid_file)!r}, 'w').write(str(os.getpid()))\ntime.sleep(600)\n",
+    )
+    code = "from aros_bench.nlp import cache; cache.library('demo', 'int x;')"
+    env = {**os.environ, "CC": str(stuck), cache.CACHE_ENV: str(fresh_engine)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], env=env, stderr=subprocess.PIPE, text=True, preexec_fn=sigint_default
+    )
+    compiler = wait_for(
+        "the compiler to write its pid", lambda: pid_file.is_file() and pid_file.read_text(), proc
+    )
+    running = [p for p in children(proc.pid) if p.pid == int(compiler)]
+    assert running, "the compiler is not the child of the process that started it"
+    proc.send_signal(signal.SIGINT)
+    err = finish(proc, "the interrupted process to exit")
+    assert "KeyboardInterrupt" in err
+    assert not running[0].alive, "the compiler outlived the process it compiled for"
+    assert list(fresh_engine.iterdir()) == []  # its build folder went with it
 
 
 def test_a_changed_source_makes_a_new_entry(fresh_engine, monkeypatch, tmp_path):

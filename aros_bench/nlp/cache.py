@@ -232,10 +232,11 @@ def _compile(source: str, compiler_path: str, identity: str, folder: Path, extra
     try:
         _, stderr = process.communicate(timeout=COMPILE_TIMEOUT_S)
     except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
+        _kill_session(process)
         raise EngineUnavailable(f"compiling the engine took over {COMPILE_TIMEOUT_S} s: stopped") from None
+    except BaseException:  # Ctrl-C, SIGTERM: its own session would outlive us, so it goes first
+        _kill_session(process)
+        raise
     done = subprocess.CompletedProcess(command, process.returncode, "", stderr)
     if done.returncode != 0:
         first = (done.stderr.strip().splitlines() or ["no message"])[0]
@@ -249,6 +250,13 @@ def _compile(source: str, compiler_path: str, identity: str, folder: Path, extra
     }
     (folder / MANIFEST).write_text(json.dumps(manifest))
     _protect(folder)
+
+
+def _kill_session(process: subprocess.Popen) -> None:
+    """The compiler and every pass it started, killed and reaped."""
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(process.pid, signal.SIGKILL)
+    process.communicate()
 
 
 def _rewrite_manifest(entry: Path, manifest: dict) -> None:
