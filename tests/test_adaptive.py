@@ -122,7 +122,7 @@ def test_a_scene_whose_start_posture_touches_an_obstacle_gets_a_clear_status(tmp
     out = tmp_path / "run"
     result = cli(
         "run", "--scene", str(scene_file), "--part", "b", "--grid", "adaptive", "--solver", "uno-filtersqp",
-        "--out", str(out), timeout=120,
+        "--out", str(out),
     )  # fmt: skip
     assert result.returncode == 1  # nothing was solved
     (record,) = read_records(out)

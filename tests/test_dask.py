@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from dask_preload import KILLER
 from dask_preload import register as register_killer
-from interruptible import sigint_default
+from interruptible import WAIT_S, finish, sigint_default, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.harness.config import load_config
@@ -47,7 +47,7 @@ def free_loopback_port() -> int:
         return sock.getsockname()[1]
 
 
-def wait_for_port(port: int, timeout_s: float = 60.0) -> None:
+def wait_for_port(port: int, timeout_s: float = WAIT_S) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         with socket.socket() as sock:
@@ -90,14 +90,14 @@ class Cluster:
     def wait_for_workers(self, count: int) -> None:
         from distributed import Client
 
-        with Client(self.address, timeout=30) as client:
-            client.wait_for_workers(count, timeout=120)
+        with Client(self.address, timeout=120) as client:
+            client.wait_for_workers(count, timeout=WAIT_S)
 
     def jobs_started_twice(self) -> int:
         """Jobs of any sweep on this cluster whose start the ledger holds twice (harness/dask_task.py)."""
         from distributed import Client
 
-        with Client(self.address, timeout=30) as client:
+        with Client(self.address, timeout=120) as client:
             events = client.get_events()
         return sum(
             1 for topic, found in events.items() if topic.startswith("aros-bench:") and len(found) == 2
@@ -132,10 +132,8 @@ def lines(out: Path) -> list[dict]:
     return [json.loads(line) for line in text.splitlines()]
 
 
-def wait_for_records(out: Path, count: int, timeout_s: float = 120.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and len(read_records(out)) < count:
-        time.sleep(0.05)
+def wait_for_records(out: Path, count: int, proc: subprocess.Popen) -> None:
+    wait_for(f"{count} records in {out}", lambda: len(read_records(out)) >= count, proc)
 
 
 def pb_bench(tmp_path: Path, out: Path) -> list[str]:
@@ -189,9 +187,9 @@ def test_a_killed_dask_worker_costs_no_record(tmp_path, cluster):
         here = cluster(2, scheduler_env={"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": allowed})
         out = tmp_path / f"out{allowed}"
         proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
-        wait_for_records(out, 2)
+        wait_for_records(out, 2, proc)
         here.workers[0].kill()  # mid-solve: each solve takes about a second
-        _, err = proc.communicate(timeout=300)
+        err = finish(proc, "the sweep to finish on the worker left")
         assert proc.returncode == 0, err
         records = lines(out)
         assert len(records) == 12, err
@@ -204,9 +202,9 @@ def test_a_lost_scheduler_stops_the_sweep_with_one_line_and_keeps_what_finished(
     here = cluster(1)
     out = tmp_path / "out"
     proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
-    wait_for_records(out, 2)
+    wait_for_records(out, 2, proc)
     here.processes[0].kill()  # the scheduler
-    _, err = proc.communicate(timeout=120)
+    err = finish(proc, "the sweep to stop once its scheduler is gone")
     assert proc.returncode == 2, err
     assert "Traceback" not in err and "ERROR" not in err, err
     assert err.strip().splitlines()[-1].startswith("aros-bench: error: lost the Dask scheduler"), err
@@ -242,28 +240,36 @@ def test_ctrl_c_leaves_whole_lines_and_resume_finishes_on_the_other_backend(tmp_
     out = tmp_path / "out"
     command = pb_bench(tmp_path, out)
     proc = start([*command, *first], preexec_fn=sigint_default)
-    wait_for_records(out, 2)
+    wait_for_records(out, 2, proc)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    err = finish(proc, "the sweep to exit after SIGINT")
     assert proc.returncode == 130, err
     assert "Traceback" not in err and err.strip().endswith("aros-bench: interrupted"), err
     before = lines(out)
     assert 2 <= len(before) < 12
-    finished = subprocess.run([*command, "--resume", *then], capture_output=True, text=True, timeout=300)
+    finished = subprocess.run([*command, "--resume", *then], capture_output=True, text=True, timeout=WAIT_S)
     assert finished.returncode == 0, finished.stderr
     after = lines(out)
     assert len(after) == 12 and after[: len(before)] == before
     no_duplicates(after)
 
 
+# The command as `python -m aros_bench` runs it, timed from main() on: the imports before it (a few
+# seconds of CPU, many more on a loaded machine) are not what these tests bound.
+TIMED_MAIN = (
+    "import sys, time\nfrom aros_bench.cli.app import main\n"
+    "began = time.monotonic()\ncode = main(sys.argv[1:])\n"
+    "print(f'main took {time.monotonic() - began:.3f}')\nsys.exit(code)\n"
+)
+
+
 def _one_line_exit_2(args: list[str], limit_s: float = 10.0) -> str:
-    began = time.monotonic()
     done = subprocess.run(
-        [sys.executable, "-m", "aros_bench", *args], capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", TIMED_MAIN, *args], capture_output=True, text=True, timeout=WAIT_S
     )
-    took = time.monotonic() - began
     assert done.returncode == 2, done.stderr
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+    took = float(done.stdout.strip().splitlines()[-1].removeprefix("main took "))
     assert took < limit_s, f"{took:.1f} s"
     return done.stderr
 

@@ -5,7 +5,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from interruptible import sigint_default
+from interruptible import Process, finish, process, sigint_default, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.store.reading import read_records
@@ -427,7 +427,6 @@ def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_pat
     import signal
     import subprocess
     import sys
-    import time
 
     pids = tmp_path / "pids"
     exe = tmp_path / "sleeper"
@@ -453,26 +452,22 @@ def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_pat
         preexec_fn=sigint_default,
     )
 
-    def alive(pid: int) -> bool:
-        try:
-            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-        except FileNotFoundError:
-            return False
-        return state not in ("Z", "X")
+    def both_started() -> list[Process]:
+        text = pids.read_text() if pids.exists() else ""
+        found = text.split()
+        return [process(int(pid)) for pid in found] if len(found) == 2 and text.endswith("\n") else []
 
-    deadline = time.monotonic() + 60
-    while not (pids.exists() and len(pids.read_text().split()) == 2) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    started = [int(pid) for pid in pids.read_text().split()]
-    assert len(started) == 2 and all(alive(pid) for pid in started)
+    started = wait_for("the solver and its child to write their pids", both_started, proc)
+    assert all(p.alive for p in started)
     assert any(scratch.iterdir()), "the worker's scratch folder (holding problem.nl) should exist"
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=30)
-    assert proc.returncode == 130
-    deadline = time.monotonic() + 5
-    while any(alive(pid) for pid in started) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not any(alive(pid) for pid in started), "every process the solve started dies with it"
+    err = finish(proc, "the sweep to exit after SIGINT")
+    assert proc.returncode == 130, err
+    wait_for(
+        "every process the solve started to die with it",
+        lambda: not any(p.alive for p in started),
+        timeout_s=60,
+    )
     assert not list(scratch.iterdir()), "and its temporary files go"
     assert not read_records(out), "an interrupted solve leaves no record"
 
@@ -568,15 +563,9 @@ def test_log_names_never_collide():
 
 
 def test_abandoning_a_worker_already_reaped_is_harmless():
-    import time
-
     from aros_bench.harness.worker import Worker
 
     worker = Worker.start(lambda: "done", limit_s=10.0, memory_cap=4 << 30)
-    deadline = time.monotonic() + 10
-    outcome = None
-    while outcome is None and time.monotonic() < deadline:
-        outcome = worker.poll()
-        time.sleep(0.05)
-    assert outcome is not None and outcome.payload == "done"
+    outcome = wait_for("the worker to end", worker.poll)
+    assert outcome.payload == "done"
     worker.abandon()  # the interrupt came after the worker was reaped: no ECHILD, no double close

@@ -6,14 +6,13 @@ import signal
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 import reference_fk
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from interruptible import sigint_default
+from interruptible import WAIT_S, finish, sigint_default, solve_workers, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.harness.config import load_config
@@ -48,10 +47,11 @@ def test_same_sweep_twice_gives_the_same_objectives(tmp_path):
 
 def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
     config_file = tmp_path / "c.toml"
-    # fast solves first, then slow ones that are still running when the interrupt comes
+    # fast solves first, then slow ones that are still running when the interrupt comes (10 CPU
+    # seconds each at most: --resume runs them all again on a machine that may be loaded)
     config_file.write_text(
         'problems = ["P1a", "P2a", "P4b"]\ndts = [0.025]\n'
-        'solvers = ["ipopt", "scipy-trust-constr"]\ntime_limit_s = 60\n'
+        'solvers = ["ipopt", "scipy-trust-constr"]\ntime_limit_s = 10\n'
     )
     out = tmp_path / "run"
     command = [
@@ -67,36 +67,25 @@ def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=sigint_default
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(read_records(out)) < 3:
-        time.sleep(0.2)
+
+    def running_a_4th() -> list:
+        return solve_workers(proc.pid) if len(read_records(out)) >= 3 else []
+
+    workers = wait_for("3 records and the solve worker of a 4th job", running_a_4th, proc)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
+    err = finish(proc, "the sweep to exit after SIGINT")
     assert proc.returncode == 130, err
-    assert "Traceback" not in err
+    assert "Traceback" not in err, err
     kept = read_records(out)
     assert 3 <= len(kept) < 6
     lines = (out / "records.jsonl").read_text().splitlines()
     assert all(json.loads(line) for line in lines)  # every line whole
-    assert not _children_of(proc.pid)
-    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=300)
+    assert not [w for w in workers if w.alive], "a solve worker outlived the sweep"
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=WAIT_S)
     assert resumed.returncode == 0, resumed.stderr
     final = read_records(out)
     keys = [(r["problem"], r["N_T"], r["solver"]) for r in final]
     assert len(final) == 6 and len(set(keys)) == 6
-
-
-def _children_of(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                found.append(int(entry.name))
-    return found
 
 
 coordinate = st.floats(-200.0, 200.0)

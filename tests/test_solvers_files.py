@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hs071 import F_STAR, hs071
+from interruptible import wait_for
 
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -144,10 +145,7 @@ def test_timeout_kills_the_process(nlp, tmp_path, monkeypatch):
     assert time.perf_counter() - start < 5.0
     assert result.claim == Claim.TIME_LIMIT and result.x is None
     pids = [int((tmp_path / f"{which}.pid").read_text()) for which in ("sh", "sleep")]
-    deadline = time.monotonic() + 3.0
-    while not all(gone(pid) for pid in pids) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert all(gone(pid) for pid in pids)
+    wait_for("the executable and its child to die with the solve", lambda: all(map(gone, pids)), timeout_s=60)
 
 
 @pytest.mark.parametrize("with_log", [True, False])
