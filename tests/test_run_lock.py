@@ -3,6 +3,7 @@ that another aros-bench is writing gets one line and exit 2, and touches none of
 
 from __future__ import annotations
 
+import select
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,7 @@ import pytest
 
 from aros_bench.store.files import LOCK_FILE, hold_folder_lock
 
+WAIT_S = 300.0  # a loaded machine takes seconds to import the package; a passing test never waits so long
 CONFIG = 'problems = ["P1a"]\nsolvers = ["ipopt"]\n'
 
 
@@ -26,7 +28,8 @@ def held(tmp_path) -> Path:
     )
     holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
-        line = holder.stdout.readline()  # waits for the event, not for a time
+        ready, _, _ = select.select([holder.stdout], [], [], WAIT_S)  # the event, within a deadline
+        line = holder.stdout.readline() if ready else f"nothing within {WAIT_S:g} s"
         assert line.strip() == "locked", f"the holder never said it held the lock (got {line!r})"
         yield folder
     finally:
