@@ -22,7 +22,12 @@ def run_json(capsys, tmp_path, *args):
 def test_a_pb_record_splits_its_cpu(capsys, tmp_path, solver):
     record = run_json(capsys, tmp_path, "--problem", "P1b", "--dt", "0.1", "--solver", solver)
     assert record["engine"] in ("c", "sx")
-    assert 0 < record["eval_s"] <= record["cpu_s"]
+    # ipopt's eval_s is casadi's own t_proc_nlp_* statistic, read from the process CPU clock. While
+    # the solve's RLIMIT_CPU is armed, Linux samples that clock at the scheduler tick (4 ms here), so
+    # on this 50 ms solve it can sum to 0 under load (seen in 2 of 3 loaded suite runs). Our own
+    # callbacks' clock (uno's) is the thread's, exact: > 0 there.
+    low_ok = record["eval_s"] >= 0 if solver == "ipopt" else record["eval_s"] > 0
+    assert low_ok and record["eval_s"] <= record["cpu_s"]
     assert record["solver_s"] == pytest.approx(record["cpu_s"] - record["eval_s"], abs=1e-12)
     assert record["check_s"] > 0  # the dense check ran
 
