@@ -67,8 +67,7 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
         names or [ALL if update else NATIVE], lambda text: click.echo(f"note: {text}", err=True)
     )
     baseline = None if update else read_baseline(baseline_file)
-    for kernel in kernels[1:]:
-        probe(kernel)  # before any solve: a kernel OpenBLAS does not take fails at once
+    reported = {kernel: probe(kernel) for kernel in kernels[1:]}  # before any solve: fails at once
     out = sweep_out_dir(out, False, False, new_run_id(), can_resume=False, can_force=False)
     out.mkdir(parents=True, exist_ok=True)
     records = {}
@@ -78,7 +77,7 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
         click.echo(
             f"regress: {config.file} again under OPENBLAS_CORETYPE={kernel} ({out / kernel})", err=True
         )
-        records[kernel] = run_under(kernel, config.file or config_file, out / kernel, jobs)
+        records[kernel] = run_under(kernel, reported[kernel], config.file or config_file, out / kernel, jobs)
     if update:
         frame = pinned_baseline(kernels[0], records)
         write_baseline(frame, baseline_file)

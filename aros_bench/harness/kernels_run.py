@@ -95,9 +95,9 @@ def probe(kernel: str) -> str:
     return reported
 
 
-def run_under(kernel: str, config_file: Path, out: Path, jobs: int = 1) -> list[dict]:
-    """The config's start-0 solves in a new process whose OpenBLAS runs `kernel`."""
-    reported = probe(kernel)
+def run_under(kernel: str, reported: str, config_file: Path, out: Path, jobs: int = 1) -> list[dict]:
+    """The config's start-0 solves in a new process whose OpenBLAS runs `kernel`, which `probe`
+    found reported as `reported`."""
     command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config_file), "--out", str(out)]
     command += ["-j", str(jobs)]
     done = subprocess.run(
