@@ -304,7 +304,7 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
 
     from ..store.reading import read_records
 
-    held = read_records(out) if out is not None and (out / "records.jsonl").is_file() else []
+    held = read_records(out) if out is not None else []  # [] where --out holds no records
     walls: dict[tuple, list[float]] = {}
     for r in held:
         if (r.get("grid") or "fixed") == "fixed":  # an absent solver's record has no wall time: 0 s
