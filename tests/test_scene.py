@@ -1,11 +1,14 @@
+import dataclasses
 import math
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
 from aros_bench import problems_dir
+from aros_bench.cli.app import cli
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.problem.motion import time_grid
@@ -166,3 +169,23 @@ def test_bad_robot_file_names_file_and_key(tmp_path):
 def test_unknown_problem(problem):
     with pytest.raises(UserError, match="unknown problem"):
         resolve_scene(problem, None, None)
+
+
+@pytest.mark.parametrize(
+    ("scene_name", "part", "shown"),
+    [("mine", "a", "mine_a"), ("mine", "b", "mine_b"), ("scene2", "a", "scene2a"), ("P3", "b", "P3b")],
+)
+def test_a_scene_name_and_its_part_stay_apart(tmp_path, scene_name, part, shown):
+    """A name ending in a letter gets "_" before the part; after a digit it glues, as in P1a."""
+    path = write(tmp_path, MINIMAL.replace('name = "S"', f'name = "{scene_name}"'))
+    scene, _ = resolve_scene(None, path, "a")
+    instance = dataclasses.replace(resolve_instance(scene, "a", None), part=part)
+    assert instance.name == shown
+
+
+def test_an_exported_scene_file_is_named_with_the_separator(tmp_path, monkeypatch):
+    path = write(tmp_path, MINIMAL.replace('name = "S"', 'name = "mine"'))
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(cli, ["export", "--scene", str(path), "--part", "a", "--format", "nl"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "mine_a.nl").is_file() and not (tmp_path / "minea.nl").exists()

@@ -27,6 +27,7 @@ import click
 
 from ..errors import UserError
 from ..harness.status import Status
+from ..problem.instance import problem_name
 from .options import kept_records, parse_angles, path_option, problem_options, record_filters
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
@@ -70,11 +71,12 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
         raise UserError(f"--run: no run directory {run_dir}")
     scene, part = resolve_scene(problem, scene_file, part)
     if part != "b":
-        raise UserError(f"plot draws a Pb motion; {scene.name}a has none (use {scene.name}b or --part b)")
+        pa, pb = problem_name(scene.name, "a"), problem_name(scene.name, "b")
+        raise UserError(f"plot draws a Pb motion; {pa} has none (use {pb} or --part b)")
     if dt is None and grid == "adaptive":
         dt = 0.1
     if dt is None:
-        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+        raise UserError(f"{problem_name(scene.name, 'b')} needs --dt (e.g. --dt 0.05)")
     time_grid(dt)  # an invalid Δ is bad input before anything is read or solved
 
     if run_dir is not None:
@@ -84,7 +86,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg goes without --run: the record holds its own θf")
         records = read_run_records(run_dir)
-        found = find_record(records, f"{scene.name}b", scene.sha256, dt, solver, grid)
+        found = find_record(records, problem_name(scene.name, "b"), scene.sha256, dt, solver, grid)
         instance, theta_b = record_instance(found)
         status, working = found.get("status"), found.get("working_set")
     else:

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..models.catalog import reference_posture, resolve_instance
-from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance
+from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance, problem_name
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, load_scene
 from ..store.files import write_text_atomic
@@ -93,11 +93,11 @@ def problem_instance(
     if part == "a" or theta_f_deg is not None or scene.reference is not None:
         return resolve_instance(scene, part, dt, theta_f_deg)
     if dt is None:
-        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+        raise UserError(f"{problem_name(scene.name, 'b')} needs --dt (e.g. --dt 0.05)")
     grid = time_grid(dt)  # bad input before the reference solve runs
     theta_f, reason = reference_theta_f(scene, new_run_id(), time_limit_s)
     if theta_f is None:
-        raise UserError(f"{scene.name}b has no final posture θf: {reason}")
+        raise UserError(f"{problem_name(scene.name, 'b')} has no final posture θf: {reason}")
     return bounce_posture_instance(scene, grid, theta_f)
 
 
@@ -137,7 +137,9 @@ def write_reference(
     if not os.access(path, os.W_OK):
         raise UserError(f"{scene.shown}: not writable, so its [reference] cannot be written")
     flag = (
-        f"--problem {scene.name}a" if path.resolve().parent.name == "problems" else f"--scene {path} --part a"
+        f"--problem {problem_name(scene.name, 'a')}"
+        if path.resolve().parent.name == "problems"
+        else f"--scene {path} --part a"
     )
     solve = reference_final_posture(scene, flag, time_limit_s, solver=solver, starts=starts)
     if solve.theta_f_rad is None:

@@ -13,6 +13,7 @@ from typing import Any
 
 from ..errors import UserError
 from ..models.catalog import resolve_instance, resolve_scene
+from ..problem.instance import problem_name
 from ..problem.motion import time_grid
 from ..solvers import registry
 from ..store.files import hold_folder_lock
@@ -139,16 +140,20 @@ def sweep_config(request: RunRequest) -> SweepConfig:
     scene, part = resolve_scene(request.problem, request.scene_file, request.part)
     adaptive = request.grid == "adaptive"
     if adaptive and part == "a":
-        raise UserError(f"--grid adaptive is for a Pb (the trajectory); {scene.name}a has no time grid")
+        raise UserError(
+            f"--grid adaptive is for a Pb (the trajectory); {problem_name(scene.name, 'a')} has no time grid"
+        )
     if request.certify and part == "a":
-        raise UserError(f"--certify is for a Pb (the trajectory); {scene.name}a has no time grid")
+        raise UserError(
+            f"--certify is for a Pb (the trajectory); {problem_name(scene.name, 'a')} has no time grid"
+        )
     if adaptive and request.dt is None:
         request = dataclasses.replace(request, dt=ADAPTIVE_DT)
     theta_f_deg = tuple(request.theta_f_deg) if request.theta_f_deg is not None else None
     if part == "a" or theta_f_deg is not None or scene.reference is not None:
         resolve_instance(scene, part, request.dt, theta_f_deg)  # checks Δ and θf
     elif request.dt is None:
-        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+        raise UserError(f"{problem_name(scene.name, 'b')} needs --dt (e.g. --dt 0.05)")
     else:
         time_grid(request.dt)
     spec = ProblemSpec(request.problem, request.scene_file, part, theta_f_deg)

@@ -17,6 +17,7 @@ from ..problem.instance import (
     Instance,
     bounce_posture_instance,
     final_posture_instance,
+    problem_name,
 )
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, SceneWarning, load_scene, packaged_scene_file, scene_warnings
@@ -101,12 +102,12 @@ def resolve_instance(
     """Instance for a part of a scene; Pb takes θf from --theta-f-deg or the scene's [reference]."""
     if part == "a":
         if dt is not None:
-            raise UserError(f"--dt applies to Pb problems only, not to {scene.name}a")
+            raise UserError(f"--dt applies to Pb problems only, not to {problem_name(scene.name, 'a')}")
         if theta_f_deg is not None:
             raise UserError("--theta-f-deg applies to Pb problems only")
         return final_posture_instance(scene)
     if dt is None:
-        raise UserError(f"{scene.name}b needs --dt (e.g. --dt 0.05)")
+        raise UserError(f"{problem_name(scene.name, 'b')} needs --dt (e.g. --dt 0.05)")
     grid = time_grid(dt)
     if theta_f_deg is not None:
         theta_f = check_final_posture(
@@ -115,7 +116,10 @@ def resolve_instance(
     else:
         reference = reference_posture(scene)
         if reference is None:
-            raise UserError(f"{scene.name}b needs θf: {scene.shown} has no [reference]; give --theta-f-deg")
+            raise UserError(
+                f"{problem_name(scene.name, 'b')} needs θf: {scene.shown} has no [reference]; "
+                "give --theta-f-deg"
+            )
         theta_f = reference
     return bounce_posture_instance(scene, grid, theta_f)
 

@@ -17,6 +17,12 @@ JOINTS = tuple(range(1, N_JOINTS + 1))
 LIMITED_JOINTS = tuple(j for j in JOINTS if j != SPREAD_JOINT)  # joints with limit rows
 
 
+def problem_name(scene_name: str, part: str) -> str:
+    """A scene's part as tables and file names show it: glued after a digit as the paper writes
+    them (P1a, S000b), after "_" otherwise, so that a scene "mine" gives mine_a, not "minea"."""
+    return f"{scene_name}{part}" if scene_name[-1:].isdigit() else f"{scene_name}_{part}"
+
+
 @dataclass(frozen=True)
 class Instance:
     scene: Scene
@@ -27,7 +33,7 @@ class Instance:
 
     @property
     def name(self) -> str:
-        return f"{self.scene.name}{self.part}"
+        return problem_name(self.scene.name, self.part)
 
     @property
     def bounce_grid(self) -> TimeGrid:
