@@ -137,6 +137,20 @@ def test_no_compiler_falls_back_with_one_line(scenes, fresh_engine, monkeypatch)
     assert not fresh_engine.exists() or not any(fresh_engine.iterdir())
 
 
+@pytest.mark.parametrize("given", ["/nonexistent/bin/cc", "no-such-compiler-here", "not-executable"])
+def test_an_invalid_cc_is_named_not_replaced(scenes, fresh_engine, monkeypatch, tmp_path, given):
+    """$CC names nothing that runs: one line naming $CC and its value, even when cc is on PATH
+    (issue 22 item 29), never a silent cc instead."""
+    if given == "not-executable":
+        given = str(tmp_path / "plain-file")
+        Path(given).write_text("int main;\n")
+    monkeypatch.setenv("CC", given)
+    with pytest.raises(cache.EngineUnavailable) as caught:
+        cache.compiler()
+    assert f"$CC={given!r}" in str(caught.value) and "\n" not in str(caught.value)
+    assert f"$CC={given!r}" in fallback_warning(scenes)
+
+
 def test_compile_failure_falls_back_and_leaves_nothing(scenes, fresh_engine, monkeypatch, tmp_path):
     failing = write_script(
         tmp_path / "badcc",

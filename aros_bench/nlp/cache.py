@@ -74,9 +74,16 @@ def cache_dir() -> Path:
 
 
 def compiler() -> str:
-    """The C compiler's path: $CC, else cc, else gcc."""
-    for name in (os.environ.get(COMPILER_ENV), "cc", "gcc"):
-        if name and (found := shutil.which(name)):
+    """The C compiler's path: $CC when set (EngineUnavailable if it names no executable: no other
+    compiler is silently taken instead), else cc, else gcc."""
+    given = os.environ.get(COMPILER_ENV, "").strip()
+    if given:
+        if found := shutil.which(given):
+            return found
+        why = "it names no executable (a path, or a name on PATH): set CC to one, or unset it for cc"
+        raise EngineUnavailable(f"no C compiler at $CC={given!r}: {why}")
+    for name in ("cc", "gcc"):
+        if found := shutil.which(name):
             return found
     raise EngineUnavailable("no C compiler found (cc, gcc or $CC)")
 
@@ -237,9 +244,8 @@ def _compile(source: str, compiler_path: str, identity: str, folder: Path, extra
     except BaseException:  # Ctrl-C, SIGTERM: its own session would outlive us, so it goes first
         _kill_session(process)
         raise
-    done = subprocess.CompletedProcess(command, process.returncode, "", stderr)
-    if done.returncode != 0:
-        first = (done.stderr.strip().splitlines() or ["no message"])[0]
+    if process.returncode != 0:
+        first = (stderr.strip().splitlines() or ["no message"])[0]
         raise EngineUnavailable(f"compiling the engine failed ({compiler_path}): {first}")
     library_sha256 = hashlib.sha256((folder / LIBRARY).read_bytes()).hexdigest()
     manifest = {
