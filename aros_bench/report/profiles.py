@@ -39,6 +39,7 @@ from matplotlib.lines import Line2D
 from .cells import highest_jobs, solver_order
 from .figures import save
 from .pairs import SOLVED_RULE, PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
+from .ticks import plain_log_ticks
 
 TIME_FLOOR_S = 1e-6
 OBJECTIVE_FLOOR = 1e-12
@@ -258,6 +259,7 @@ def objective_figure(records: list[dict], stem: Path) -> list[Path]:
         ax.axvline(sum(parts) - 0.5, color="0.4", lw=1.2)
     ax.set_yscale("log")
     ax.set_ylim(lowest / 1.3, highest * 1.6)
+    plain_log_ticks(ax.yaxis)
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
     ax.set_xticks(range(len(pairs)), [_tick(pair, best) for pair in pairs], fontsize=7.5)
     ax.set_xlim(-0.5, len(pairs) - 0.5)
