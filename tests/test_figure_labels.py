@@ -1,17 +1,29 @@
-"""What the objective figure says (issue 22 item 12), read off the matplotlib objects after an Agg
-draw: its log ticks are plain numbers."""
+"""What the margins and objective figures say (issue 22 items 3 and 12), read off the matplotlib
+objects after an Agg draw: the margins figure draws both clearances and its legend says which is
+which and which curves are out of view; the objective figure's log ticks are plain numbers."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import matplotlib
+import numpy as np
 import pytest
 
 matplotlib.use("Agg")
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from aros_bench.report import profiles
+from aros_bench.models.geometry import ellipsoid_margin
+from aros_bench.models.margins import margins_at, object_names, theta_at
+from aros_bench.report import margins_plot, profiles
+from aros_bench.report.lookup import record_instance
+from aros_bench.report.page import _motion_text
 from aros_bench.report.ticks import plain_log_ticks
+from aros_bench.robot.kinematics import NUMPY, posture
+
+PAPER = Path(__file__).resolve().parents[1] / "results" / "paper" / "records.jsonl"
 
 
 def drawn(monkeypatch, module, make):
@@ -23,6 +35,114 @@ def drawn(monkeypatch, module, make):
     (fig,) = figures
     FigureCanvasAgg(fig).draw()
     return fig
+
+
+def legend_texts(fig) -> list[str]:
+    return [t.get_text() for legend in fig.legends for t in legend.get_texts()]
+
+
+def by_gid(fig) -> dict[str, object]:
+    return {line.get_gid(): line for ax in fig.axes for line in ax.get_lines() if line.get_gid()}
+
+
+def paper_record(problem: str, dt: float, solver: str) -> dict:
+    """Start 0, repeat 0 of an instance and solver in the committed paper run."""
+    for line in PAPER.read_text().splitlines():
+        record = json.loads(line)
+        key = (record["problem"], record["dt"], record["solver"], record.get("start"), record.get("repeat"))
+        if key == (problem, dt, solver, 0, 0):
+            return record
+    pytest.skip(f"results/paper has no {problem} Δ = {dt} {solver} record")
+
+
+@pytest.fixture(scope="module")
+def p3b_record():
+    """The issue's example: P3b, Δ = 0.05, uno-filtersqp."""
+    return paper_record("P3b", 0.05, "uno-filtersqp")
+
+
+def zero_clearance_margins(instance, taus, theta_b) -> np.ndarray:
+    """Per object the smallest margin over the spheres at clearance 0, from the geometry alone."""
+    body = posture(instance.scene.robot, list(theta_at(instance, taus, theta_b)), NUMPY)
+    objects = [*instance.scene.obstacles, instance.scene.target]
+    return np.array(
+        [
+            np.min(
+                [np.broadcast_to(ellipsoid_margin(c, r, obj, 0.0), taus.shape) for c, r in body.spheres],
+                axis=0,
+            )
+            for obj in objects
+        ]
+    )
+
+
+def test_margins_figure_draws_both_clearances(monkeypatch, p3b_record, tmp_path):
+    instance, theta_b = record_instance(p3b_record)
+    fig = drawn(
+        monkeypatch,
+        margins_plot,
+        lambda: margins_plot.margins_figure(instance, theta_b, "uno-filtersqp", tmp_path / "m"),
+    )
+    lines = by_gid(fig)
+    names = object_names(instance)
+    assert set(lines) == {f"{kind}:{name}" for kind in ("model", "zero") for name in names}
+    taus = np.array([0.2, 0.372, 0.6, 0.9])
+    model = margins_at(instance, taus, theta_b).min(axis=1)
+    zero = zero_clearance_margins(instance, taus, theta_b)
+    for o, name in enumerate(names):
+        for kind, expected in (("model", model[o]), ("zero", zero[o])):
+            x, y = lines[f"{kind}:{name}"].get_data()
+            k = np.searchsorted(x, taus)
+            assert np.allclose(x[k], taus, atol=1e-12)
+            assert np.allclose(y[k], expected, rtol=1e-9), (kind, name)
+        assert np.all(model[o] <= zero[o] + 1e-12)  # a clearance only shrinks the margin
+    # the issue's numbers: below 1 with the model's clearances, the record's 1.081 at clearance 0
+    o1 = names.index("O1")
+    assert model[o1, 1] < 1.0
+    assert zero[o1, 1] == pytest.approx(p3b_record["dense_min_margin"], abs=1e-9)
+    texts = legend_texts(fig)
+    assert any(t.startswith("solid: model's clearances") and "ε_obs = 5 mm" in t for t in texts)
+    assert any(t.startswith("dashed: clearance 0") for t in texts)
+    assert "smallest, clearance 0: 1.081 at τ = 0.372, sphere 19 vs O1" in texts
+    assert any(t.startswith("smallest, model's clearances: 0.9") for t in texts)
+    styles = {kind: lines[f"{kind}:O1"].get_linestyle() for kind in ("model", "zero")}
+    assert styles["model"] == "-" and styles["zero"] != "-"
+
+
+@pytest.mark.parametrize(
+    ("problem", "solver", "far", "said"),
+    [
+        ("P2b", "ipopt", "O1", "O1 (obstacle): above 2.5 throughout, not in view"),  # O1 ≥ 4.1 here
+        ("P4b", "uno-filtersqp", "O2", "O2 (obstacle): dashed above 2.5 throughout"),  # 2.28 / 2.72
+    ],
+)
+def test_curves_above_the_axis_say_so(monkeypatch, tmp_path, problem, solver, far, said):
+    instance, theta_b = record_instance(paper_record(problem, 0.05, solver))
+    fig = drawn(
+        monkeypatch,
+        margins_plot,
+        lambda: margins_plot.margins_figure(instance, theta_b, solver, tmp_path / "m"),
+    )
+    texts = legend_texts(fig)
+    assert said in texts
+    others = [t for t in texts if t.endswith(("(obstacle)", "(target)")) or "throughout" in t]
+    assert len(others) == len(object_names(instance))
+    assert [t for t in others if "above" in t] == [said]  # the objects in view say nothing of the kind
+    (ax,) = fig.axes
+    top = ax.get_ylim()[1]
+    assert top == margins_plot.SHOWN_ABOVE
+    kind = "model" if "not in view" in said else "zero"
+    assert np.all(by_gid(fig)[f"{kind}:{far}"].get_ydata() > top)
+
+
+def test_page_text_and_caption_name_their_clearance(p3b_record):
+    text = _motion_text(p3b_record)
+    assert "collision-free on the dense check (clearance 0; smallest margin 1.081 at τ = 0.372" in text
+    certified = dict(p3b_record, certified=True)
+    assert "certified in continuous time (the model's clearances)" in _motion_text(certified)
+    caption = margins_plot.margins_caption(record_instance(p3b_record)[0])
+    assert "Solid: the model's clearances (ε_obs = 5 mm; target ε0(1 − τ), ε0 = 10 mm)" in caption
+    assert "dashed: clearance 0" in caption
 
 
 # ------------------------------------------------------------------------------ the objective figure

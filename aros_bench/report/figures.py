@@ -390,5 +390,5 @@ def motion_figures(
         "scene": scene_figure(instance, theta_b, label, out_dir / f"{stem}_scene", data),
         "joints": joints_figure(instance, theta_b, label, out_dir / f"{stem}_joints", data),
         "speed": speed_figure(instance, theta_b, label, out_dir / f"{stem}_speed", data),
-        "margins": margins_figure(instance, theta_b, label, out_dir / f"{stem}_margins", working),
+        "margins": margins_figure(instance, theta_b, label, out_dir / f"{stem}_margins", working, data.dense),
     }

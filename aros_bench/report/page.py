@@ -41,6 +41,7 @@ from ..store.reading import read_run_records
 from . import figures, profiles, sgm
 from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance
+from .margins_plot import margins_caption
 from .pairs import unperturbed
 from .split import cpu_split_markdown
 from .tables import render
@@ -151,13 +152,14 @@ def _motion_text(record: dict) -> str:
         else "—"
     )
     if _collision_free(record):
-        verdict = f"collision-free on the dense check (smallest margin {margin:.3f} at {spot})"
+        verdict = f"collision-free on the dense check (clearance 0; smallest margin {margin:.3f} at {spot})"
     elif margin is not None:
-        verdict = f"**collides between grid points** (smallest margin {margin:.3f} at {spot})"
+        verdict = f"**collides between grid points** (clearance 0; smallest margin {margin:.3f} at {spot})"
     else:
         verdict = "no dense check in the record"
     if record.get("certified") is not None:
-        verdict += "; " + ("certified" if record["certified"] else "not certified") + " in continuous time"
+        proven = "certified" if record["certified"] else "not certified"
+        verdict += f"; {proven} in continuous time (the model's clearances)"
     cpu = record.get("cpu_s")
     cpu_text = f"{cpu:.3f} s" if isinstance(cpu, int | float) else "‡"
     return f"Objective {record['objective']:.6f}, CPU {cpu_text}; {verdict}."
@@ -283,7 +285,8 @@ def write_report(
             "",
             "For each Pb instance, its best optimal record (collision-free on the dense check first, then "
             "the lowest objective): the scene in 3-D with the arm at τ = 0, ¼, ½, ¾, 1 and its body "
-            "spheres at the closest approach, the joint angles, and the hand speed (T = 1 s).",
+            "spheres at the closest approach, the joint angles, the hand speed (T = 1 s), and the "
+            "clearance margins over τ with the model's clearances and with clearance 0.",
             "",
         ]
     drawn = 0
@@ -317,6 +320,7 @@ def write_report(
         for kind, alt in MOTION_FIGURES:
             md += [_image(paths[kind], page, f"{label}: {alt}"), ""]
             written += paths[kind]
+        md += [margins_caption(instance), ""]
 
     first = next((i for i, line in enumerate(md) if line.startswith("## ")), len(md))
     md[first:first] = _contents(md)  # after the title and the run summary
