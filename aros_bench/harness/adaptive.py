@@ -164,18 +164,27 @@ def unusable(result: SolveResult, nlp) -> str:
 
 
 def meets_rows(nlp, x: np.ndarray) -> bool:
-    """The round's rows and bounds hold at x within FEAS_TOL (scaled as the records scale them)."""
-    g = nlp.g(np.asarray(x, dtype=float))
-    excess = np.concatenate(
+    """The round's rows and bounds hold at x within FEAS_TOL (scaled as the records scale them).
+    Infinite bounds are no rows; a row that is not a finite number does not hold."""
+    x = np.asarray(x, dtype=float)
+    g = nlp.g(x)
+    if not np.all(np.isfinite(g)):
+        return False
+    return all(
+        bool(np.all(scaled_excess(value, lower, upper) <= FEAS_TOL))
+        for value, lower, upper in ((g, nlp.lbg, nlp.ubg), (x, nlp.lbx, nlp.ubx))
+    )
+
+
+def scaled_excess(value: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """How far each finite bound is exceeded (≤ 0 where it holds), over max(1, |bound|)."""
+    low, up = np.isfinite(lower), np.isfinite(upper)
+    return np.concatenate(
         [
-            (nlp.lbg - g) / np.maximum(1.0, np.abs(nlp.lbg)),
-            (g - nlp.ubg) / np.maximum(1.0, np.abs(nlp.ubg)),
-            (nlp.lbx - x) / np.maximum(1.0, np.abs(nlp.lbx)),
-            (x - nlp.ubx) / np.maximum(1.0, np.abs(nlp.ubx)),
+            (lower[low] - value[low]) / np.maximum(1.0, np.abs(lower[low])),
+            (value[up] - upper[up]) / np.maximum(1.0, np.abs(upper[up])),
         ]
     )
-    with np.errstate(invalid="ignore"):
-        return bool(np.all(np.nan_to_num(excess, nan=0.0, neginf=0.0) <= FEAS_TOL))
 
 
 def process_cpu() -> float:
