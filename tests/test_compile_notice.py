@@ -59,8 +59,10 @@ def test_the_estimate_follows_this_machines_previous_compiles(fake_cc, tmp_path)
     slow = 3 * compile_notice.MEASURED_S[2]
     (entry / cache.MANIFEST).write_text(json.dumps({"shape": {"n_objects": 2}, "compile_s": slow}))
     assert compile_notice.estimate_s(4) == pytest.approx(3 * compile_notice.MEASURED_S[4])
-    step = compile_notice.MEASURED_S[4] - compile_notice.MEASURED_S[3]
-    assert compile_notice.measured_s(6) == pytest.approx(compile_notice.MEASURED_S[4] + 2 * step)
+    measured = compile_notice.MEASURED_S
+    assert compile_notice.measured_s(6) == pytest.approx(measured[4] + 2 / 5 * (measured[9] - measured[4]))
+    slope = (measured[17] - measured[1]) / 16
+    assert compile_notice.measured_s(1001) == pytest.approx(measured[17] + 984 * slope)
 
 
 def test_a_sweeps_parent_says_it(fake_cc, tmp_path):

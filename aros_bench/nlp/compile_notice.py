@@ -3,7 +3,9 @@
 
 How long: MEASURED_S holds what building the functions, generating the C and compiling it took for
 1–4 objects on the 2-core development machine under a load of about 3 (the C compile is > 95 % of
-it, and grows by 13–19 s per object); counts beyond 4 extend the last step. Each compile records
+it, and grows by 13–19 s per object), and for 9 and 17 objects under a 2-core stress (load 5–6;
+harness/prep_cost.py says how); counts between them are interpolated, counts beyond 17 extend the
+table's mean slope (9.5 s per object). Each compile records
 its own time in its entry's manifest (`compile_s`), and once the cache holds any, the estimate is
 scaled by how much faster or slower this machine was than MEASURED_S (the median ratio of the
 entries that record one), so that the second new count of a slow machine is estimated from the
@@ -19,7 +21,7 @@ from pathlib import Path
 
 from . import cache
 
-MEASURED_S = {1: 9.6, 2: 25.8, 3: 38.7, 4: 58.0}
+MEASURED_S = {1: 9.6, 2: 25.8, 3: 38.7, 4: 58.0, 9: 152.3, 17: 160.8}
 RATIO_BOUNDS = (0.1, 10.0)  # a manifest's time is a hint, not something to trust blindly
 COMPILE_S = "compile_s"  # the manifest key of a compile's own time
 
@@ -27,14 +29,20 @@ _said: set[tuple[str, int]] = set()
 
 
 def measured_s(n_objects: int) -> float:
-    """MEASURED_S, extended past its last count by its last step."""
-    if n_objects in MEASURED_S:
-        return MEASURED_S[n_objects]
-    last = max(MEASURED_S)
-    if n_objects < min(MEASURED_S):
-        return MEASURED_S[min(MEASURED_S)]
-    step = MEASURED_S[last] - MEASURED_S[last - 1]
-    return MEASURED_S[last] + step * (n_objects - last)
+    """MEASURED_S, interpolated between its counts and extended past its last by its mean slope."""
+    counts = sorted(MEASURED_S)
+    if n_objects <= counts[0]:
+        return MEASURED_S[counts[0]]
+    first, last = counts[0], counts[-1]
+    if n_objects >= last:
+        slope = (MEASURED_S[last] - MEASURED_S[first]) / (last - first)
+        return MEASURED_S[last] + slope * (n_objects - last)
+    high = next(c for c in counts if c >= n_objects)
+    low = max(c for c in counts if c <= n_objects)
+    if low == high:
+        return MEASURED_S[low]
+    share = (n_objects - low) / (high - low)
+    return MEASURED_S[low] + share * (MEASURED_S[high] - MEASURED_S[low])
 
 
 def _recorded(root: Path) -> list[tuple[int, float]]:
