@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+import os
 import signal
 import sys
 import warnings
@@ -235,4 +236,11 @@ def _terminate(signum, frame) -> None:
 
 
 def run() -> None:
-    sys.exit(main())
+    code = main()
+    from ..harness import prep_bound
+
+    if prep_bound.abandoned:  # its thread still runs: the interpreter's exit would wait on it and
+        sys.stdout.flush()  # on freeing what it built (seconds); nothing of it is to be kept
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)

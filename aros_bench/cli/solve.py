@@ -205,6 +205,7 @@ def _end(sweep) -> None:
 def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backend, scheduler) -> None:
     """Run a sweep: every solve in its own worker process under its time limit."""
     from ..harness.config import load_config
+    from ..harness.prep_cost import check_cost
     from ..harness.run import sweep_out_dir
     from ..harness.solve import new_run_id
 
@@ -217,6 +218,7 @@ def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backe
         _print_plan(config, repeats, jobs, out)
         return
     config.check_size(repeats, force)
+    check_cost(config, force)
     with _backend(backend, scheduler, jobs) as where:  # connected first: --force clears only then
         out = sweep_out_dir(out, resume, force, new_run_id())
         out.mkdir(parents=True, exist_ok=True)
@@ -225,7 +227,7 @@ def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backe
                 f"note: {where.jobs} workers: solves share their machines, timings are not comparable",
                 err=True,
             )
-        sweep = _sweep(config, out, where, repeats, resume)
+        sweep = _sweep(config, out, where, repeats, resume, force)
     summary = (
         ", ".join(f"{status} {n}" for status, n in sorted(sweep.counts.items())) or "nothing left to run"
     )
@@ -261,12 +263,12 @@ def _backend(backend: str, scheduler: str | None, jobs: int) -> Iterator[Any]:
         yield LocalBackend(jobs)
 
 
-def _sweep(config, out: Path, backend, repeats: int | None, resume: bool):
+def _sweep(config, out: Path, backend, repeats: int | None, resume: bool, force: bool):
     from ..harness.sweep import Sweep
     from .progress import progress_bar
 
     with progress_bar(backend.description) as update:
-        sweep = Sweep(config, out, backend.jobs, repeats, resume, update, backend=backend)
+        sweep = Sweep(config, out, backend.jobs, repeats, resume, update, backend=backend, forced=force)
         sweep.run()
     return sweep
 
@@ -292,9 +294,20 @@ def _print_plan(config, repeats: int | None, jobs: int, out: Path | None = None)
         f"wall-clock backstop, {WALL_MULTIPLE:g}× its limit)",
         err=True,
     )
+    _print_preparation(config)
     past = _past_wall_s(out, cells)
     if past is not None:
         click.echo(f"about {past / cores / 60:.1f} min judging by the records in {out}", err=True)
+
+
+def _print_preparation(config) -> None:
+    """Each instance's estimated preparation, and which ones bench refuses without --force."""
+    from ..harness.prep_cost import config_costs, over_bound
+
+    for shown, cost, limit in config_costs(config):
+        refused = over_bound(cost, limit)
+        said = f"; {refused}: bench refuses it without --force" if refused else ""
+        click.echo(f"preparing {shown}: {cost.words()}{said}", err=True)
 
 
 def _past_wall_s(out: Path | None, cells) -> float | None:

@@ -100,6 +100,7 @@ class SweepContext:
     max_rounds: int = MAX_ROUNDS
     certify: bool = False
     workers_on_host: int | None = None  # worker processes sharing this host's memory (None: jobs)
+    forced: bool = False  # --force: a preparation may take twice its estimate (harness/prep_cost.py)
 
     @property
     def memory_cap(self) -> int:

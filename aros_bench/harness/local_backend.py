@@ -11,6 +11,8 @@ from collections.abc import Callable
 
 from ..store.records import Record
 from .jobs import Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
+from .prep_bound import prepared_within
+from .prep_cost import instance_cost, prepare_bound_s
 from .prepare import instance_key
 from .worker import Interrupts, Worker, wait_any
 
@@ -36,10 +38,12 @@ class LocalBackend:
     ) -> None:
         """Run every job; `finished(job, record)` for each as it ends. On any exception (Ctrl-C
         included) every running worker is killed before it propagates."""
+        by_instance: dict[tuple, list[Job]] = {}
         for job in jobs:
-            job.prepared  # noqa: B018 (built here, once, so that every forked worker inherits it)
-            if job.grid == "adaptive":
-                job.prepared.assembly  # noqa: B018
+            by_instance.setdefault(instance_key(job.instance), []).append(job)
+        for siblings in by_instance.values():  # built here, once, so that every worker inherits it
+            prepare_bounded(siblings, context.forced)
+        for job in jobs:
             warm(job)
         _share(jobs)
         running: list[tuple[Worker, Job]] = []
@@ -67,6 +71,17 @@ def _loop(
         for worker, job in [pair for pair in running if pair[0] in ended]:
             running.remove((worker, job))
             finished(job, job_record(job, context, ended[worker]))
+
+
+def prepare_bounded(siblings: list[Job], forced: bool) -> None:
+    """The jobs' one instance prepared under its bound (harness/prep_cost.py): the largest solve
+    limit of the jobs on it, at least PREPARE_MIN_S, or with --force twice its estimate."""
+    instance = siblings[0].instance
+    cost = instance_cost(instance.scene, instance.part, instance.grid.n_steps if instance.grid else None)
+    bound = prepare_bound_s(max(j.time_limit_s for j in siblings), cost, forced)
+    advice = f"it was estimated at {cost.words()}"
+    advice += "" if forced else "; --force raises the bound to twice the estimate"
+    prepared_within(instance, bound, any(j.grid == "adaptive" for j in siblings), advice)
 
 
 def _share(jobs: list[Job]) -> None:

@@ -77,6 +77,11 @@ def prepared_for(instance: Instance) -> Prepared:
     return _prepared[key]
 
 
+def known_prepared(instance: Instance) -> Prepared | None:
+    """The instance as prepared_for holds it, if it does."""
+    return _prepared.get(instance_key(instance))
+
+
 def remember_prepared(prepared: Prepared) -> None:
     """Let prepared_for hand out this Prepared for its instance (one built by other means)."""
     _prepared[instance_key(prepared.instance)] = prepared

@@ -27,6 +27,7 @@ from .config import (
     SweepConfig,
     solver_options,
 )
+from .prep_cost import check_cost
 from .solve import new_run_id
 from .sweep import Sweep
 
@@ -177,9 +178,11 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> tuple[Path, 
     """Run the request; the out dir and the finished sweep (its counts and absent reasons)."""
     config = sweep_config(request)
     config.check_size(1, request.force)
+    check_cost(config, request.force)
     run_id = new_run_id()
     out_dir = sweep_out_dir(request.out_dir, False, request.force, run_id, can_resume=False)
     out_dir.mkdir(parents=True, exist_ok=True)
-    sweep = Sweep(config, out_dir, request.jobs, repeats=1, resume=False, on_record=emit, run_id=run_id)
+    forced = request.force
+    sweep = Sweep(config, out_dir, request.jobs, 1, False, on_record=emit, run_id=run_id, forced=forced)
     sweep.run()
     return out_dir, sweep

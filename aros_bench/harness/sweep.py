@@ -25,17 +25,14 @@ from .config import SweepConfig
 from .jobs import Job, SweepContext, job_key, without_options
 from .local_backend import LocalBackend
 from .planning import Skipped, planned_instances
-from .prepare import prepare
+from .prep_bound import describe, prepared_within
+from .prep_cost import NOTE_S, instance_cost, prepare_bound_s
 from .solve import base_record, new_run_id
 from .status import Status
 from .worker import Interrupts
 
 Progress = Callable[[int, int, str, str], None]  # (done, total, last label, Sweep.trouble so far)
-# The cost of building a fine grid, measured on the 2-core machine this was written on
-# (P4b: N_T = 200 took 13 s of preparation and 738 MB): roughly linear in N_T.
-LARGE_N_T = 100
-BUILD_S_PER_STEP = 2.1 / 200  # P4b at N_T = 200 on the compiled engine (bench/engine_speed.py)
-BUILD_MB_PER_STEP = 282.0 / 200
+LARGE_N_T = 100  # a grid finer than this, or a preparation longer than prep_cost.NOTE_S, is announced
 
 
 class Backend(Protocol):
@@ -72,6 +69,7 @@ class Sweep:
         run_id: str | None = None,
         note: Callable[[str], None] | None = None,
         backend: Backend | None = None,
+        forced: bool = False,
     ):
         self.config = config
         self.out_dir = out_dir
@@ -81,7 +79,12 @@ class Sweep:
         self.note = note or (lambda text: print(f"note: {text}", file=sys.stderr))
         self.backend: Backend = backend or LocalBackend(jobs)
         self.context = SweepContext(
-            run_id or new_run_id(), self.backend.jobs, out_dir / "logs", config.max_rounds, config.certify
+            run_id or new_run_id(),
+            self.backend.jobs,
+            out_dir / "logs",
+            config.max_rounds,
+            config.certify,
+            forced=forced,
         )
         held = read_records(out_dir) if resume else []
         self.done_keys = {record_key(r) for r in held}
@@ -148,7 +151,7 @@ class Sweep:
         work = list(self._work(instance, grids))
         if not work:
             return
-        prepared = prepare(instance)
+        prepared = prepared_within(instance, prepare_bound_s(self.config.time_limit_s))
         for solver, options, start, repeat, limit, grid, copy in work:
             record = base_record(
                 prepared,
@@ -167,15 +170,12 @@ class Sweep:
             self._keep(record)
 
     def _say_cost(self, instance: Instance) -> None:
-        """A fine grid takes minutes and GBs to build: say so before the silence."""
+        """A fine grid or a first compile takes minutes and GBs to prepare: say so before the silence."""
         grid = instance.grid
-        if grid is not None and grid.n_steps > LARGE_N_T:
-            seconds, gib = grid.n_steps * BUILD_S_PER_STEP, grid.n_steps * BUILD_MB_PER_STEP / 1024
-            self.note(
-                f"{instance.name} Δ={grid.dt:g} has N_T = {grid.n_steps}: building it takes about "
-                f"{seconds:.0f} s and {gib:.1f} GiB here (measured on the compiled engine: N_T = 200 "
-                "took 2.1 s and 282 MB; the flat SX path takes about 6 times as long)"
-            )
+        steps = grid.n_steps if grid is not None else None
+        cost = instance_cost(instance.scene, instance.part, steps)
+        if cost.cpu_s > NOTE_S or (steps or 0) > LARGE_N_T:
+            self.note(f"preparing {describe(instance)} takes {cost.words()}")
 
     def plan(self) -> list[Job]:
         """Every job not yet done, instance by instance (the backend prepares them)."""

@@ -236,6 +236,7 @@ def _compile(source: str, compiler_path: str, identity: str, folder: Path, extra
         )
     except OSError as exc:
         raise EngineUnavailable(f"compiling the engine failed: {exc}") from exc
+    RUNNING[process.pid] = (process, folder)
     try:
         _, stderr = process.communicate(timeout=COMPILE_TIMEOUT_S)
     except subprocess.TimeoutExpired:
@@ -244,6 +245,8 @@ def _compile(source: str, compiler_path: str, identity: str, folder: Path, extra
     except BaseException:  # Ctrl-C, SIGTERM: its own session would outlive us, so it goes first
         _kill_session(process)
         raise
+    finally:
+        RUNNING.pop(process.pid, None)
     if process.returncode != 0:
         first = (stderr.strip().splitlines() or ["no message"])[0]
         raise EngineUnavailable(f"compiling the engine failed ({compiler_path}): {first}")
@@ -263,6 +266,19 @@ def _kill_session(process: subprocess.Popen) -> None:
     with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(process.pid, signal.SIGKILL)
     process.communicate()
+
+
+# Compiles under way here (pid = session id → process, build folder), for a thread that gives up on
+# a preparation (harness/prep_bound.py): the compiler's own session would outlive this process.
+RUNNING: dict[int, tuple[subprocess.Popen, Path]] = {}
+
+
+def stop_compiles() -> None:
+    """Kill every compile under way (its session) and remove its build folder, now."""
+    for pid, (_, folder) in list(RUNNING.items()):
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(pid, signal.SIGKILL)
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _rewrite_manifest(entry: Path, manifest: dict) -> None:
