@@ -1,5 +1,6 @@
-"""The continuous-time certificate against brute force, and against a sphere that grazes an
-object between every instant a sampled check looks at."""
+"""The continuous-time certificate against brute force, against a sphere that grazes an object
+between every instant a sampled check looks at, and against fuzzed specks and needles planted where a
+1/1000 grid misses them (the fault campaign's attack of issue 22, kept as a standing test)."""
 
 import dataclasses
 
@@ -10,6 +11,7 @@ from aros_bench.harness.prepare import prepare
 from aros_bench.harness.solve import solve_one
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.certificate import CERTIFY_TOL, certify, joint_rate_bounds
+from aros_bench.models.geometry import ellipsoid_margin
 from aros_bench.models.margins import joint_slacks, margins_at, row_values, theta_at
 from aros_bench.problem.scene import SceneObject
 from aros_bench.robot.kinematics import NUMPY, posture
@@ -162,3 +164,63 @@ def test_rows_that_do_not_depend_on_tau_are_part_of_the_certificate(certified_p1
         moved[joint - 1] += shift
         certificate = certify(instance, moved)
         assert not certificate.certified and certificate.reason.startswith("violated: θb")
+
+
+def centre_at(instance, theta_b: np.ndarray, sphere: int, tau: float) -> np.ndarray:
+    body = posture(instance.scene.robot, list(theta_at(instance, np.array([tau]), theta_b)), NUMPY)
+    return np.array([float(np.ravel(v)[0]) for v in body.spheres[sphere][0]])
+
+
+def plant(instance, theta_b: np.ndarray, rng: np.random.Generator):
+    """A speck (1–5 mm) or a needle (1 mm × 20–60 mm, any orientation) beside a random sphere at a
+    random τ between the instants j/1000, across its path, so that the sphere's margin there is
+    1 − depth (depth 1e−6·3 to 1e−3). Margin ∝ distance², so the placement is exact."""
+    spheres = posture(instance.scene.robot, list(theta_b), NUMPY).spheres
+    sphere = int(rng.integers(len(spheres)))
+    tau_star = (int(rng.integers(20, 980)) + float(rng.uniform(0.2, 0.8))) / 1000
+    needle = rng.random() < 0.5
+    half = (1.0, 1.0, float(rng.uniform(20, 60))) if needle else tuple(rng.uniform(1.0, 5.0, 3))
+    rpy = tuple(rng.uniform(-np.pi, np.pi, 3))
+    depth = float(10 ** rng.uniform(-5.5, -3))
+    ahead, behind = (centre_at(instance, theta_b, sphere, tau_star + h) for h in (1e-6, -1e-6))
+    velocity = (ahead - behind) / 2e-6
+    direction = rng.normal(size=3)
+    if np.linalg.norm(velocity) > 1e-9:  # across the path, where a grid is most likely to miss it
+        direction -= velocity * (direction @ velocity) / (velocity @ velocity)
+    direction /= np.linalg.norm(direction)
+    scales = np.asarray(half) + spheres[sphere][1] + instance.scene.obstacle_clearance_mm
+    along = SceneObject("probe", (0.0, 0.0, 0.0), rpy, half).rotation.T @ direction / scales
+    distance = np.sqrt((1 - depth) / (along @ along))  # margin at centre + d·direction is d²·|along|²
+    placed = tuple(centre_at(instance, theta_b, sphere, tau_star) + direction * distance)
+    scene = dataclasses.replace(
+        instance.scene, obstacles=(*instance.scene.obstacles, SceneObject("planted", placed, rpy, half))
+    )
+    return dataclasses.replace(instance, scene=scene), sphere, tau_star, depth
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_no_planted_violation_is_certified(certified_p1b, seed):
+    """Fuzzed adversaries on a certified motion, each drawn until a check at every j/1000 misses it:
+    the violation is real by construction, and the certificate must never certify it."""
+    instance, theta_b, _ = certified_p1b
+    rng = np.random.default_rng(1000 + seed)
+    on_grid = posture(
+        instance.scene.robot, list(theta_at(instance, np.arange(1, 1000) / 1000, theta_b)), NUMPY
+    )
+    clearance = instance.scene.obstacle_clearance_mm
+    for _ in range(500):
+        grazed, sphere, tau_star, depth = plant(instance, theta_b, rng)
+        obj = grazed.scene.obstacles[-1]  # the rest hold on the grid: the motion is certified
+        if min(ellipsoid_margin(c, r, obj, clearance).min() for c, r in on_grid.spheres) >= 1 - CERTIFY_TOL:
+            break
+    else:
+        pytest.fail("no plant in 500 draws slipped past the 1/1000 grid: the fuzz has lost its edge")
+    planted = len(grazed.scene.obstacles) - 1
+    (there,) = margins_at(grazed, np.array([tau_star]), theta_b)[planted, sphere]
+    assert there == pytest.approx(1 - depth, abs=1e-9)  # the violation is there
+
+    certificate = certify(grazed, theta_b)
+    assert not certificate.certified, (sphere, tau_star, depth)
+    assert certificate.reason.startswith("violated"), certificate.reason
+    (value,) = row_values(grazed, [certificate.where], theta_b)  # its counterexample is real
+    assert value < (0.0 if certificate.where.is_joint else 1.0) - CERTIFY_TOL / 2
