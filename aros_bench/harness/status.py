@@ -2,42 +2,13 @@
 
 from __future__ import annotations
 
-from enum import StrEnum
-
 from ..solvers.base import Claim
-from ..store.records import Status
+from ..store.records import CLASS_OF, CLASS_RANK, Status, StatusClass
 
 __all__ = ["CLASS_OF", "CLASS_RANK", "STATUSES", "Status", "StatusClass", "classify"]
 
 
-class StatusClass(StrEnum):
-    """Classes, best first."""
-
-    SOLVED = "solved"
-    FEASIBLE = "feasible"
-    FAILED = "failed"
-    ABSENT = "absent"
-
-
 STATUSES = tuple(Status)
-CLASS_OF: dict[str, StatusClass] = {
-    Status.OPTIMAL: StatusClass.SOLVED,
-    Status.FEASIBLE: StatusClass.FEASIBLE,
-    **dict.fromkeys(
-        (
-            Status.TIME_LIMIT,
-            Status.LOCAL_INFEASIBILITY,
-            Status.INFEASIBLE_POINT,
-            Status.ITERATION_LIMIT,
-            Status.FAILED,
-            Status.ERROR,
-        ),
-        StatusClass.FAILED,
-    ),
-    Status.NOT_INSTALLED: StatusClass.ABSENT,
-    Status.SKIPPED: StatusClass.ABSENT,
-}
-CLASS_RANK = {c: rank for rank, c in enumerate(StatusClass)}  # best first
 
 
 def classify(claim: Claim | None, feasible: bool | None) -> Status:

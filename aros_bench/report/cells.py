@@ -37,9 +37,18 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..harness.status import CLASS_OF, Status, StatusClass
-from ..models.feasibility import FEAS_TOL
-from ..store.records import number_or_none
+from ..store.view import (
+    ABSENT,
+    COLLIDES,
+    FAILED,
+    FEASIBLE,
+    LOCAL_INFEASIBLE,
+    OPTIMAL,
+    WITH_NUMBER,
+    Records,
+    RecordView,
+    views,
+)
 
 SOLVER_ORDER = (
     "ipopt-lbfgs",
@@ -78,10 +87,8 @@ COIN_FLIP_MARK = "?"
 TIE_ABS = 1e-6
 TIE_REL = 1e-6
 
-# Cell kinds, best first.
-OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE, FAILED, ABSENT = range(6)
+# The cell kinds (store/view.py, best first) as a table marks them.
 MARKS = {OPTIMAL: "", COLLIDES: "°", FEASIBLE: "*", LOCAL_INFEASIBLE: "#", FAILED: "†", ABSENT: "‡"}
-WITH_NUMBER = (OPTIMAL, COLLIDES, FEASIBLE, LOCAL_INFEASIBLE)
 
 
 # --------------------------------------------------------------------------------------------- model
@@ -153,16 +160,9 @@ class Table:
 # ------------------------------------------------------------------------------------------- helpers
 
 
-def highest_jobs(records: list[dict]) -> int:
+def highest_jobs(records: Records) -> int:
     """The largest -j among the records (1 when none says): timings under -j > 1 are flagged."""
-    return max((_int(r.get("jobs"), 1) for r in records), default=1)
-
-
-def _int(value, default: int = 0) -> int:
-    try:
-        return int(value)
-    except (TypeError, ValueError):
-        return default
+    return max((r.jobs for r in views(records)), default=1)
 
 
 def _tolerance(f: float) -> float:
@@ -184,63 +184,19 @@ def solver_order(solvers: Iterable[str]) -> list[str]:
     return sorted(set(solvers), key=lambda s: (rank.get(s, len(rank)), s))
 
 
-def _instance(record: dict) -> tuple[str, str, float | None]:
-    part = str(record.get("part"))
-    dt = number_or_none(record.get("dt")) if part == "b" else None
-    return part, str(record.get("problem")), None if dt is None else round(dt, 12)
-
-
-def verifiable_objective(record: dict) -> float | None:
-    """The record's objective, only when the record holds the point it was computed at (11 joint
-    angles): a table never shows a number that cannot be re-checked."""
-    x = record.get("x")
-    if not isinstance(x, list) or len(x) != 11:
-        return None
-    return number_or_none(record.get("objective"))
-
-
-def _feasible_point(record: dict) -> bool:
-    violation = number_or_none(record.get("max_violation"))
-    tol = number_or_none(record.get("feas_tol"))
-    return (
-        verifiable_objective(record) is not None
-        and violation is not None
-        and violation <= (FEAS_TOL if tol is None else tol)
-    )
-
-
-def record_kind(record: dict) -> int:
-    """The cell kind one record makes (docs/harness.md §3)."""
-    status = record.get("status")
-    has_objective = verifiable_objective(record) is not None
-    if status == Status.OPTIMAL and has_objective:
-        if record.get("part") != "b" or record.get("collision_free") is True:
-            return OPTIMAL
-        return COLLIDES
-    if (status == Status.FEASIBLE and has_objective) or (
-        status == Status.TIME_LIMIT and _feasible_point(record)
-    ):
-        return FEASIBLE
-    if status == Status.LOCAL_INFEASIBILITY:
-        return LOCAL_INFEASIBLE
-    if CLASS_OF.get(str(status)) == StatusClass.ABSENT:
-        return ABSENT
-    return FAILED
-
-
-def _aggregate(solver: str, column: Column, repeats: list[dict]) -> Cell:
+def _aggregate(solver: str, column: Column, repeats: list[RecordView]) -> Cell:
     """One start's repeats → one cell: the first repeat of the best kind, the median CPU."""
-    chosen = min(repeats, key=lambda r: (record_kind(r), _int(r.get("repeat"))))  # min is stable
-    kind = record_kind(chosen)
-    cpus = [c for c in (number_or_none(r.get("cpu_s")) for r in repeats) if c is not None]
+    chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
+    kind = chosen.kind
+    cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
     return Cell(
         solver=solver,
         column=column,
         kind=kind,
-        status=chosen.get("status"),
-        objective=verifiable_objective(chosen) if kind in WITH_NUMBER else None,
+        status=chosen.status,
+        objective=chosen.verifiable_objective if kind in WITH_NUMBER else None,
         cpu_s=statistics.median(cpus) if cpus else None,
-        start=_int(chosen.get("start")),
+        start=chosen.start,
         repeats=len(repeats),
     )
 
@@ -262,37 +218,38 @@ def check_request(table: int | str | None, starts: str) -> int | None:
 # ------------------------------------------------------------------------------------------ building
 
 
-def distinguish_scenes(records: list[dict]) -> list[dict]:
+def distinguish_scenes(records: Records) -> list[RecordView]:
     """Records whose problem name is shared by different scene files (e.g. a packaged P1 and a
     variant of it that keeps the name) get the file's name in their problem label, so they are
     never merged into one column."""
+    records = views(records)
     files: dict[str, set] = defaultdict(set)
     for record in records:
-        files[str(record.get("problem"))].add(record.get("scene_sha256"))
+        files[record.problem].add(record.scene_sha256)
     shared = {name for name, digests in files.items() if len(digests) > 1}
     if not shared:
         return records
     relabelled = []
     for record in records:
-        if record.get("problem") in shared:
-            stem = Path(str(record.get("scene_file"))).name
-            digest = str(record.get("scene_sha256"))[:8]
-            record = {**record, "problem": f"{record['problem']} ({stem} {digest})"}
+        if record.problem in shared:
+            stem = Path(str(record.scene_file)).name
+            digest = str(record.scene_sha256)[:8]
+            record = record.with_problem(f"{record.problem} ({stem} {digest})")
         relabelled.append(record)
     return relabelled
 
 
-def paper_records(records: list[dict]) -> list[dict]:
+def paper_records(records: Records) -> list[RecordView]:
     """What Tables 1–2 are made of: fixed grids (a record without `grid` is fixed) and unperturbed
     starts (perturbed copies of start 0 feed the stability statistic only)."""
-    return [r for r in records if (r.get("grid") or "fixed") == "fixed" and r.get("perturbation") is None]
+    return [r for r in views(records) if r.fixed and r.unperturbed]
 
 
 CellId = tuple[str, str, float | None]  # (solver, problem, Δ): a column's cell of one solver
 
 
 def build_tables(
-    records: list[dict], starts: str = "first", coin_flips: frozenset[CellId] = frozenset()
+    records: Records, starts: str = "first", coin_flips: frozenset[CellId] = frozenset()
 ) -> dict[int, Table]:
     """Tables 1 and 2 as cells (see the module docstring for the rules)."""
     check_request(None, starts)
@@ -300,31 +257,30 @@ def build_tables(
     parts = {1: "a", 2: "b"}
     tables = {}
     for number, part in parts.items():
-        chosen = [r for r in records if r.get("part") == part]
+        chosen = [r for r in records if r.part == part]
         if starts == "first":
-            chosen = [r for r in chosen if _int(r.get("start")) == 0]
+            chosen = [r for r in chosen if r.start == 0]
         tables[number] = _build(number, chosen, starts)
         for (solver, column), cell in tables[number].cells.items():
             cell.coin_flip = cell.start == 0 and (solver, column.problem, column.dt) in coin_flips
     return tables
 
 
-def _build(number: int, records: list[dict], starts: str) -> Table:
-    groups: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
+def _build(number: int, records: list[RecordView], starts: str) -> Table:
+    groups: dict[tuple, dict[int, list[RecordView]]] = defaultdict(lambda: defaultdict(list))
     ms: dict[tuple, Counter] = defaultdict(Counter)
     best_known: dict[tuple, float] = {}
     for record in records:
-        instance = _instance(record)
-        groups[(str(record.get("solver")), instance)][_int(record.get("start"))].append(record)
-        m = record.get("M")
-        if isinstance(m, int) and not isinstance(m, bool):
-            ms[instance][m] += 1
+        problem, dt, _ = record.instance  # Tables 1–2 hold fixed grids only
+        instance = (record.part, problem, dt)
+        groups[(record.solver, instance)][record.start].append(record)
+        if record.M is not None:
+            ms[instance][record.M] += 1
         else:
             ms[instance].update(())
-        if record_kind(record) == OPTIMAL:
-            f = verifiable_objective(record)
-            if f is not None:  # an OPTIMAL kind has an objective
-                best_known[instance] = min(f, best_known.get(instance, math.inf))
+        f = record.verifiable_objective
+        if record.kind == OPTIMAL and f is not None:  # an OPTIMAL kind has an objective
+            best_known[instance] = min(f, best_known.get(instance, math.inf))
 
     def column_order(instance: tuple) -> tuple:
         _, problem, dt = instance
@@ -371,7 +327,7 @@ def _build(number: int, records: list[dict], starts: str) -> Table:
 
 
 def cells(
-    records: list[dict],
+    records: Records,
     starts: str = "first",
     table: int | None = None,
     coin_flips: frozenset[CellId] = frozenset(),

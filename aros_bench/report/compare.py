@@ -21,9 +21,10 @@ from dataclasses import asdict, dataclass
 
 import pandas as pd
 
+from ..store.view import InstanceId
 from .cells import MARKS, solver_order
 from .latex import float_foot, float_head, latex_text
-from .pairs import InstanceId, Outcome, instance_sort_key, outcomes
+from .pairs import Outcome, instance_sort_key, outcomes
 from .regress import ABS_TOL, REL_TOL
 from .tables import FORMATS, _markdown_grid
 

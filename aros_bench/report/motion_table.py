@@ -17,9 +17,10 @@ import pandas as pd
 
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
+from ..store.view import Records, grid_label
 from .cells import distinguish_scenes, solver_order
 from .latex import float_foot, float_head, latex_text
-from .pairs import instance_of, instance_sort_key
+from .pairs import instance_sort_key
 from .tables import FORMATS, _markdown_grid
 
 N_JOINTS = 11
@@ -71,25 +72,19 @@ def _largest(excursion: list | None) -> tuple[float | None, int | None]:
     return math.degrees(value), joint
 
 
-def rows(records: list[dict]) -> pd.DataFrame:
+def rows(records: Records) -> pd.DataFrame:
     """One row per Pb record with a point (repeat 0), in the record's units; a problem name that
     two scene files share is told apart by its scene, as in the other tables."""
     chosen = [
         r
         for r in distinguish_scenes(records)
-        if r.get("part") == "b"
+        if r.part == "b"
         and r.get("x") is not None
-        and int(r.get("repeat") or 0) == 0
-        and r.get("perturbation") is None  # the copies feed the stability statistic only
+        and r.repeat == 0
+        and r.unperturbed  # the copies feed the stability statistic only
     ]
-    rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver")) for r in chosen))}
-    chosen.sort(
-        key=lambda r: (
-            instance_sort_key(instance_of(r)),
-            rank[str(r.get("solver"))],
-            int(r.get("start") or 0),
-        )
-    )
+    rank = {s: i for i, s in enumerate(solver_order(r.solver for r in chosen))}
+    chosen.sort(key=lambda r: (instance_sort_key(r.instance), rank[r.solver], r.start))
     found = []
     for r in chosen:
         excursion = r.get("joint_excursion_rad")
@@ -97,15 +92,15 @@ def rows(records: list[dict]) -> pd.DataFrame:
         spans = list(excursion) if isinstance(excursion, list) and len(excursion) == N_JOINTS else []
         found.append(
             {
-                "problem": r.get("problem"),
+                "problem": r.problem,
                 "dt": r.get("dt"),
-                "N_T": r.get("N_T"),
-                "grid": r.get("grid") or "fixed",
-                "solver": r.get("solver"),
-                "start": r.get("start"),
-                "perturbation": r.get("perturbation"),
-                "status": r.get("status"),
-                "collision_free": r.get("collision_free"),
+                "N_T": r.n_steps,
+                "grid": r.grid,
+                "solver": r.solver,
+                "start": r.start,
+                "perturbation": r.perturbation,
+                "status": r.status,
+                "collision_free": r.collision_free,
                 **{k: number_or_none(r.get(k)) for k in METRICS},
                 "excursion_max_deg": degrees,
                 "excursion_joint": joint,
@@ -127,8 +122,7 @@ def _number(value, digits: int) -> str:
 
 
 def _texts(row: pd.Series) -> list[str]:
-    dt = "" if _missing(row["dt"]) else f"{row['dt']:g}"
-    grid = f"Δ={dt}" if row["grid"] == "fixed" else f"adaptive from Δ={dt}"
+    grid = grid_label(float(row["dt"]), str(row["grid"]))  # every Pb record has its Δ
     start = str(int(row["start"])) if not _missing(row["start"]) else ""
     if not _missing(row["perturbation"]):
         start += f"p{int(row['perturbation'])}"
@@ -155,7 +149,7 @@ def _texts(row: pd.Series) -> list[str]:
 CAPTION = "Motion metrics of the Pb solutions: how human-like each reach is"
 
 
-def markdown(records: list[dict]) -> str:
+def markdown(records: Records) -> str:
     table = rows(records)
     out = [f"**Motion table.** {CAPTION} (docs/motion.md).", ""]
     if table.empty:
@@ -171,7 +165,7 @@ def _latex_text(text: str) -> str:
     )
 
 
-def latex(records: list[dict]) -> str:
+def latex(records: Records) -> str:
     table = rows(records)
     out = [
         *float_head(_latex_text(CAPTION), "tab:aros-motion"),
@@ -191,11 +185,11 @@ def latex(records: list[dict]) -> str:
     return "\n".join([*out, *float_foot(note)]) + "\n"
 
 
-def csv(records: list[dict]) -> str:
+def csv(records: Records) -> str:
     return rows(records).to_csv(index=False, lineterminator="\n")
 
 
-def render_motion_table(records: list[dict], fmt: str) -> str:
+def render_motion_table(records: Records, fmt: str) -> str:
     """The motion table as markdown, csv or latex."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")

@@ -35,9 +35,9 @@ from pathlib import Path
 from markdown_it import MarkdownIt
 
 from ..errors import UserError
-from ..harness.status import Status
 from ..store.files import write_text_atomic
 from ..store.reading import read_run_records
+from ..store.view import COLLIDES, OPTIMAL, Records, RecordView, views
 from . import figures, profiles, sgm
 from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance
@@ -49,39 +49,31 @@ from .tables import render
 # --------------------------------------------------------------------------------- records → motion
 
 
-def _collision_free(record: dict) -> bool:
-    return record.get("collision_free") is True
-
-
-def best_motion_records(records: list[dict]) -> dict[tuple[str, float | None], dict | None]:
+def best_motion_records(records: Records) -> dict[tuple[str, float | None], dict | None]:
     """Per Pb instance (problem, Δ): its best optimal record with a point, or None. Best = collision-
     free first, then the lowest objective; objectives within the tables' tie tolerance (1e-6 +
     1e-6·|f|) count as the same solution, and among those the tables' solver order, then the lowest
     start, decides (so ties do not go to whichever solver was a rounding error lower)."""
-    rank = {s: i for i, s in enumerate(solver_order(str(r.get("solver", "")) for r in records))}
-    groups: dict[tuple[str, float | None], list[dict]] = {}
+    records = views(records)
+    rank = {s: i for i, s in enumerate(solver_order(r.solver for r in records))}
+    groups: dict[tuple[str, float | None], list[tuple[float, RecordView]]] = {}
     for record in records:
-        if record.get("part") != "b" or record.get("dt") is None:
+        if record.dt is None:  # Pa
             continue
-        key = (str(record.get("problem")), round(float(record["dt"]), 12))
-        group = groups.setdefault(key, [])
-        if (
-            record.get("status") == Status.OPTIMAL
-            and record.get("x") is not None
-            and record.get("objective") is not None
-        ):
-            group.append(record)
+        problem, dt, _ = record.instance
+        group = groups.setdefault((problem, dt), [])
+        f = record.verifiable_objective
+        if record.kind in (OPTIMAL, COLLIDES) and f is not None:  # optimal, with its point
+            group.append((f, record))
     chosen: dict[tuple[str, float | None], dict | None] = {}
     for instance_key, group in groups.items():
-        pool = [r for r in group if _collision_free(r)] or group
+        pool = [(f, r) for f, r in group if r.solved] or group  # collision-free first
         if not pool:
             chosen[instance_key] = None
             continue
-        low = min(float(r["objective"]) for r in pool)
-        ties = [r for r in pool if float(r["objective"]) <= low + TIE_ABS + TIE_REL * abs(low)]
-        chosen[instance_key] = min(
-            ties, key=lambda r: (rank.get(str(r.get("solver")), 99), r.get("start", 0))
-        )
+        low = min(f for f, _ in pool)
+        ties = [r for f, r in pool if f <= low + TIE_ABS + TIE_REL * abs(low)]
+        chosen[instance_key] = min(ties, key=lambda r: (rank.get(r.solver, 99), r.start)).raw
     return chosen
 
 
@@ -97,17 +89,17 @@ def _image(paths: list[Path], page: Path, alt: str) -> str:
     return f"![{alt}]({_link(png, page)})\n\n[PDF]({_link(pdf, page)})"
 
 
-def _run_summary(run_dir: Path, records: list[dict]) -> list[str]:
+def _run_summary(run_dir: Path, records: list[RecordView]) -> list[str]:
     run_ids = sorted({str(r.get("run_id")) for r in records if r.get("run_id")})
     stamps = sorted(str(r.get("timestamp")) for r in records if r.get("timestamp"))
     jobs = highest_jobs(records)
-    prov: dict = next((r["provenance"] for r in reversed(records) if r.get("provenance")), {})
+    prov: dict = next((r.get("provenance") for r in reversed(records) if r.get("provenance")), {})
     packages = prov.get("packages") or {}
     versions = ", ".join(f"{k} {v}" for k, v in packages.items() if v)
     solvers = {}
     for r in records:
         if r.get("solver_version"):
-            solvers[r["solver"]] = r["solver_version"]
+            solvers[r.solver] = r.get("solver_version")
     lines = [
         f"- Run directory: `{run_dir}` — {len(records)} records"
         + (f", run ids {', '.join(run_ids[:3])}{' …' if len(run_ids) > 3 else ''}" if run_ids else ""),
@@ -136,7 +128,7 @@ MOTION_FIGURES = (
 
 def _motion_heading(record: dict) -> str:
     start = f", start {record['start']}" if record.get("start") else ""
-    if record.get("grid") == "adaptive":
+    if RecordView.of(record).grid == "adaptive":
         grid = f"adaptive from Δ = {float(record['dt']):g} ({record.get('rounds')} rounds)"
     else:
         grid = f"Δ = {float(record['dt']):g}"
@@ -151,7 +143,7 @@ def _motion_text(record: dict) -> str:
         if where.get("tau") is not None
         else "—"
     )
-    if _collision_free(record):
+    if record.get("collision_free") is True:
         verdict = f"collision-free on the dense check (clearance 0; smallest margin {margin:.3f} at {spot})"
     elif margin is not None:
         verdict = f"**collides between grid points** (clearance 0; smallest margin {margin:.3f} at {spot})"
@@ -168,7 +160,7 @@ def _motion_text(record: dict) -> str:
 NOT_DRAWN = "Not drawn (`report --no-figures`)."
 
 
-def _cpu_section(records: list[dict]) -> list[str]:
+def _cpu_section(records: Records) -> list[str]:
     return [
         "## Where the CPU goes",
         "",
@@ -208,7 +200,7 @@ def _sgm_section(records: list[dict]) -> list[str]:
 
 def _verdict_section(records: list[dict]) -> list[str]:
     """Table 4, for a run with several starts or perturbed copies (with one start it says nothing)."""
-    if not any(int(r.get("start") or 0) > 0 or r.get("perturbation") is not None for r in records):
+    if not any(r.start > 0 or not r.unperturbed for r in views(records)):
         return []
     from . import table4
     from .stats import stats_rows
@@ -240,7 +232,7 @@ def write_report(
     """Write the report page of a run directory; returns every file written (page, HTML, figures).
     `draw=False` (--no-figures): the tables and text only, in a second instead of minutes."""
     run_dir = Path(run_dir)
-    records = keep(read_run_records(run_dir))  # `keep`: report --problem/--solver
+    everything = keep(read_run_records(run_dir))  # `keep`: report --problem/--solver
     page = Path(out_file) if out_file is not None else run_dir / "report.md"
     if page.is_dir():
         raise UserError(f"--out {page} is a directory; give the page's file name")
@@ -248,7 +240,7 @@ def write_report(
         raise UserError(f"--out {page}: give the Markdown page (.md); the HTML is written beside it")
     folder = page.parent / f"{page.stem}-figures"
     written: list[Path] = []
-    everything, records = records, paper_records(records)  # Tables 1–2: fixed grids, unperturbed
+    records = paper_records(everything)  # Tables 1–2: fixed grids, unperturbed
 
     md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
     md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
@@ -264,7 +256,7 @@ def write_report(
     md += _verdict_section(everything)
 
     plain = unperturbed(everything)  # Table 3 and the motions: no perturbed copies of start 0
-    continuous = [r for r in plain if r.get("grid") == "adaptive" or r.get("certified") is not None]
+    continuous = [r for r in plain if r.grid == "adaptive" or r.certified is not None]
     if continuous:
         md += [
             "## Table 3: Pb in continuous time",
@@ -277,7 +269,7 @@ def write_report(
         ]
 
     chosen = best_motion_records(records)
-    adaptive = best_motion_records([r for r in plain if r.get("grid") == "adaptive"])
+    adaptive = best_motion_records([r for r in plain if r.grid == "adaptive"])
     chosen.update({(f"{k[0]} adaptive", k[1]): v for k, v in adaptive.items()})
     if chosen:
         md += [
@@ -306,7 +298,7 @@ def write_report(
             md += [f"### {label}", "", f"Not drawn: {exc}.", ""]
             continue
         solver = str(record["solver"]) + (f"-start{record['start']}" if record.get("start") else "")
-        grid = "adaptive_" if record.get("grid") == "adaptive" else ""
+        grid = "adaptive_" if RecordView.of(record).grid == "adaptive" else ""
         paths = figures.motion_figures(
             instance,
             theta_b,

@@ -9,12 +9,12 @@ Decisions (docs/harness.md, "Profiles, SGM and compare"):
   statistic, not the profiles. Problems that share a name but not a scene file are told apart as the
   tables do (`cells.distinguish_scenes`).
 - Repeats: an outcome takes the status and objective of the first repeat (by `repeat`) with the best
-  cell kind, as the tables do (`cells.record_kind`), and the median `cpu_s` over the repeats that
-  report one; `time_limit_s` is the largest of its repeats' (null when none carries one).
-- Solved = cell kind OPTIMAL: status optimal, with its point, and — every Pb, fixed or adaptive —
-  collision-free on the dense check between grid points (`collision_free` true). A Pb that is optimal
-  on its grid but collides (the tables' °) is a failure; adaptive records are certified in continuous
-  time and must be collision-free too.
+  cell kind, as the tables do (`RecordView.kind`, store/view.py), and the median `cpu_s` over the
+  repeats that report one; `time_limit_s` is the largest of its repeats' (null when none carries one).
+- Solved = `RecordView.solved` of the repeat shown (store/view.py's SOLVED_RULE): status optimal,
+  with its point, and — every Pb, fixed or adaptive — collision-free on the dense check between grid
+  points (`collision_free` true). A Pb that is optimal on its grid but collides (the tables' °) is a
+  failure; adaptive records are certified in continuous time and must be collision-free too.
 - Absent = the status class absent (not_installed, skipped); a solver with no record of a pair is
   absent there too.
 """
@@ -26,26 +26,11 @@ import statistics
 from collections import defaultdict
 from dataclasses import dataclass
 
-from ..harness.status import CLASS_OF, StatusClass
-from ..store.records import number_or_none
-from .cells import (
-    OPTIMAL,
-    WITH_NUMBER,
-    distinguish_scenes,
-    record_kind,
-    solver_order,
-    verifiable_objective,
-)
+from ..store.records import CLASS_OF, StatusClass
+from ..store.view import WITH_NUMBER, InstanceId, Records, RecordView, instance_label, views
+from .cells import distinguish_scenes, solver_order
 
-InstanceId = tuple[str, float | None, str]  # (problem, Δ or None for Pa, grid)
 PairKey = tuple[InstanceId, int]  # (instance, start)
-
-SOLVED_RULE = (
-    "solved = status optimal (converged, and feasible on the model's rows by our own check) and, for "
-    "every Pb, collision-free on the dense check between grid points: a run optimal on its grid that "
-    "collides (the tables' °) is a failure, and adaptive records (certified in continuous time) must "
-    "be collision-free too; every other status is a failure"
-)
 
 
 @dataclass(frozen=True)
@@ -61,6 +46,7 @@ class Outcome:
     cpu_s: float | None  # median over repeats
     time_limit_s: float | None  # the limit the solve ran under (largest over repeats)
     repeats: int
+    shown: RecordView  # the repeat whose status, kind and objective the outcome takes
     perturbation: int | None = None  # a perturbed copy of start 0 (only from `every_outcome`)
 
     @property
@@ -69,7 +55,7 @@ class Outcome:
 
     @property
     def solved(self) -> bool:
-        return self.kind == OPTIMAL
+        return self.shown.solved
 
     @property
     def status_class(self) -> StatusClass:
@@ -80,42 +66,29 @@ class Outcome:
         return self.status_class == StatusClass.ABSENT
 
 
-def _whole(value: object) -> int:
-    try:
-        return int(value)  # type: ignore[call-overload]
-    except (TypeError, ValueError):
-        return 0
-
-
-def instance_of(record: dict) -> InstanceId:
-    """(problem, Δ, grid) of a record: Δ None for Pa, rounded to 12 digits for Pb."""
-    grid = str(record.get("grid") or "fixed")
-    dt = number_or_none(record.get("dt")) if record.get("part") == "b" else None
-    return (str(record.get("problem")), None if dt is None else round(dt, 12), grid)
-
-
-def unperturbed(records: list[dict]) -> list[dict]:
+def unperturbed(records: Records) -> list[RecordView]:
     """The records of the pairs: perturbed copies of start 0 left out."""
-    return [r for r in records if r.get("perturbation") is None]
+    return [r for r in views(records) if r.unperturbed]
 
 
 def _outcome(
-    solver: str, instance: InstanceId, start: int, repeats: list[dict], perturbation: int | None = None
+    solver: str, instance: InstanceId, start: int, repeats: list[RecordView], perturbation: int | None = None
 ) -> Outcome:
-    chosen = min(repeats, key=lambda r: (record_kind(r), _whole(r.get("repeat"))))  # min is stable
-    kind = record_kind(chosen)
-    cpus = [c for c in (number_or_none(r.get("cpu_s")) for r in repeats) if c is not None]
-    limits = [t for t in (number_or_none(r.get("time_limit_s")) for r in repeats) if t is not None]
+    chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
+    kind = chosen.kind
+    cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
+    limits = [r.time_limit_s for r in repeats if r.time_limit_s is not None]
     return Outcome(
         solver=solver,
         instance=instance,
         start=start,
-        status=str(chosen.get("status")),
+        status=chosen.status,
         kind=kind,
-        objective=verifiable_objective(chosen) if kind in WITH_NUMBER else None,
+        objective=chosen.verifiable_objective if kind in WITH_NUMBER else None,
         cpu_s=statistics.median(cpus) if cpus else None,
         time_limit_s=max(limits) if limits else None,
         repeats=len(repeats),
+        shown=chosen,
         perturbation=perturbation,
     )
 
@@ -123,18 +96,17 @@ def _outcome(
 Group = tuple[str, InstanceId, int, int | None]  # (solver, instance, start, perturbation)
 
 
-def _groups(records: list[dict]) -> tuple[dict[Group, list[dict]], dict[str, int]]:
+def _groups(records: Records) -> tuple[dict[Group, list[RecordView]], dict[str, int]]:
     """The records of each (solver, instance, start, perturbation), and each solver's rank in the
     tables' order."""
-    groups: dict[Group, list[dict]] = defaultdict(list)
+    groups: dict[Group, list[RecordView]] = defaultdict(list)
     for record in distinguish_scenes(records):
-        key = (str(record.get("solver")), instance_of(record), _whole(record.get("start")))
-        groups[(*key, record.get("perturbation"))].append(record)
+        groups[(record.solver, record.instance, record.start, record.perturbation)].append(record)
     rank = {s: i for i, s in enumerate(solver_order(key[0] for key in groups))}
     return groups, rank
 
 
-def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
+def outcomes(records: Records, start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
     """{(solver, (instance, start)): outcome} of every unperturbed record (of one start, if given),
     in pair order, then the tables' solver order."""
     groups, rank = _groups(unperturbed(records))
@@ -143,7 +115,7 @@ def outcomes(records: list[dict], start: int | None = None) -> dict[tuple[str, P
     return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k, None)]) for s, inst, k, _ in ordered}
 
 
-def every_outcome(records: list[dict]) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]:
+def every_outcome(records: Records) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]:
     """{(solver, instance): {(start, perturbation): outcome}} of every record, perturbed copies of
     start 0 included (the stability statistic, report/stats.py), in the order of `outcomes`."""
     groups, rank = _groups(records)
@@ -174,16 +146,6 @@ def pair_sort_key(pair: PairKey) -> tuple:
     return (instance_sort_key(pair[0]), pair[1])
 
 
-def instance_label(instance: InstanceId, sep: str = " ") -> str:
-    """The instance as text: P1a, P1b Δ=0.1, P1b adaptive from Δ=0.1 (sep between the parts)."""
-    problem, dt, grid = instance
-    if dt is None:
-        return problem
-    if grid == "fixed":
-        return f"{problem}{sep}Δ={dt:g}"
-    return f"{problem}{sep}{grid}{sep}from Δ={dt:g}"
-
-
 def pair_label(pair: PairKey, sep: str = " ") -> str:
     instance, start = pair
     return instance_label(instance, sep) + (f"{sep}start {start}" if start else "")
@@ -197,9 +159,10 @@ def _starts_text(starts: list[int]) -> str:
     return "starts " + ", ".join(str(s) for s in starts)
 
 
-def pairs_summary(records: list[dict], pairs: list[PairKey] | None = None) -> str:
+def pairs_summary(records: Records, pairs: list[PairKey] | None = None) -> str:
     """What the pairs are, and how many: "48 (instance, start) pairs — 48 instances (problem, Δ, grid;
     36 on fixed grids, 12 adaptive) at start 0; perturbed copies of start 0 left out"."""
+    records = views(records)
     if pairs is None:
         pairs = list(dict.fromkeys(pair for _, pair in outcomes(records)))
     instances = list(dict.fromkeys(instance for instance, _ in pairs))

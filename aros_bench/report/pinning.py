@@ -16,6 +16,7 @@ import pandas as pd
 
 from ..errors import UserError
 from ..harness.status import CLASS_OF, CLASS_RANK, StatusClass
+from ..store.view import views
 from .regress import CLASS_SEPARATOR, EXACT_COLUMNS, baseline_rows, moved, row_key, row_label
 
 
@@ -31,13 +32,15 @@ def observations(records_by_kernel: dict[str, list[dict]]) -> dict[tuple, list[O
     """Every start-0 solve (unperturbed or a perturbed copy, repeat 0) by regress key."""
     found: dict[tuple, list[Observation]] = defaultdict(list)
     for kernel, records in records_by_kernel.items():
-        for record in records:
-            if record["start"] != 0 or record["repeat"] != 0:
+        for record in views(records):
+            if record.start != 0 or record.repeat != 0:
                 continue
-            copy = record.get("perturbation")
+            copy = record.perturbation
             source = kernel if copy is None else f"p{copy}"
-            status = record["status"]
-            found[row_key(record)].append(Observation(source, status, CLASS_OF[status], record["objective"]))
+            status = record.status
+            found[row_key(record)].append(
+                Observation(source, status, CLASS_OF[status], record.get("objective"))
+            )
     return found
 
 
@@ -48,7 +51,7 @@ def pinned_baseline(native: str, records_by_kernel: dict[str, list[dict]]) -> pd
     _check_exact(records_by_kernel)
     seen = observations(records_by_kernel)
     kernels = ", ".join(records_by_kernel)
-    copies = max((int(r.get("perturbation") or 0) for r in records_by_kernel[native]), default=0)
+    copies = max((r.perturbation or 0 for r in views(records_by_kernel[native])), default=0)
     scope = f"start 0 under {kernels}, {copies} perturbed copies (p1…) under {native}"
     for index, row in frame.iterrows():
         group = seen[row_key(row)]
@@ -95,7 +98,7 @@ def _why(group: list[Observation], scope: str, kernels: int) -> str:
 def _check_exact(records_by_kernel: dict[str, list[dict]]) -> None:
     values: dict[tuple, dict[str, set]] = defaultdict(lambda: defaultdict(set))
     for records in records_by_kernel.values():
-        for record in records:
+        for record in views(records):
             for column in EXACT_COLUMNS:
                 values[row_key(record)][column].add(record.get(column))
     for key, columns in values.items():

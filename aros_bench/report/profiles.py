@@ -13,7 +13,7 @@ Decisions, from records (`performance_times`, `relative_objectives`; the pairs a
   statistic).
 - Time = the median `cpu_s` over a pair's repeats; status and objective of the repeat the tables
   would show (the first of the best cell kind).
-- Solved = status `optimal` and, for every Pb, `collision_free` true (pairs.SOLVED_RULE): a Pb that
+- Solved = status `optimal` and, for every Pb, `collision_free` true (store/view.py SOLVED_RULE): a Pb that
   is optimal on its grid but collides between grid points (the tables' °) is NOT solved — the
   profile measures motions that are collision-free, not the solver's claim on its grid. Adaptive
   records are certified; they must be collision-free too. Every other status counts as ∞, a
@@ -36,9 +36,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..store.view import SOLVED_RULE
 from .cells import highest_jobs, solver_order
 from .figures import save
-from .pairs import SOLVED_RULE, PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
+from .pairs import PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
 from .ticks import plain_log_ticks
 
 TIME_FLOOR_S = 1e-6
@@ -99,7 +100,7 @@ def instance_order(instances) -> list[InstanceKey]:
 
 def performance_times(records: list[dict]) -> dict[str, dict[PairKey, float]]:
     """{solver: {(instance, start): median cpu_s, or ∞ when not solved}} over every pair of the
-    records (perturbed copies left out); solved as pairs.SOLVED_RULE says."""
+    records (perturbed copies left out); solved as store/view.py SOLVED_RULE says."""
     times: dict[str, dict[PairKey, float]] = {}
     for (solver, pair), outcome in outcomes(records).items():
         cpu = outcome.cpu_s

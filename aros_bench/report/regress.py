@@ -17,6 +17,7 @@ class still fails.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from ..errors import UserError
 from ..harness.status import CLASS_OF, CLASS_RANK, StatusClass
 from ..store.files import write_text_atomic
 from ..store.records import number_or_none
+from ..store.view import RecordView, views
 
 BASELINE_COLUMNS = [
     "problem",
@@ -61,29 +63,29 @@ class Comparison:
     compared: int = 0
 
 
-def baseline_rows(records: list[dict]) -> pd.DataFrame:
+def baseline_rows(records: Iterable[dict | RecordView]) -> pd.DataFrame:
     """One row per (problem, N_T, grid, solver): start 0 (unperturbed), repeat 0; `pinned` and
     `why` blank (report/pinning.py fills them)."""
     rows = [
         {
-            "problem": r["problem"],
-            "dt": r["dt"],
-            "N_T": r["N_T"],
-            "solver": r["solver"],
-            "status_class": CLASS_OF[r["status"]],
-            "status": r["status"],
-            "objective": r["objective"],
-            "M": r["M"],
+            "problem": r.problem,
+            "dt": r.get("dt"),
+            "N_T": r.n_steps,
+            "solver": r.solver,
+            "status_class": CLASS_OF[r.status],
+            "status": r.status,
+            "objective": r.get("objective"),
+            "M": r.get("M"),
             "rows_to_solver": r.get("rows_to_solver"),
             "n_vars": r.get("n_vars"),
-            "solver_version": r["solver_version"],
+            "solver_version": r.get("solver_version"),
             "engine": r.get("engine"),
-            "grid": r.get("grid") or "fixed",
+            "grid": r.grid,
             "pinned": None,
             "why": None,
         }
-        for r in records
-        if r["start"] == 0 and r["repeat"] == 0 and r.get("perturbation") is None
+        for r in views(records)
+        if r.start == 0 and r.repeat == 0 and r.unperturbed
     ]
     frame = pd.DataFrame(rows, columns=BASELINE_COLUMNS)
     return frame.sort_values(["problem", "N_T", "grid", "solver"], na_position="first").reset_index(drop=True)
@@ -172,10 +174,16 @@ def _whole(value) -> bool:
     return number is not None and number == int(number) and number >= 0
 
 
+def _with_grid(frame: pd.DataFrame) -> pd.DataFrame:
+    """A frame of rows written before grids existed is on fixed grids."""
+    return frame if "grid" in frame.columns else frame.assign(grid="fixed")
+
+
 def row_key(row) -> tuple:
-    """(problem, N_T, solver, grid) of a baseline row or a record."""
-    n = row["N_T"]
-    grid = row.get("grid")
+    """(problem, N_T, solver, grid) of a baseline row or a record's view."""
+    if isinstance(row, RecordView):
+        return (row.problem, row.n_steps, row.solver, row.grid)
+    n, grid = row["N_T"], row["grid"]  # read_baseline, baseline_rows and compare fill the grid
     return (
         row["problem"],
         None if number_or_none(n) is None else int(n),
@@ -204,6 +212,7 @@ def compare(baseline: pd.DataFrame, current: pd.DataFrame, kernel: str | None = 
     """The run's rows against the baseline's; `kernel` (the OpenBLAS kernel the run used) is named
     in every failure's row."""
     result = Comparison()
+    baseline, current = _with_grid(baseline), _with_grid(current)
     now = {row_key(row): row for _, row in current.iterrows()}
     if len(now) < len(current):
         result.warnings.append(

@@ -1,7 +1,7 @@
 """The shifted geometric mean of CPU time per solver, over the common instance set.
 
 SGM = exp(mean over pairs of ln(t + s)) − s, over the (instance, start) pairs of report/pairs.py:
-- t = the median `cpu_s` over a pair's repeats when the pair is solved (pairs.SOLVED_RULE: optimal
+- t = the median `cpu_s` over a pair's repeats when the pair is solved (store/view.py SOLVED_RULE: optimal
   and, for Pb, collision-free: the profiles' rule); a failure — any other status, or a solved pair
   without a CPU time — is charged at the pair's time limit: the largest `time_limit_s` that the
   compared solvers ran that pair under. Per-solver limits differ (configs/paper.toml gives SCIP 1 s
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from ..store.records import number_or_none
+from ..store.view import Records, views
 from .cells import highest_jobs, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
@@ -102,8 +102,8 @@ def shifted_geometric_mean(times: list[float], shift: float = SHIFT_S) -> float:
     return math.exp(sum(math.log(t + shift) for t in times) / len(times)) - shift
 
 
-def _fallback(records: list[dict]) -> tuple[float, bool]:
-    limits = [t for t in (number_or_none(r.get("time_limit_s")) for r in records) if t is not None]
+def _fallback(records: Records) -> tuple[float, bool]:
+    limits = [r.time_limit_s for r in views(records) if r.time_limit_s is not None]
     return (max(limits), True) if limits else (DEFAULT_TIME_LIMIT_S, False)
 
 

@@ -5,26 +5,27 @@ from __future__ import annotations
 
 from collections import defaultdict
 
+from ..store.view import Records, RecordView, views
 from .cells import solver_order
 
 
-def cpu_split(records: list[dict]) -> list[dict]:
+def cpu_split(records: Records) -> list[dict]:
     """Per solver, over the records that have the split: solves, CPU in all, in our callbacks, in the
     solver, and the engines seen; a solver with no split (a .nl reader) gets None for the split."""
-    groups: dict[str, list[dict]] = defaultdict(list)
-    for record in records:
-        if isinstance(record.get("cpu_s"), int | float):
-            groups[str(record.get("solver"))].append(record)
+    groups: dict[str, list[RecordView]] = defaultdict(list)
+    for record in views(records):
+        if record.cpu_s is not None:
+            groups[record.solver].append(record)
     rows = []
     for solver in solver_order(groups):
         group = groups[solver]
         split = [r for r in group if isinstance(r.get("eval_s"), int | float)]
-        cpu = sum(float(r["cpu_s"]) for r in group)
+        cpu = sum(r.cpu_s or 0.0 for r in group)
         evaluation = inside = share = None
         if split:
-            evaluation = sum(float(r["eval_s"]) for r in split)
+            evaluation = sum(float(r.get("eval_s")) for r in split)
             inside = sum(float(r.get("solver_s") or 0.0) for r in split)
-            split_cpu = sum(float(r["cpu_s"]) for r in split)
+            split_cpu = sum(r.cpu_s or 0.0 for r in split)
             share = evaluation / split_cpu if split_cpu > 0 else None
         rows.append(
             {
@@ -34,13 +35,13 @@ def cpu_split(records: list[dict]) -> list[dict]:
                 "eval_s": evaluation,
                 "solver_s": inside,
                 "callback_share": share,
-                "engines": sorted({str(r["engine"]) for r in split if r.get("engine")}),
+                "engines": sorted({str(r.get("engine")) for r in split if r.get("engine")}),
             }
         )
     return rows
 
 
-def cpu_split_markdown(records: list[dict]) -> str:
+def cpu_split_markdown(records: Records) -> str:
     lines = [
         "| Solver | solves | CPU (s) | in our callbacks (s) | inside the solver (s) | callbacks' share"
         " | engine |",

@@ -28,8 +28,9 @@ import statistics
 import numpy as np
 import pandas as pd
 
-from .cells import OPTIMAL, _tolerance, _within, distinguish_scenes, record_kind, verifiable_objective
-from .pairs import InstanceId, Outcome, every_outcome, instance_of, unperturbed
+from ..store.view import InstanceId, Records, views
+from .cells import _tolerance, _within, distinguish_scenes
+from .pairs import Outcome, every_outcome, unperturbed
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 STABLE_SHARE = 7 / 8
@@ -86,15 +87,14 @@ def agrees(copy: Outcome, start0: Outcome) -> bool:
     )
 
 
-def best_known(records: list[dict]) -> dict[InstanceId, float]:
+def best_known(records: Records) -> dict[InstanceId, float]:
     """f* per instance: the lowest objective of any successful unperturbed record, over every
     solver, start and repeat (as `table --starts best` takes it)."""
     best: dict[InstanceId, float] = {}
     for record in distinguish_scenes(unperturbed(records)):
-        f = verifiable_objective(record)
-        if record_kind(record) == OPTIMAL and f is not None:
-            instance = instance_of(record)
-            best[instance] = min(f, best.get(instance, math.inf))
+        f = record.verifiable_objective
+        if record.solved and f is not None:
+            best[record.instance] = min(f, best.get(record.instance, math.inf))
     return best
 
 
@@ -132,8 +132,9 @@ def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], 
     return row
 
 
-def stats_rows(records: list[dict]) -> pd.DataFrame:
+def stats_rows(records: Records) -> pd.DataFrame:
     """One row per solver × instance, in the tables' order (columns: COLUMNS, then HIDDEN)."""
+    records = views(records)
     found = every_outcome(records)
     best = best_known(records)
     rows = [_cell(solver, instance, mine, best.get(instance)) for (solver, instance), mine in found.items()]

@@ -17,7 +17,8 @@ from collections import defaultdict
 import pandas as pd
 
 from ..store.records import number_or_none
-from .cells import MARKS, WITH_NUMBER, distinguish_scenes, record_kind, solver_order, verifiable_objective
+from ..store.view import WITH_NUMBER, Records, RecordView, grid_label
+from .cells import MARKS, distinguish_scenes, solver_order
 from .latex import float_foot, float_head, latex_text
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
@@ -50,27 +51,22 @@ NOTES = (
 )
 
 
-def _median(records: list[dict], key: str) -> float | None:
+def _median(records: list[RecordView], key: str) -> float | None:
     values = [v for v in (number_or_none(r.get(key)) for r in records) if v is not None]
     return statistics.median(values) if values else None
 
 
-def _grid_key(record: dict) -> tuple:
-    adaptive = (record.get("grid") or "fixed") == "adaptive"
-    return (adaptive, -(number_or_none(record.get("dt")) or 0.0))
+def _grid_key(record: RecordView) -> tuple:
+    return (record.grid == "adaptive", -(record.dt or 0.0))
 
 
-def rows(records: list[dict]) -> pd.DataFrame:
+def rows(records: Records) -> pd.DataFrame:
     """One row per (problem, solver, grid) of the Pb records, start 0; a problem name that two scene
     files share is told apart by its scene, as in Tables 1, 2 and 4."""
-    groups: dict[tuple, list[dict]] = defaultdict(list)
+    groups: dict[tuple, list[RecordView]] = defaultdict(list)
     for record in distinguish_scenes(records):
-        start0 = int(record.get("start") or 0) == 0 and record.get("perturbation") is None
-        if record.get("part") == "b" and start0:
-            grid = record.get("grid") or "fixed"
-            groups[(str(record.get("problem")), str(record.get("solver")), grid, record.get("N_T"))].append(
-                record
-            )
+        if record.part == "b" and record.start == 0 and record.unperturbed:
+            groups[(record.problem, record.solver, record.grid, record.n_steps)].append(record)
     problems = sorted({k[0] for k in groups})
     solvers = solver_order({k[1] for k in groups})
     found = []
@@ -78,7 +74,7 @@ def rows(records: list[dict]) -> pd.DataFrame:
         for solver in solvers:
             mine = [(key, group) for key, group in groups.items() if key[:2] == (problem, solver)]
             for (_, _, grid, n_steps), group in sorted(mine, key=lambda item: _grid_key(item[1][0])):
-                first = min(group, key=lambda r: int(r.get("repeat") or 0))
+                first = min(group, key=lambda r: r.repeat)
                 found.append(
                     {
                         "problem": problem,
@@ -86,10 +82,8 @@ def rows(records: list[dict]) -> pd.DataFrame:
                         "grid": grid,
                         "dt": first.get("dt"),
                         "N_T": n_steps,
-                        "status": first.get("status"),
-                        "objective": verifiable_objective(first)
-                        if record_kind(first) in WITH_NUMBER
-                        else None,
+                        "status": first.status,
+                        "objective": first.verifiable_objective if first.kind in WITH_NUMBER else None,
                         "cpu_s": _median(group, "cpu_s"),
                         "check_s": _median(group, "check_s"),
                         "rows": first.get("rows_to_solver"),
@@ -97,7 +91,7 @@ def rows(records: list[dict]) -> pd.DataFrame:
                         "certified": first.get("certified"),
                         "certified_min_margin": first.get("certified_min_margin"),
                         "rounds": first.get("rounds"),
-                        "_kind": record_kind(first),
+                        "_kind": first.kind,
                     }
                 )
     return pd.DataFrame(found, columns=[*CSV_COLUMNS, "_kind"])
@@ -112,7 +106,7 @@ def _number(value, digits: int) -> str:
 
 
 def _texts(row: pd.Series) -> list[str]:
-    grid = f"Δ={row['dt']:g}" if row["grid"] == "fixed" else f"adaptive from Δ={row['dt']:g}"
+    grid = grid_label(row["dt"], row["grid"])
     if row["grid"] == "adaptive" and not pd.isna(row["rounds"]):
         grid += f" ({int(row['rounds'])} rounds)"
     mark = MARKS[int(row["_kind"])]
@@ -130,7 +124,7 @@ def _texts(row: pd.Series) -> list[str]:
     ]
 
 
-def markdown(records: list[dict]) -> str:
+def markdown(records: Records) -> str:
     from .tables import markdown_blocks
 
     table = rows(records)
@@ -142,7 +136,7 @@ def markdown(records: list[dict]) -> str:
     return markdown_blocks(title, blocks, list(COLUMNS), NOTES, "No Pb records.")
 
 
-def latex(records: list[dict]) -> str:
+def latex(records: Records) -> str:
     from .tables import LATEX  # the marks of Tables 1–2
 
     table = rows(records)
@@ -167,5 +161,5 @@ def latex(records: list[dict]) -> str:
     return "\n".join(out) + "\n"
 
 
-def csv(records: list[dict]) -> str:
+def csv(records: Records) -> str:
     return rows(records).drop(columns="_kind").to_csv(index=False, lineterminator="\n")

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .cells import ABSENT, COLLIDES, FAILED, MARKS
+from ..store.view import ABSENT, COLLIDES, FAILED, Records, instance_label
+from .cells import MARKS
 from .latex import float_foot, float_head, latex_text
-from .pairs import instance_label
 from .stats import COIN_FLIP, COLUMNS, stats_rows
 
 HEADER = (
@@ -84,7 +84,7 @@ def texts(row: pd.Series) -> list[str]:
     ]
 
 
-def markdown(records: list[dict], frame: pd.DataFrame | None = None) -> str:
+def markdown(records: Records, frame: pd.DataFrame | None = None) -> str:
     """Table 4 as markdown (`frame`: the records' stats_rows, when the caller has them already)."""
     from .tables import markdown_blocks
 
@@ -93,7 +93,7 @@ def markdown(records: list[dict], frame: pd.DataFrame | None = None) -> str:
     return markdown_blocks(f"**Table 4.** {TITLE}.", blocks, list(HEADER), NOTES, "No records.")
 
 
-def latex(records: list[dict]) -> str:
+def latex(records: Records) -> str:
     frame = stats_rows(records)
     out = [
         *float_head(TITLE, "tab:aros-table4"),
@@ -108,11 +108,11 @@ def latex(records: list[dict]) -> str:
     return "\n".join(out) + "\n"
 
 
-def csv(records: list[dict]) -> str:
+def csv(records: Records) -> str:
     return stats_rows(records)[list(COLUMNS)].to_csv(index=False, lineterminator="\n")
 
 
-def coin_flips(records: list[dict], frame: pd.DataFrame | None = None) -> list[str]:
+def coin_flips(records: Records, frame: pd.DataFrame | None = None) -> list[str]:
     """One line per verdict that is a coin-flip: instance, solver, start 0's status, agreement."""
     frame = stats_rows(records) if frame is None else frame
     lines = []
@@ -134,7 +134,7 @@ def start0_status(row: pd.Series) -> str:
 SUMMARY_COLUMNS = ["problem", "dt", "grid", "solver", "start 0", "success", "best", "at best", "stability"]
 
 
-def run_summary(records: list[dict]) -> list[dict]:
+def run_summary(records: Records) -> list[dict]:
     """One line per solver × instance for `aros-bench run --starts K [--perturbed P]`: start 0's
     status, the successful starts, the solver's best objective (and which start found it), the
     starts at the best known objective and the perturbed copies agreeing (with the verdict)."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..store.view import Records, views
 from .cells import (
     ABSENT,
     COIN_FLIP_MARK,
@@ -311,9 +312,10 @@ def _latex(table: Table) -> str:
     return "\n".join(out) + "\n"
 
 
-def coin_flips(records: list[dict]) -> frozenset[CellId]:
+def coin_flips(records: Records) -> frozenset[CellId]:
     """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip."""
-    if not any(r.get("perturbation") is not None for r in records):
+    records = views(records)
+    if all(r.unperturbed for r in records):
         return frozenset()
     rows = stats_rows(records)
     flips = rows[(rows["verdict"] == COIN_FLIP) & (rows["grid"] == "fixed")]
@@ -333,7 +335,7 @@ def starts_refusal(table: int | str | None, starts: str) -> str | None:
 
 
 def render(
-    records: list[dict], table: int | str | None = None, fmt: str = "markdown", starts: str = "first"
+    records: Records, table: int | str | None = None, fmt: str = "markdown", starts: str = "first"
 ) -> str:
     """Table 1 and/or Table 2 (None = both, Table 1 first), Table 3 (continuous time), the verdict
     statistics ("stats", Table 4) or the motion metrics ("motion"), as markdown, csv or latex."""
@@ -342,6 +344,7 @@ def render(
     refusal = starts_refusal(table, starts)
     if refusal:
         raise ValueError(refusal)
+    records = views(records)  # read once, for every table below
     refuse_contradictions(records)
     if str(table) in ("3", "stats", "motion"):
         if str(table) == "motion":

@@ -59,6 +59,35 @@ class Status(StrEnum):
     FAILED = "failed"
 
 
+class StatusClass(StrEnum):
+    """Classes, best first."""
+
+    SOLVED = "solved"
+    FEASIBLE = "feasible"
+    FAILED = "failed"
+    ABSENT = "absent"
+
+
+CLASS_OF: dict[str, StatusClass] = {
+    Status.OPTIMAL: StatusClass.SOLVED,
+    Status.FEASIBLE: StatusClass.FEASIBLE,
+    **dict.fromkeys(
+        (
+            Status.TIME_LIMIT,
+            Status.LOCAL_INFEASIBILITY,
+            Status.INFEASIBLE_POINT,
+            Status.ITERATION_LIMIT,
+            Status.FAILED,
+            Status.ERROR,
+        ),
+        StatusClass.FAILED,
+    ),
+    Status.NOT_INSTALLED: StatusClass.ABSENT,
+    Status.SKIPPED: StatusClass.ABSENT,
+}
+CLASS_RANK = {c: rank for rank, c in enumerate(StatusClass)}  # best first
+
+
 def resume_key(
     *,
     scene_sha256: str,
