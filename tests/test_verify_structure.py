@@ -62,7 +62,7 @@ def _named(lines: list[str], label: str, key: str) -> bool:
     return any(line.startswith(f"{label}: ") and key in line for line in lines)
 
 
-ADAPTIVE = "P1b dt=0.1 adaptive ipopt start 0 repeat 0"
+ADAPTIVE = "P1b adaptive from Δ=0.1 ipopt start 0 repeat 0"
 
 
 def test_the_untouched_run_agrees(records, tmp_path):
@@ -107,7 +107,7 @@ def test_an_adaptive_record_relabelled_fixed(records, tmp_path):
     record = _one(records, "b", "adaptive")
     record["grid"] = "fixed"
     lines = _disagreements(tmp_path, record)
-    label = "P1b dt=0.1 ipopt start 0 repeat 0"
+    label = "P1b Δ=0.1 ipopt start 0 repeat 0"
     assert _named(lines, label, f"M {record['M']}, but the instance has 579 on a fixed grid"), lines
     assert _named(lines, label, "rounds"), lines
 
@@ -117,7 +117,7 @@ def test_a_perturbed_copy_relabelled_as_start_0(records, tmp_path, part):
     record = _one(records, part, "fixed", copy=1)
     record["perturbation"] = None
     lines = _disagreements(tmp_path, record)
-    label = f"P1{part}{' dt=0.1' if part == 'b' else ''} ipopt start 0 repeat 0"
+    label = f"P1{part}{' Δ=0.1' if part == 'b' else ''} ipopt start 0 repeat 0"
     assert lines == [f"{label}: start_x is not start 0 of the start set"]
 
 
@@ -193,7 +193,7 @@ def test_certified_but_not_collision_free_is_refused(records, tmp_path, capsys, 
     code, err = _table(tmp_path, capsys, record, table=table)
     assert code == 2
     (line,) = err.strip().splitlines()
-    assert "P1b dt=0.1 ipopt start 0 repeat 0" in line and "certified true but collision_free false" in line
+    assert "P1b Δ=0.1 ipopt start 0 repeat 0" in line and "certified true but collision_free false" in line
 
 
 def test_optimal_pb_without_its_dense_check_is_refused(records, tmp_path, capsys):

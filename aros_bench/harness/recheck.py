@@ -19,6 +19,7 @@ from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
 from ..store.records import number_or_none
+from ..store.view import RecordView
 from .status import Status
 from .structure import schema_problem, structure_problems, working_rows
 from .verify import verify_point
@@ -33,14 +34,6 @@ def _differs(a: float | None, b: float | None, rel: float = 1e-9, abs_: float = 
     return not math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
 
 
-def record_label(record: dict) -> str:
-    grid = f" dt={record['dt']:g}" if record["part"] == "b" and record.get("dt") is not None else ""
-    grid += " adaptive" if record.get("grid") == "adaptive" else ""
-    copy = f" perturbation {record['perturbation']}" if record.get("perturbation") is not None else ""
-    start = f"start {record['start']}{copy} repeat {record['repeat']}"
-    return f"{record['problem']}{grid} {record['solver']} {start}"
-
-
 def _instance(record: dict, path: Path) -> Instance | None:
     """The record's instance, or None when it cannot be built from the record (a Pb without θf)."""
     if record["part"] == "b" and (record.get("theta_f") is None or record.get("dt") is None):
@@ -53,7 +46,7 @@ def _instance(record: dict, path: Path) -> Instance | None:
 
 def recheck_record(record: dict) -> list[str]:
     """What today's checks say differently about one record (empty: they agree)."""
-    label = record_label(record)
+    label = RecordView.of(record).name
     unknown = schema_problem(record)
     if unknown:  # its keys may mean what this code does not know: nothing else is judged
         return [f"{label}: {unknown}"]
@@ -84,7 +77,7 @@ def _recheck_point(record: dict, instance: Instance | None, working: list[RowKey
     x = np.array(record["x"], dtype=float)
     certify_from = None
     if record.get("certified") is not None:  # the certificate again, from the record's own instants
-        adaptive = record.get("grid") == "adaptive"
+        adaptive = RecordView.of(record).grid == "adaptive"
         certify_from = (
             np.array(record.get("instants") or [], dtype=float)
             if adaptive
@@ -174,4 +167,4 @@ def _guarded(record: dict) -> list[str]:
     try:
         return recheck_record(record)
     except Exception as exc:
-        return [f"{record_label(record)}: could not be re-checked ({type(exc).__name__}: {exc})"]
+        return [f"{RecordView.of(record).name}: could not be re-checked ({type(exc).__name__}: {exc})"]

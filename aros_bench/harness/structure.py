@@ -11,6 +11,7 @@ import numpy as np
 from ..models.margins import JOINT_HIGH, JOINT_LOW, RowKey, margins_at, object_names
 from ..problem.instance import Instance
 from ..store.records import SCHEMA_VERSION
+from ..store.view import RecordView
 from .prepare import Prepared, full_x, job_start, prepared_for
 
 N_JOINTS = 11
@@ -55,7 +56,7 @@ def _counts(record: dict, prepared: Prepared, rows: list[RowKey]) -> list[str]:
     problems = []
     if record["n_vars"] != prepared.problem.n_vars:
         problems.append(f"n_vars {record['n_vars']}, but the instance has {prepared.problem.n_vars}")
-    adaptive = record.get("grid") == "adaptive"
+    adaptive = RecordView.of(record).grid == "adaptive"
     if not adaptive or record.get("rounds") is None:  # fixed, or an adaptive loop that never ran
         if adaptive and (record.get("working_set") or record.get("rows_final") is not None):
             problems.append("rounds missing, yet the record has a working set or rows_final")
