@@ -25,7 +25,7 @@ from aros_bench.harness.dask_cluster import dask_backend
 from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
 from aros_bench.store.reading import read_records
-from aros_bench.store.records import record_key
+from aros_bench.store.view import record_key
 
 pytest.importorskip("distributed")
 

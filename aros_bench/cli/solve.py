@@ -316,13 +316,14 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
     from statistics import median
 
     from ..store.reading import read_records
+    from ..store.view import views
 
-    held = read_records(out) if out is not None else []  # [] where --out holds no records
+    held = views(read_records(out)) if out is not None else []  # [] where --out holds no records
     walls: dict[tuple, list[float]] = {}
     for r in held:
-        if (r.get("grid") or "fixed") == "fixed":  # an absent solver's record has no wall time: 0 s
-            wall = float(r["wall_s"]) if isinstance(r.get("wall_s"), int | float) else 0.0
-            walls.setdefault((r.get("problem"), r.get("dt"), r.get("solver")), []).append(wall)
+        if r.fixed:  # an absent solver's record has no wall time: 0 s
+            wall = float(r.get("wall_s")) if isinstance(r.get("wall_s"), int | float) else 0.0
+            walls.setdefault((r.problem, r.get("dt"), r.solver), []).append(wall)
     known = [(n, walls.get((p, dt, s))) for p, dt, s, n, _ in cells]
     if not any(w for _, w in known):
         return None

@@ -20,7 +20,8 @@ from typing import Any, Protocol
 from ..errors import UserError
 from ..problem.instance import Instance, bounce_posture_instance
 from ..store.reading import read_records
-from ..store.records import RECORDS_JSONL, Record, append_record, record_key, write_csv
+from ..store.records import RECORDS_JSONL, Record, append_record, write_csv
+from ..store.view import record_key
 from .config import SweepConfig
 from .jobs import Job, SweepContext, job_key, without_options
 from .local_backend import LocalBackend

@@ -11,6 +11,7 @@ from ..errors import UserError
 from ..models.catalog import resolve_instance
 from ..problem.instance import Instance
 from ..problem.scene import Scene, load_scene, packaged_scene_file, scene_file_path
+from ..store.view import RecordView, instance_label, views
 
 DT_MATCH = 1e-9
 
@@ -20,35 +21,30 @@ def find_record(
 ) -> dict:
     """The record of (problem name, Δ, grid, solver) at start 0, repeat 0, made with this scene file."""
 
-    def same_dt(record: dict) -> bool:
-        value = record.get("dt")
-        return isinstance(value, int | float) and abs(float(value) - dt) <= DT_MATCH * max(1.0, abs(dt))
+    def same_dt(record: RecordView) -> bool:
+        return record.dt is not None and abs(record.dt - dt) <= DT_MATCH * max(1.0, abs(dt))
 
-    def plain(record: dict) -> bool:
-        unperturbed = record.get("perturbation") is None  # a perturbed copy of start 0 is not start 0
-        return record.get("start", 0) == 0 and record.get("repeat", 0) == 0 and unperturbed
+    def plain(record: RecordView) -> bool:  # a perturbed copy of start 0 is not start 0
+        return record.start == 0 and record.repeat == 0 and record.unperturbed
 
-    same = [
-        r
-        for r in records
-        if r.get("problem") == name and r.get("part") == "b" and (r.get("grid") or "fixed") == grid
-    ]
-    matches = [r for r in same if same_dt(r) and r.get("solver") == solver and plain(r)]
-    exact = [r for r in matches if r.get("scene_sha256") == sha256]
+    wanted = instance_label((name, dt, grid))
+    same = [r for r in views(records) if r.problem == name and r.part == "b" and r.grid == grid]
+    matches = [r for r in same if same_dt(r) and r.solver == solver and plain(r)]
+    exact = [r for r in matches if r.scene_sha256 == sha256]
     if exact:
-        return exact[-1]
+        return exact[-1].raw
     if matches:
         raise UserError(
-            f"the record of {name} Δ={dt:g} {solver} was made with another scene file "
+            f"the record of {wanted} {solver} was made with another scene file "
             "(sha256 differs); give the scene it was run with"
         )
-    if not any(r.get("solver") == solver for r in same):
-        solvers = sorted({str(r.get("solver")) for r in same})
+    if not any(r.solver == solver for r in same):
+        solvers = sorted({r.solver for r in same})
         hint = f"; its {name} solvers: {', '.join(solvers)}" if solvers else f"; it has no {name} records"
         raise UserError(f"no record of {name} with solver {solver}{hint}")
-    dts = sorted({float(r["dt"]) for r in same if r.get("solver") == solver and r.get("dt") is not None})
+    dts = sorted({r.dt for r in same if r.solver == solver and r.dt is not None})
     raise UserError(
-        f"no record of {name} Δ={dt:g} with solver {solver} (start 0, repeat 0); "
+        f"no record of {wanted} with solver {solver} (start 0, repeat 0); "
         f"it has Δ = {', '.join(f'{d:g}' for d in dts) or 'none'}"
     )
 
@@ -80,7 +76,8 @@ def record_scene(record: dict) -> Scene:
 
 def record_instance(record: dict) -> tuple[Instance, np.ndarray]:
     """(Pb instance, θb) of a Pb record with a point: its scene, Δ and θf, and x."""
-    name = f"{record.get('problem')} Δ={record.get('dt')} {record.get('solver')}"
+    view = RecordView.of(record)
+    name = f"{view.label} {view.solver}"
     if record.get("part") != "b":
         raise UserError(f"{name}: not a Pb record (motions are drawn for Pb only)")
     if record.get("x") is None or record.get("theta_f") is None:

@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
-from .records import GRIDS, RECORDS_JSONL, Status, record_key
+from .records import GRIDS, RECORDS_JSONL, Status
+from .view import record_key
 
 N_JOINTS = 11
 REQUIRED_TEXT = ("run_id", "problem", "scene", "scene_file", "scene_sha256", "solver")

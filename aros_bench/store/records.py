@@ -106,21 +106,7 @@ def resume_key(
     return (scene_sha256, part, n_steps, grid, solver, options_text, start, perturbation, repeat)
 
 
-OPTIONS_FIELD = 5  # where resume_key keeps the options
-
-
-def record_key(record: dict) -> tuple:
-    return resume_key(
-        scene_sha256=record["scene_sha256"],
-        part=record["part"],
-        n_steps=record.get("N_T"),
-        grid=record.get("grid") or "fixed",
-        solver=record["solver"],
-        options=record["options"],
-        start=record["start"],
-        perturbation=record.get("perturbation"),
-        repeat=record["repeat"],
-    )
+OPTIONS_FIELD = 5  # where resume_key keeps the options (a held record's: store/view.py record_key)
 
 
 @dataclass

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ..models.feasibility import FEAS_TOL
-from .records import CLASS_OF, Status, StatusClass, number_or_none
+from .records import CLASS_OF, Status, StatusClass, number_or_none, resume_key
 
 InstanceId = tuple[str, float | None, str]  # (problem, Δ or None for Pa, grid)
 
@@ -193,3 +193,19 @@ Records = Iterable[dict[str, Any] | RecordView]  # record dicts as read, or thei
 
 def views(records: Records) -> list[RecordView]:
     return [RecordView.of(r) for r in records]
+
+
+def record_key(record: dict[str, Any]) -> tuple:
+    """A held record's resume key (records.resume_key), its missing keys read with the defaults."""
+    view = RecordView.of(record)
+    return resume_key(
+        scene_sha256=record["scene_sha256"],
+        part=record["part"],
+        n_steps=view.n_steps,
+        grid=view.grid,
+        solver=record["solver"],
+        options=record["options"],
+        start=record["start"],
+        perturbation=view.perturbation,
+        repeat=record["repeat"],
+    )
