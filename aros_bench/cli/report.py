@@ -64,6 +64,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     from ..problem.motion import time_grid
     from ..report.figures import figure_stem, motion_figures
     from ..report.motion import dense_summary, motion
+    from ..store.view import instance_label
 
     if out is not None and out.exists() and not out.is_dir():
         raise UserError(f"--out {out} exists and is not a directory")
@@ -106,7 +107,7 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
             raise UserError(f"solver {solver} is not available here: {record.message}")
         if record.x is None:
             raise UserError(
-                f"{solver} returned no point for {instance.name} Δ={dt:g} "
+                f"{solver} returned no point for {instance_label((instance.name, dt, grid))} "
                 f"(status {record.status}{': ' + record.message if record.message else ''})"
             )
         theta_b = np.asarray(record.x, dtype=float)
@@ -121,7 +122,8 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     )
     objective = objective_value(instance, theta_b)
     summary = dense_summary(data.dense)
-    click.echo(f"{instance.name} Δ={dt:g} {solver}: {status}, objective {objective:.6f}; {summary}", err=True)
+    shown = instance_label((instance.name, dt, grid))
+    click.echo(f"{shown} {solver}: {status}, objective {objective:.6f}; {summary}", err=True)
     for files in paths.values():
         for path in files:
             click.echo(str(path), err=True)

@@ -30,6 +30,7 @@ from ..problem.instance import Instance
 from ..solvers.ampl import claim_of, read_sol
 from ..solvers.base import Claim
 from ..store.records import Record
+from ..store.view import instance_label
 from .prepare import Prepared, full_x
 from .solve import base_record, new_run_id, record_verification
 from .verify import verify_point
@@ -201,7 +202,6 @@ def judge_outside(prepared: Prepared, point: OutsidePoint, solver: str) -> tuple
 
 def summary(record: Record, passed: bool) -> list[str]:
     """A few lines for a person: what was judged, the verdict, the numbers behind it."""
-    grid = f" Δ={record.dt:g}" if record.dt is not None else ""
     dense = record.collision_free is not None
     if passed:
         verdict = "passes: feasible" + (", collision-free on the dense check" if dense else "")
@@ -210,7 +210,8 @@ def summary(record: Record, passed: bool) -> list[str]:
     else:
         verdict = "fails: not feasible"
     lines = [
-        f"{record.problem}{grid} {record.solver}: {record.status} — the point {verdict}",
+        f"{instance_label((record.problem, record.dt, record.grid))} {record.solver}: {record.status} — "
+        f"the point {verdict}",
         f"  objective       {record.objective}",
         f"  max_violation   {record.max_violation} (feas_tol {FEAS_TOL:g})",
     ]

@@ -22,6 +22,7 @@ from pathlib import Path
 from ..errors import UserError
 from ..nlp import cache
 from ..problem.instance import Instance
+from ..store.view import instance_label
 from .prepare import Prepared, known_prepared, prepare, remember_prepared
 from .worker import kill_deadline_s
 
@@ -111,5 +112,6 @@ def describe(instance: Instance) -> str:
     """`P4b Δ=0.1 (N_T = 10, 3 objects)`: what a preparation is of."""
     grid = instance.grid
     objects = len(instance.scene.obstacles) + 1
-    steps = f"Δ={grid.dt:g} (N_T = {grid.n_steps}, " if grid is not None else "("
-    return f"{instance.name} {steps}{objects} object{'s' * (objects > 1)})"
+    label = instance_label((instance.name, None if grid is None else grid.dt, "fixed"))
+    steps = f"N_T = {grid.n_steps}, " if grid is not None else ""
+    return f"{label} ({steps}{objects} object{'s' * (objects > 1)})"

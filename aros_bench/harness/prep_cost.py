@@ -37,6 +37,7 @@ from ..models.catalog import resolve_scene
 from ..nlp import cache, compile_notice, engine
 from ..problem.motion import time_grid
 from ..problem.scene import Scene
+from ..store.view import instance_label
 from .config import SweepConfig
 
 PREPARE_MIN_S = 300.0  # CPU seconds any preparation may take, whatever the solve limit
@@ -116,7 +117,7 @@ def config_costs(config: SweepConfig) -> list[tuple[str, Cost, float]]:
         limit = max(config.time_limit(solver, part) for solver in config.solvers)
         steps = {None if dt is None else time_grid(dt).n_steps: dt for _, dt in config.grids_of(part)}
         for n_steps, dt in steps.items():
-            shown = name if dt is None else f"{name} Δ={dt:g} (N_T = {n_steps})"
+            shown = instance_label((name, dt, "fixed")) + ("" if dt is None else f" (N_T = {n_steps})")
             found.append((shown, instance_cost(scene, part, n_steps), limit))
     return found
 
