@@ -134,6 +134,7 @@ def test_a_preparation_past_its_bound_is_stopped(monkeypatch, tmp_path):
         raise RuntimeError("released")
 
     monkeypatch.setattr(prep_bound, "prepare", spin)
+    monkeypatch.setattr(prep_bound, "known_prepared", lambda instance: None)  # not one an earlier test left
     instance = resolve_instance(load_scene(problems_dir() / "P1.toml"), "b", 0.1)
     try:
         with pytest.raises(prep_bound.PreparationStopped, match=r"bound of 0\.5 s CPU; try less") as caught:
@@ -159,6 +160,7 @@ def test_a_stuck_compile_is_stopped_at_the_backstop_and_leaves_nothing(monkeypat
     monkeypatch.setenv(cache.CACHE_ENV, str(root))
     monkeypatch.setattr(cache, "_IDENTITIES", {})
     monkeypatch.setattr(prep_bound, "prepare", lambda instance: cache.library("demo", "int x;"))
+    monkeypatch.setattr(prep_bound, "known_prepared", lambda instance: None)  # not one an earlier test left
     # the backstop, reached as soon as the compiler runs (it spends no CPU, so only the backstop ends it)
     monkeypatch.setattr(prep_bound, "kill_deadline_s", lambda limit_s: 0.0 if pid_file.is_file() else 1e9)
     instance = resolve_instance(load_scene(problems_dir() / "P1.toml"), "b", 0.1)
