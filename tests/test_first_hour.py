@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import signal
 
+import numpy as np
 import pytest
 from fake_solvers import FakeSolver
 
@@ -92,15 +93,33 @@ def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path, capsys
     assert "not a feasible final posture" in err and f"aros-bench reference {moved}" in err
 
 
-def test_run_certify_shows_the_certificates_margin(tmp_path, capsys):
-    """Item 8: `certified False` alone does not say by how much; the table shows the margin."""
+def test_run_certify_shows_the_certificates_margin_and_where(tmp_path, capsys):
+    """Item 8: `certified False` alone does not say by how much or where; the table shows the margin
+    and its row (τ, sphere, object), and the record's certified_where is that row."""
     from aros_bench.cli.app import main
+    from aros_bench.models.catalog import resolve_instance, resolve_scene
+    from aros_bench.models.margins import RowKey, row_values
+    from aros_bench.store.reading import read_records
 
-    args = ["run", "--problem", "P1b", "--dt", "0.1", "--certify", "--out", str(tmp_path / "c")]
-    assert main(args) == 0
+    out = tmp_path / "c"
+    assert main(["run", "--problem", "P1b", "--dt", "0.1", "--certify", "--out", str(out)]) == 0
     header, *rows = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
-    assert header.split()[-1] == "certified_min_margin"  # the last column: blank cells shift no index
-    assert float(rows[-1].split()[-1]) > 0
+    assert header.split()[-2:] == ["certified_min_margin", "certified_where"]  # the last columns
+    (record,) = read_records(out)
+    where = record["certified_where"]
+    shown = f"τ={where['tau']:.4g} sphere {where['sphere']} vs {where['object']}"
+    assert rows[-1].endswith(shown)
+    assert float(rows[-1].removesuffix(shown).split()[-1]) == pytest.approx(
+        record["certified_min_margin"], rel=1e-5
+    )
+    scene, _ = resolve_scene("P1b", None, None)
+    instance = resolve_instance(scene, "b", 0.1)
+    key = RowKey(where["tau"], where["sphere"], where["object"])
+    (value,) = row_values(instance, [key], np.array(record["x"]))
+    if record["certified"]:  # the bound's row, at its interval's midpoint: at or above the bound
+        assert value >= record["certified_min_margin"] - 1e-12
+    else:  # the counterexample: the value found there
+        assert value == pytest.approx(record["certified_min_margin"], abs=1e-9)
 
 
 def test_a_deeply_nested_toml_is_one_line(tmp_path, capsys):

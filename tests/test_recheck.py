@@ -45,3 +45,18 @@ def test_verify_flags_a_status_the_point_does_not_support(tmp_path):
     result = CliRunner().invoke(cli, ["verify", str(out)])
     assert result.exit_code == 1
     assert "status failed but the point is feasible now" in result.output
+
+
+def test_verify_flags_a_moved_certificate_row(tmp_path):
+    """certified_where is re-derived like certified_min_margin: a record naming another row fails."""
+    out = tmp_path / "run"
+    args = ["run", "--problem", "P1b", "--dt", "0.1", "--certify", "--out", str(out)]
+    assert CliRunner().invoke(cli, args).exit_code == 0
+    assert CliRunner().invoke(cli, ["verify", str(out)]).exit_code == 0
+    path = out / "records.jsonl"
+    record = json.loads(path.read_text())
+    record["certified_where"]["sphere"] = record["certified_where"]["sphere"] % 21 + 1
+    path.write_text(json.dumps(record) + "\n")
+    result = CliRunner().invoke(cli, ["verify", str(out)])
+    assert result.exit_code == 1
+    assert "certified_where" in result.output

@@ -31,7 +31,15 @@ RUN_COLUMNS = [
     "collision_free",
 ]
 
-CONTINUOUS_COLUMNS = ["grid", "rounds", "rows_final", "check_s", "certified", "certified_min_margin"]
+CONTINUOUS_COLUMNS = [
+    "grid",
+    "rounds",
+    "rows_final",
+    "check_s",
+    "certified",
+    "certified_min_margin",
+    "certified_where",
+]
 
 
 def _cell(record: dict, key: str) -> str | None:
@@ -46,6 +54,10 @@ def _cell(record: dict, key: str) -> str | None:
         return f"{value:.1e}"
     if key == "certified_min_margin":
         return f"{value:.6g}"
+    if key == "certified_where":  # the lowest bound's row when certified, the worst value's when not
+        if value["object"] in ("joint_low", "joint_high"):
+            return f"τ={value['tau']:.4g} joint {value['sphere']} ({value['object']})"
+        return f"τ={value['tau']:.4g} sphere {value['sphere']} vs {value['object']}"
     return str(value)
 
 

@@ -151,6 +151,12 @@ def _recheck_certificate(record: dict, certificate: Certificate) -> list[str]:
         problems.append(
             f"certified_min_margin {record.get('certified_min_margin')} → {certificate.min_margin}"
         )
+    where, now = record.get("certified_where"), certificate.where.to_dict()  # null in records before 6
+    if where is not None and (
+        (where["sphere"], where["object"]) != (now["sphere"], now["object"])
+        or _differs(number_or_none(where["tau"]), now["tau"])
+    ):
+        problems.append(f"certified_where {where} → {now}")
     return problems
 
 

@@ -320,6 +320,7 @@ def record_verification(record: Record, theta: np.ndarray, check: Verification, 
     if check.certificate is not None:
         record.certified = check.certificate.certified
         record.certified_min_margin = check.certificate.min_margin
+        record.certified_where = check.certificate.where.to_dict()
     if check.metrics is not None:
         metrics = check.metrics
         record.straightness, record.speed_peak_tau = metrics.straightness, metrics.speed_peak_tau

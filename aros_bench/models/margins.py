@@ -37,6 +37,10 @@ class RowKey:
     def to_json(self) -> list:
         return [self.tau, self.sphere, self.object]
 
+    def to_dict(self) -> dict:
+        """As a record's `dense_where` and `certified_where`: {tau, sphere, object}."""
+        return {"tau": float(self.tau), "sphere": int(self.sphere), "object": str(self.object)}
+
 
 def object_names(instance: Instance) -> list[str]:
     """Obstacles in the scene's order, then the target (the order of Pb's rows)."""

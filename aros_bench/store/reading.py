@@ -119,7 +119,7 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
     (JOINT_LISTS, True, _joint_list, f"{N_JOINTS} finite joint angles (rad)"),
     (("options",), False, lambda v: isinstance(v, dict), "a table of options"),
     (("evaluations",), True, lambda v: isinstance(v, dict), "a table"),
-    (("dense_where",), True, _where, "a table {tau, sphere, object}"),
+    (("dense_where", "certified_where"), True, _where, "a table {tau, sphere, object}"),
     (("provenance",), True, _provenance, "a table (packages a table)"),
     (("collision_free", "certified"), True, lambda v: isinstance(v, bool), "true or false"),
     (("grid",), True, lambda v: v in GRIDS, "'fixed' or 'adaptive'"),

@@ -23,10 +23,10 @@ from .kernels import native_kernel
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 5  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 6  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
-# jerk_cost, joint_excursion_rad, time_limit_s)
+# jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where)
 GRIDS = ("fixed", "adaptive")
 PACKAGES = (
     "aros-bench",
@@ -159,6 +159,7 @@ class Record:
     grid: str = "fixed"  # "fixed" | "adaptive" (dt, N_T: the starting grid's)
     certified: bool | None = None  # every Pb row proven to hold on [0, 1] (null: not asked)
     certified_min_margin: float | None = None  # the certificate's bound (or the worst value found)
+    certified_where: dict | None = None  # {tau, sphere, object} of that bound's row (or of the worst)
     rounds: int | None = None  # adaptive: solves of the working-set loop
     working_set: list | None = None  # adaptive: [[τ, sphere, object], …] of the final round
     instants: list[float] | None = None  # adaptive: every τ at which rows were imposed
