@@ -34,8 +34,7 @@ from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..store.view import (
     ABSENT,
@@ -49,6 +48,9 @@ from ..store.view import (
     RecordView,
     views,
 )
+
+if TYPE_CHECKING:  # pandas loads for the tidy CSV form only, not for every table
+    import pandas as pd
 
 SOLVER_ORDER = (
     "ipopt-lbfgs",
@@ -348,6 +350,8 @@ def cells(
         for solver in built.solvers
         for column in built.columns
     ]
+    import pandas as pd
+
     frame = pd.DataFrame(rows, columns=list(CSV_COLUMNS))
     ints = {k: "Int64" for k in ("table", "M", "start", "repeats", "starts_run", "starts_at_best")}
     floats = dict.fromkeys(("dt", "objective", "cpu_s"), "float64")

@@ -19,14 +19,12 @@ from __future__ import annotations
 import statistics
 from dataclasses import asdict, dataclass
 
-import pandas as pd
-
 from ..store.view import InstanceId
 from .cells import MARKS, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import Outcome, instance_sort_key, outcomes
-from .regress import ABS_TOL, REL_TOL
 from .tables import FORMATS, _markdown_grid
+from .tolerance import ABS_TOL, REL_TOL
 
 COLUMNS = (
     "Problem",
@@ -235,6 +233,8 @@ def as_dicts(rows: list[CompareRow]) -> list[dict]:
 
 
 def csv(rows: list[CompareRow]) -> str:
+    import pandas as pd  # for this CSV only: the other formats and the comparison go without it
+
     return pd.DataFrame(as_dicts(rows), columns=list(CSV_COLUMNS)).to_csv(index=False, lineterminator="\n")
 
 

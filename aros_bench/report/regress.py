@@ -29,6 +29,7 @@ from ..harness.status import CLASS_OF, CLASS_RANK, StatusClass
 from ..store.files import write_text_atomic
 from ..store.records import number_or_none
 from ..store.view import RecordView, views
+from .tolerance import ABS_TOL, REL_TOL
 
 BASELINE_COLUMNS = [
     "problem",
@@ -51,8 +52,6 @@ BASELINE_COLUMNS = [
 OPTIONAL_COLUMNS = ("engine", "grid", "rows_to_solver", "n_vars", "pinned", "why")
 EXACT_COLUMNS = ("M", "rows_to_solver", "n_vars")  # the same on every machine
 CLASS_SEPARATOR = "|"
-ABS_TOL = 1e-6
-REL_TOL = 1e-4
 
 
 @dataclass

@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import math
 import statistics
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..store.view import InstanceId, Records, views
 from .cells import _tolerance, _within, distinguish_scenes
 from .pairs import Outcome, every_outcome, unperturbed
+
+if TYPE_CHECKING:  # pandas loads when the statistics are asked for, not for Tables 1–2
+    import pandas as pd
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 STABLE_SHARE = 7 / 8
@@ -134,6 +137,8 @@ def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], 
 
 def stats_rows(records: Records) -> pd.DataFrame:
     """One row per solver × instance, in the tables' order (columns: COLUMNS, then HIDDEN)."""
+    import pandas as pd
+
     records = views(records)
     found = every_outcome(records)
     best = best_known(records)

@@ -46,14 +46,13 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pyomo.contrib.solver.common.util import SolverError
 from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
 
 from ..errors import UserError
-from ..nlp.compiled import CompiledNLP
 from .base import (
     Claim,
     Limits,
@@ -65,6 +64,9 @@ from .base import (
     value_problem,
     wall_backstop_s,
 )
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 # (python package, folder inside it) where AMPL executables ship
 KNOWN_FOLDERS: tuple[tuple[str, str], ...] = (("pyomo_ripopt", "bin"),)

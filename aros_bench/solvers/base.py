@@ -18,12 +18,14 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import UserError
-from ..nlp.compiled import CompiledNLP
+
+if TYPE_CHECKING:  # the compiled NLP (casadi, scipy) is the caller's: a solver's module stays light
+    from ..nlp.compiled import CompiledNLP
 
 WORKER_ENV = "AROS_BENCH_WORKER"  # set in a solve's worker process (harness/worker.py), which exits
 # without freeing anything: a plugin may leave slow-to-free objects alive there

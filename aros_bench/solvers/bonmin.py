@@ -36,14 +36,16 @@ from __future__ import annotations
 import time
 from importlib.metadata import version as dist_version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
 from .ipopt import PROBE_TIME_S, casadi_eval_s, casadi_probe
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 KINDS: dict[str, type] = {
     "algorithm": str,

@@ -34,13 +34,15 @@ from __future__ import annotations
 import contextlib
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, finite_bounds, importable, solver_output_to
 from .ipopt import EXTRA, KINDS, PROBE_TIME_S, SET_HERE, complaint
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 NAMES = {
     0: "Solve_Succeeded", 1: "Solved_To_Acceptable_Level", 2: "Infeasible_Problem_Detected",

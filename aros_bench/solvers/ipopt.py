@@ -42,13 +42,15 @@ import re
 import tempfile
 from importlib.metadata import version as dist_version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import KIND_NAMES, Claim, Limits, OptionSpec, Solver, SolveResult, fits, solver_output_to
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 STATUS = {
     "Solve_Succeeded": Claim.CONVERGED,

@@ -29,12 +29,14 @@ never detects infeasibility.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 try:
     import nlopt

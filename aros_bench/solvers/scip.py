@@ -40,9 +40,8 @@ import functools
 import math
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..nlp.compiled import CompiledNLP
 from .ampl import StagedNL, to_nlp_order
 from .base import (
     KIND_NAMES,
@@ -56,6 +55,9 @@ from .base import (
     in_worker,
     solver_output_to,
 )
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 STATUS = {
     "optimal": Claim.CONVERGED,

@@ -40,13 +40,15 @@ import functools
 import time
 import warnings
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy import sparse
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 try:
     import scipy

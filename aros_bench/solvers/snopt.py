@@ -40,12 +40,14 @@ import re
 import tempfile
 from importlib.metadata import version as dist_version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 # `type: ignore[arg-type]` below: pydrake's stubs type arrays as ndarray[float64, …], which no numpy
 # array's static type matches.

@@ -33,12 +33,14 @@ time_limit; anything else → failed.
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..nlp.compiled import CompiledNLP
 from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
+
+if TYPE_CHECKING:
+    from ..nlp.compiled import CompiledNLP
 
 KINDS: dict[str, type] = {
     "max_iterations": int,

@@ -13,13 +13,15 @@ from functools import cache
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as dist_version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from .files import append_line_atomic, write_bytes_atomic, write_text_atomic
 from .kernels import native_kernel
+
+if TYPE_CHECKING:  # pandas loads when a table of records is written, not for every reader
+    import pandas as pd
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
@@ -278,6 +280,8 @@ def _json_lines(out_dir: Path) -> list[dict]:
 def records_frame(out_dir: Path) -> pd.DataFrame:
     """Every whole line of a run's records.jsonl as one flat row: x and theta_f as x1…x11 and
     theta_f1…theta_f11, dicts and lists as JSON text (the columns of records.csv)."""
+    import pandas as pd
+
     return pd.DataFrame([_flat(r) for r in _json_lines(out_dir)])
 
 
