@@ -5,7 +5,7 @@ from conftest import random_postures
 
 from aros_bench.models.catalog import PAPER_DTS
 from aros_bench.models.pyomo_model import build_model
-from aros_bench.models.rows import model_rows
+from aros_bench.models.rows import model_rows, model_size
 from aros_bench.problem.instance import bounce_posture_instance, final_posture_instance
 from aros_bench.problem.motion import time_grid
 from aros_bench.robot.kinematics import NUMPY
@@ -38,9 +38,11 @@ def instance_of(scene, dt):
 
 @pytest.mark.parametrize(("name", "dt"), list(PAPER_M))
 def test_row_count_equals_paper(scenes, name, dt):
-    problem = build_model(instance_of(scenes[name], dt))
+    instance = instance_of(scenes[name], dt)
+    problem = build_model(instance)
     assert PAPER_M[(name, dt)] == problem.M
     assert problem.n_vars == (7 if dt is None else 10)
+    assert model_size(instance) == (problem.n_vars, problem.M)  # what `list problems` shows
 
 
 def test_paper_dts_are_the_tables():

@@ -237,10 +237,12 @@ def _terminate(signum, frame) -> None:
 
 def run() -> None:
     code = main()
-    from ..harness import prep_bound
-
-    if prep_bound.abandoned:  # its thread still runs: the interpreter's exit would wait on it and
-        sys.stdout.flush()  # on freeing what it built (seconds); nothing of it is to be kept
+    # A command that never loaded the preparation bound abandoned nothing (importing it here would
+    # load the harness on the way out). An abandoned preparation's thread still runs: the
+    # interpreter's exit would wait on it and on freeing what it built (seconds); none of it is kept.
+    prep_bound = sys.modules.get("aros_bench.harness.prep_bound")
+    if prep_bound is not None and prep_bound.abandoned:
+        sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
     sys.exit(code)

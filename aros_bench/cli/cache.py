@@ -11,16 +11,15 @@
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import click
 
 from ..errors import UserError
-from ..models.catalog import PAPER_SCENES
 from ..nlp import cache
-from ..nlp.engine import compiled_point
-from ..nlp.point import robot_key
-from ..problem.scene import load_scene, packaged_scene_file, problems_dir
-from ..robot.data import Robot
+
+if TYPE_CHECKING:  # the engine and the scenes (casadi, numpy) load when `warm` runs, not for --help
+    from ..robot.data import Robot
 
 MAX_OBJECTS = 64  # more is a typo: each count is a compile of about 15 s more than the last
 
@@ -67,6 +66,10 @@ def object_counts(text: str) -> list[int]:
 
 def packaged_needs() -> dict[tuple[str, int], Robot]:
     """(robot, object count) of every packaged scene: P1–P4 and the suite (problems/suite)."""
+    from ..models.catalog import PAPER_SCENES
+    from ..nlp.point import robot_key
+    from ..problem.scene import load_scene, packaged_scene_file, problems_dir
+
     files = [packaged_scene_file(name) for name in PAPER_SCENES]
     files += sorted((problems_dir() / "suite").glob("s*.toml"))
     wanted: dict[tuple[str, int], Robot] = {}
@@ -87,6 +90,11 @@ def packaged_needs() -> dict[tuple[str, int], Robot]:
 )
 def warm_command(objects: str | None) -> None:
     """Compile the engine for the packaged scenes' robot and object counts."""
+    from ..models.catalog import PAPER_SCENES
+    from ..nlp.engine import compiled_point
+    from ..nlp.point import robot_key
+    from ..problem.scene import load_scene, packaged_scene_file
+
     if objects is None:
         wanted = packaged_needs()
     else:

@@ -26,8 +26,6 @@ from pathlib import Path
 import click
 
 from ..errors import UserError
-from ..harness.status import Status
-from ..problem.instance import problem_name
 from .options import kept_records, parse_angles, path_option, problem_options, record_filters
 
 DEFAULT_FIGURES_DIR = Path("results") / "figures"
@@ -35,6 +33,8 @@ TIME_LIMIT_S = 60.0
 
 
 def _label(solver: str, status: str | None) -> str:
+    from ..harness.status import Status
+
     return solver if status == Status.OPTIMAL else f"{solver} ({status})"
 
 
@@ -59,8 +59,10 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     margins over τ (PNG and PDF)."""
     import numpy as np
 
+    from ..harness.status import Status
     from ..models.catalog import resolve_scene
     from ..models.feasibility import objective_value
+    from ..problem.instance import problem_name
     from ..problem.motion import time_grid
     from ..report.figures import figure_stem, motion_figures
     from ..report.motion import dense_summary, motion

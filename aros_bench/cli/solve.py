@@ -13,8 +13,7 @@ from typing import Any
 import click
 
 from ..errors import UserError
-from ..harness.config import MAX_SOLVES
-from ..solvers.base import WALL_MULTIPLE, cpu_kill_s
+from ..harness.limits import MAX_SOLVES
 from .options import listed, parse_angles, path_option, problem_options
 from .output import emit_table
 
@@ -288,6 +287,8 @@ def _sweep(config, out: Path, backend, repeats: int | None, resume: bool, force:
 def _print_plan(config, repeats: int | None, jobs: int, out: Path | None = None) -> None:
     """The sweep's cells, its solve count and a bound on its time (every solve at its limit); and,
     when --out holds a run of the same cells, the time its records took."""
+    from ..solvers.base import WALL_MULTIPLE, cpu_kill_s
+
     cells = config.planned(repeats)
     rows = [
         {"problem": p, "dt": dt, "solver": s, "solves": n, "time_limit_s": limit}
@@ -327,6 +328,7 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
     absent solver's 0 s; cells without records at their CPU limit); None without such records."""
     from statistics import median
 
+    from ..solvers.base import cpu_kill_s
     from ..store.reading import read_records
     from ..store.view import views
 

@@ -31,10 +31,8 @@ from ..problem.motion import time_grid
 from ..problem.tomlcheck import Table, load_toml
 from ..solvers import registry
 from ..store.records import GRIDS
+from .limits import MAX_FORCED_SOLVES, MAX_SOLVES
 
-MAX_SOLVES = 100_000  # a sweep or run planning more is refused unless forced
-MAX_FORCED_SOLVES = 10_000_000  # refused even when forced: the plan is held in memory (about 1 kB a
-# solve), and at a second a solve it would run for months
 ADAPTIVE_DT = 0.1
 MAX_ROUNDS = 30
 MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo

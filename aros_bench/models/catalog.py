@@ -22,7 +22,7 @@ from ..problem.instance import (
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, SceneWarning, load_scene, packaged_scene_file, scene_warnings
 from .feasibility import FEAS_TOL, row_violations
-from .pyomo_model import build_model
+from .rows import model_size
 
 PAPER_SCENES = ("P1", "P2", "P3", "P4")
 PAPER_DTS = (0.1, 0.05, 0.025)
@@ -143,15 +143,15 @@ def problem_listing() -> list[dict]:
             instance = bounce_posture_instance(scene, time_grid(dt), scene.robot.theta_home_rad)
         else:
             instance = resolve_instance(scene, part, dt)
-        problem = build_model(instance)
+        n_vars, m = model_size(instance)
         rows.append(
             {
                 "problem": instance.name,
                 "part": part,
                 "scene": scene.name,
                 "dt": dt,
-                "n_vars": problem.n_vars,
-                "M": problem.M,
+                "n_vars": n_vars,
+                "M": m,
             }
         )
     return rows

@@ -9,10 +9,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.instance import JOINTS, LIMITED_JOINTS, Instance
 from ..problem.motion import joint_at
 from ..robot.frames import MathOps, Scalar
-from ..robot.kinematics import posture
+from ..robot.kinematics import NUMPY, posture
 from .geometry import ORIENTATION_TOLERANCE, ellipsoid_margin, orientation_error, palm_residual
 
 
@@ -128,6 +128,23 @@ def model_rows(instance: Instance, x: Sequence[Scalar], ops: MathOps) -> list[Ro
     if instance.part == "a":
         return final_posture_rows(instance, x, ops)
     return bounce_posture_rows(instance, x, ops)
+
+
+def model_size(instance: Instance) -> tuple[int, int]:
+    """(n_vars, M) of build_model's model without building it (Pyomo takes seconds): the free joints,
+    and the rows above evaluated with floats at the start. Pb's rows are the same at every interior
+    instant, so one instant's rows are counted and multiplied."""
+    x = list(instance.start_rad)
+    n_vars = sum(1 for j in JOINTS if j not in instance.fixed)
+    if instance.part == "a":
+        return n_vars, len(final_posture_rows(instance, x, NUMPY))
+    interior = instance.bounce_grid.interior
+    per_instant = 0
+    if interior:
+        tau = instance.bounce_grid.tau(interior[0])
+        limits, clear = bounce_point_rows(instance, tau, trajectory_point(instance, tau, x, NUMPY), NUMPY)
+        per_instant = len(limits) + len(clear)
+    return n_vars, len(interior) * per_instant + len(bounce_tail_rows(instance, x))
 
 
 WORKING_MARGIN = 1e-4  # an adaptive working-set row asks for margin ≥ 1 + this (docs/continuous.md §1)
