@@ -79,6 +79,7 @@ def record(**overrides) -> dict:
         "grid": "fixed",
         "certified": None,
         "certified_min_margin": None,
+        "certified_where": None,
         "rounds": None,
         "working_set": None,
         "instants": None,
