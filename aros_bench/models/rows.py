@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..problem.instance import JOINTS, LIMITED_JOINTS, Instance
+from ..problem.instance import LIMITED_JOINTS, Instance
 from ..problem.motion import joint_at
 from ..robot.frames import MathOps, Scalar
 from ..robot.kinematics import NUMPY, posture
@@ -135,7 +135,7 @@ def model_size(instance: Instance) -> tuple[int, int]:
     and the rows above evaluated with floats at the start. Pb's rows are the same at every interior
     instant, so one instant's rows are counted and multiplied."""
     x = list(instance.start_rad)
-    n_vars = sum(1 for j in JOINTS if j not in instance.fixed)
+    n_vars = len(instance.free_joints)
     if instance.part == "a":
         return n_vars, len(final_posture_rows(instance, x, NUMPY))
     interior = instance.bounce_grid.interior
