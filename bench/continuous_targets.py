@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aros_bench.harness.verify import verify_point
+from aros_bench.judge.independent import verify_point
 from aros_bench.models.certificate import certify
 from aros_bench.models.margins import RowKey
 from aros_bench.report.lookup import record_instance

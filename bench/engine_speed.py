@@ -42,10 +42,10 @@ def measure(problem: str, dt: float, solvers: list[str], time_limit_s: float) ->
 
     import numpy as np
 
-    from aros_bench.harness.prepare import Prepared
-    from aros_bench.harness.solve import solve_one
+    from aros_bench.judge.solve import solve_one
     from aros_bench.models.catalog import resolve_instance, resolve_scene
     from aros_bench.models.pyomo_model import build_model
+    from aros_bench.nlp.prepared import Prepared
 
     scene, part = resolve_scene(problem, None, None)
     instance = resolve_instance(scene, part, dt)

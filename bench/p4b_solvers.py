@@ -15,13 +15,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from aros_bench.harness.config import solver_options
-from aros_bench.harness.jobs import Job, SweepContext, solve_isolated
-from aros_bench.harness.prepare import Prepared, remember_prepared
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
 from aros_bench.nlp.engine import compile_instance
+from aros_bench.nlp.prepared import Prepared, remember_prepared
 from aros_bench.solvers import registry
+from aros_bench.solvers.registry import solver_options
+from aros_bench.sweep.jobs import Job, SweepContext, solve_isolated
 
 
 def row(label: str, cpu: float, reference: float | None, status: str = "", objective: str = "") -> None:

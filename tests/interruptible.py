@@ -128,7 +128,7 @@ def children(pid: int) -> list[Process]:
 
 
 def solve_workers(pid: int) -> list[Process]:
-    """The solve workers the aros-bench process `pid` has forked (harness/worker.py) and that have
+    """The solve workers the aros-bench process `pid` has forked (sweep/worker.py) and that have
     started: a fork runs its parent's command line, and a worker's first act is to lead a process
     group of its own. Whatever else the command starts (`git rev-parse` for the provenance, the C
     compiler for an engine not yet cached) has another command line or is not a fork."""

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aros_bench.harness.config import load_config
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.certificate import CERTIFY_TOL
 from aros_bench.models.margins import RowKey, margins_at, row_values
 from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.store.reading import read_records
+from aros_bench.sweep.config import load_config
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from aros_bench.harness.prepare import prepare
-from aros_bench.harness.solve import solve_one
+from aros_bench.judge.solve import solve_one
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.certificate import CERTIFY_TOL, certify, joint_rate_bounds
 from aros_bench.models.geometry import ellipsoid_margin
 from aros_bench.models.margins import joint_slacks, margins_at, row_values, theta_at
+from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.scene import SceneObject
 from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.robot.levers import sphere_motion_bounds

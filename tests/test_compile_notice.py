@@ -66,7 +66,7 @@ def test_the_estimate_follows_this_machines_previous_compiles(fake_cc, tmp_path)
 
 
 def test_a_sweeps_parent_says_it(fake_cc, tmp_path):
-    """The compile happens in bench's parent (harness/prepare.py), before any worker is forked."""
+    """The compile happens in bench's parent (nlp/prepared.py), before any worker is forked."""
     config = tmp_path / "one.toml"
     config.write_text(
         'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["ipopt"]\nrepeats = 1\nstarts = 1\ntime_limit_s = 30\n'

@@ -23,15 +23,15 @@ from fake_solvers import FakeSolver
 from hs071 import hs071
 
 from aros_bench.errors import UserError
-from aros_bench.harness import worker
-from aros_bench.harness.config import load_config
-from aros_bench.harness.cpu_limit import cpu_limited, soft_limit_s, used_cpu_s
-from aros_bench.harness.sweep import Sweep
+from aros_bench.judge.cpu_limit import cpu_limited, soft_limit_s, used_cpu_s
 from aros_bench.nlp.compiled import CompiledNLP, compile_model
 from aros_bench.solvers import base, registry
 from aros_bench.solvers.ampl import AmplSolver
 from aros_bench.solvers.base import WORKER_ENV, Claim, Limits, cpu_kill_s, wall_backstop_s
 from aros_bench.store.reading import read_records
+from aros_bench.sweep import worker
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 SLEEP_S = 7.0  # longer than the old wall-clock kill of a 1 s limit (1 s + 5 s grace)
 

@@ -7,8 +7,8 @@ import os
 import pytest
 
 from aros_bench.cli.app import main
-from aros_bench.harness.worker import run_isolated
 from aros_bench.report.split import cpu_split, cpu_split_markdown
+from aros_bench.sweep.worker import run_isolated
 
 
 def run_json(capsys, tmp_path, *args):

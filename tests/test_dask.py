@@ -20,12 +20,12 @@ from dask_preload import register as register_killer
 from interruptible import WAIT_S, finish, sigint_default, wait_for
 
 from aros_bench.cli.app import main
-from aros_bench.harness.config import load_config
-from aros_bench.harness.dask_cluster import dask_backend
-from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
 from aros_bench.store.reading import read_records
 from aros_bench.store.view import record_key
+from aros_bench.sweep.backends.dask_cluster import dask_backend
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 pytest.importorskip("distributed")
 
@@ -94,7 +94,8 @@ class Cluster:
             client.wait_for_workers(count, timeout=WAIT_S)
 
     def jobs_started_twice(self) -> int:
-        """Jobs of any sweep on this cluster whose start the ledger holds twice (harness/dask_task.py)."""
+        """Jobs of any sweep on this cluster whose start the ledger holds twice
+        (sweep/backends/dask_task.py)."""
         from distributed import Client
 
         with Client(self.address, timeout=120) as client:
@@ -310,7 +311,7 @@ def prepared_here() -> list[str]:
 
 
 def test_each_worker_prepares_an_instance_once_not_once_per_task(tmp_path, monkeypatch):
-    import aros_bench.harness.prepare as prepare_module
+    import aros_bench.nlp.prepared as prepare_module
 
     original = prepare_module.prepare
 
@@ -333,11 +334,11 @@ def test_each_worker_prepares_an_instance_once_not_once_per_task(tmp_path, monke
 
 
 def test_a_record_from_another_host_names_its_scene_as_the_client_does(tmp_path):
-    from aros_bench.harness.dask_backend import _client_record
-    from aros_bench.harness.dask_task import TaskResult
-    from aros_bench.harness.jobs import Job
-    from aros_bench.harness.solve import base_record
+    from aros_bench.judge.solve import base_record
     from aros_bench.models.catalog import resolve_instance, resolve_scene
+    from aros_bench.sweep.backends.dask_sweep import _client_record
+    from aros_bench.sweep.backends.dask_task import TaskResult
+    from aros_bench.sweep.jobs import Job
 
     scene, part = resolve_scene("P1a", None, None)
     job = Job(resolve_instance(scene, part, None), "ipopt", {}, 0, 0, 60.0)
@@ -350,7 +351,7 @@ def test_a_record_from_another_host_names_its_scene_as_the_client_does(tmp_path)
 def test_a_worker_of_another_version_is_retired_and_runs_nothing(tmp_path, monkeypatch):
     """The client's identity made to differ from its workers' (as a node that joined with another
     commit would): each first task is refused, its worker retired; with none left, one line."""
-    import aros_bench.harness.dask_backend as backend_module
+    import aros_bench.sweep.backends.dask_sweep as backend_module
     from aros_bench.errors import UserError
 
     config = tmp_path / "c.toml"

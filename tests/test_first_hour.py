@@ -11,10 +11,10 @@ import pytest
 from fake_solvers import FakeSolver
 
 from aros_bench.cli.progress import plain_lines
-from aros_bench.harness.config import load_config
-from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 
 class OutOfTime(FakeSolver):
@@ -135,7 +135,7 @@ def test_a_deeply_nested_toml_is_one_line(tmp_path, capsys):
 
 def test_small_words():
     """Item 29: "local:2 " (a shell variable with a space) is local:2, not "needs N ≥ 1"."""
-    from aros_bench.harness.dask_cluster import parse_scheduler
+    from aros_bench.sweep.backends.dask_cluster import parse_scheduler
 
     assert parse_scheduler("local:2 ") == ("local", 2)
     assert parse_scheduler(" local: 1") == ("local", 1)

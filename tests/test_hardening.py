@@ -227,7 +227,7 @@ def test_scene_values_must_be_in_a_sane_range(tmp_path, capsys):
 
 
 def test_a_worker_that_raises_reports_the_exception():
-    from aros_bench.harness.worker import run_isolated
+    from aros_bench.sweep.worker import run_isolated
 
     def work() -> str:
         raise ValueError("the kinematics overflowed")
@@ -240,7 +240,7 @@ def test_a_worker_that_raises_reports_the_exception():
 def test_a_row_that_is_not_a_number_is_violated(scenes):
     import numpy as np
 
-    from aros_bench.harness.verify import verify_point
+    from aros_bench.judge.independent import verify_point
     from aros_bench.problem.instance import final_posture_instance
 
     x = np.full(11, np.nan)
@@ -357,9 +357,9 @@ def test_run_takes_jobs(tmp_path, capsys):
 
 
 def test_a_fine_grid_says_what_it_will_cost(tmp_path, scenes):
-    from aros_bench.harness.config import ProblemSpec, SweepConfig
-    from aros_bench.harness.sweep import Sweep
     from aros_bench.models.catalog import resolve_instance
+    from aros_bench.sweep.config import ProblemSpec, SweepConfig
+    from aros_bench.sweep.runner import Sweep
 
     config = SweepConfig(None, (ProblemSpec("P1b", None, "b"),), (0.001,), ("ipopt",))
     notes: list[str] = []
@@ -371,8 +371,8 @@ def test_a_fine_grid_says_what_it_will_cost(tmp_path, scenes):
 
 # 13 ----------------------------------------------------------------------------------------------
 def test_configs_and_baseline_are_found_outside_a_checkout(tmp_path, monkeypatch):
-    from aros_bench.harness.config import load_config
     from aros_bench.report.regress import read_baseline
+    from aros_bench.sweep.config import load_config
 
     monkeypatch.chdir(tmp_path)  # no configs/ or results/ here
     assert load_config(Path("configs/ci.toml")).solvers
@@ -410,7 +410,7 @@ def test_small_ones(p1a_run, tmp_path, capsys):
 def test_a_full_disk_says_how_to_go_on(monkeypatch, capsys, tmp_path):
     import errno
 
-    import aros_bench.harness.run as run_module
+    import aros_bench.sweep.request as run_module
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -555,7 +555,7 @@ def test_reference_replaces_a_commented_header(scene_without_reference, tmp_path
 
 
 def test_log_names_never_collide():
-    from aros_bench.harness.solve import log_file_name
+    from aros_bench.judge.solve import log_file_name
 
     names = {log_file_name("P1a", None, s, 0, 0) for s in ("ampl:/a/b_c", "ampl:/a_b/c", "ampl:a/b/c")}
     assert len(names) == 3
@@ -563,7 +563,7 @@ def test_log_names_never_collide():
 
 
 def test_abandoning_a_worker_already_reaped_is_harmless():
-    from aros_bench.harness.worker import Worker
+    from aros_bench.sweep.worker import Worker
 
     worker = Worker.start(lambda: "done", limit_s=10.0, memory_cap=4 << 30)
     outcome = wait_for("the worker to end", worker.poll)

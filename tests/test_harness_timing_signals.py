@@ -10,13 +10,13 @@ import pytest
 from fake_solvers import FakeSolver
 from interruptible import Process, finish, sigint_default, solve_workers, wait_for
 
-from aros_bench.harness.prepare import prepare
-from aros_bench.harness.solve import solve_one
-from aros_bench.harness.worker import Interrupts
+from aros_bench.judge.solve import solve_one
+from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
 from aros_bench.store.reading import read_records
+from aros_bench.sweep.worker import Interrupts
 
 
 class SlowSetup(FakeSolver):

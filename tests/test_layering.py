@@ -6,13 +6,15 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "aros_bench"
 # A folder may import only folders of a lower rank (and itself); the top level is the ground floor.
 RANK = {"": 0, "robot": 1, "problem": 2, "models": 3, "nlp": 4, "solvers": 5, "store": 5}
-RANK |= {"harness": 6, "report": 7, "cli": 8}
+RANK |= {"continuous": 6, "judge": 7, "sweep": 8, "report": 8, "cli": 9}
 ENTRY_POINT = "__main__.py"  # `python -m aros_bench` starts the command line: it may import cli
 # The one import across the ranks: the robot file is read with the TOML checker that scenes and
 # configs use, a leaf module that imports nothing of the package but errors.
 LEAF_EXCEPTION = ("robot", "problem", PACKAGE / "problem" / "tomlcheck.py")
 # Beyond the ranks: a solver knows the compiled NLP and its own contract, nothing of models or scenes.
-FORBIDDEN = {"solvers": {"robot", "problem", "models", "store", "harness", "report", "cli"}}
+FORBIDDEN = {
+    "solvers": {"robot", "problem", "models", "store", "continuous", "judge", "sweep", "report", "cli"}
+}
 TOP_LEVEL_MODULES = {"__init__.py", "__main__.py", "errors.py"}
 MAX_LINES = 400
 
@@ -72,8 +74,8 @@ def test_imports_point_one_way():
 
 def test_the_checker_sees_a_wrong_import():
     """The rule above is not vacuous: a solver module importing a scene is caught."""
-    source = "from ..problem.scene import Scene\nfrom aros_bench.harness import sweep\n"
-    assert imported_folders(PACKAGE / "solvers" / "probe.py", source) == {"problem", "harness"}
+    source = "from ..problem.scene import Scene\nfrom aros_bench.sweep import runner\n"
+    assert imported_folders(PACKAGE / "solvers" / "probe.py", source) == {"problem", "sweep"}
 
 
 def test_at_most_three_top_level_modules_and_short_files():
@@ -85,3 +87,17 @@ def test_at_most_three_top_level_modules_and_short_files():
         if (n := len(p.read_text().splitlines())) > MAX_LINES
     ]
     assert not long
+
+
+def test_the_ranks_in_the_docs_are_these_ranks():
+    """docs/harness.md's layout table names every room with the rank this test enforces."""
+    import re
+
+    docs = (PACKAGE.parent / "docs" / "harness.md").read_text(encoding="utf-8")
+    documented = {
+        ("" if room == "top level" else room.strip("`/")): int(rank)
+        for rank, room in re.findall(r"^\| (\d+) \| (top level|`\w+/`) \|", docs, flags=re.MULTILINE)
+    }
+    assert documented == RANK
+    rooms = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert rooms == set(RANK) - {""}, "every room of the package has a rank, and every rank a room"

@@ -13,10 +13,10 @@ import pytest
 from click.testing import CliRunner
 
 from aros_bench.cli.app import cli
-from aros_bench.harness.prepare import prepare
-from aros_bench.harness.solve import solve_one
+from aros_bench.judge.solve import solve_one
 from aros_bench.models import motion_metrics as mm
 from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.motion import posture_at
 from aros_bench.report.motion import motion
 from aros_bench.report.motion_table import render_motion_table

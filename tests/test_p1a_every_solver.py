@@ -6,11 +6,11 @@ there are given here and the default behaviour is pinned too, so a change either
 
 import pytest
 
-from aros_bench.harness.config import solver_options
-from aros_bench.harness.prepare import prepare
-from aros_bench.harness.solve import solve_one
+from aros_bench.judge.solve import solve_one
+from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
+from aros_bench.solvers.registry import solver_options
 
 AT_DEFAULTS = {  # solver: the statuses it reaches from θ0 at its own defaults
     "ipopt": {"optimal"},

@@ -144,7 +144,7 @@ def test_an_unknown_kernel_is_one_line(tmp_path, capsys):
 
 
 def test_kernels_resolve_once_each_own_first(monkeypatch):
-    from aros_bench.harness import kernels_run
+    from aros_bench.sweep import kernels_run
 
     monkeypatch.setattr(kernels_run, "native_kernel", lambda: "SkylakeX")
     monkeypatch.setattr(kernels_run, "runnable_kernels", lambda: ("Haswell", "Zen", "Prescott", "SkylakeX"))

@@ -26,15 +26,15 @@ import pytest
 from hs071 import F_STAR, hs071
 
 from aros_bench.errors import UserError
-from aros_bench.harness.config import solver_options
-from aros_bench.harness.prepare import prepare
-from aros_bench.harness.solve import log_file_name, solve_one
-from aros_bench.harness.status import Status, classify
+from aros_bench.judge.solve import log_file_name, solve_one
+from aros_bench.judge.status import Status, classify
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.nlp.compiled import compile_model
+from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, Limits, Solver
+from aros_bench.solvers.registry import solver_options
 
 NAMES = registry.names()  # at import time: a plugin registered later is not collected
 

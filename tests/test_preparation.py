@@ -20,10 +20,10 @@ import pytest
 from interruptible import finish, process, sigint_default, wait_for
 
 from aros_bench import problems_dir
-from aros_bench.harness import prep_bound, prep_cost
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.nlp import cache
 from aros_bench.problem.scene import load_scene
+from aros_bench.sweep import prep_bound, prep_cost
 
 PROMPT_S = 10.0  # SIGTERM to exit: about a second here when idle; the point is that it is not 95 s
 

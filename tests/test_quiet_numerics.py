@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 
-from aros_bench.harness.adaptive import meets_rows
+from aros_bench.continuous.exchange import meets_rows
 
 
 def nlp_with(g: np.ndarray, lbg, ubg, lbx, ubx) -> types.SimpleNamespace:

@@ -1,11 +1,11 @@
-"""RecordView (store/view.py): a record read once, with the schema's defaults and the judgement every
+"""RecordView (judge/record_view.py): a record read once, with the schema's defaults and the judgement every
 table shares."""
 
 import dataclasses
 
 import pytest
 
-from aros_bench.store.view import (
+from aros_bench.judge.record_view import (
     ABSENT,
     COLLIDES,
     FAILED,

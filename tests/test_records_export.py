@@ -10,10 +10,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import aros_bench.harness.sweep as sweep_module
+import aros_bench.sweep.runner as sweep_module
 from aros_bench.cli.app import main
-from aros_bench.harness.config import load_config
-from aros_bench.harness.sweep import Sweep
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 
 @pytest.fixture(scope="module")

@@ -15,10 +15,10 @@ from hypothesis import strategies as st
 from interruptible import WAIT_S, finish, sigint_default, solve_workers, wait_for
 
 from aros_bench.cli.app import main
-from aros_bench.harness.config import load_config
-from aros_bench.harness.status import STATUSES
-from aros_bench.harness.sweep import Sweep
+from aros_bench.judge.status import STATUSES
 from aros_bench.store.reading import read_records
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 DETERMINISTIC = ["ipopt", "ipopt-lbfgs", "uno-filtersqp", "scipy-slsqp", "nlopt-slsqp", "snopt", "bonmin"]
 

@@ -12,11 +12,11 @@ from hs071 import F_STAR, hs071
 
 from aros_bench.cli.app import main
 from aros_bench.errors import UserError
-from aros_bench.harness.config import solver_options
 from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import registry
 from aros_bench.solvers.ampl import AmplSolver
 from aros_bench.solvers.base import Claim, Limits, OptionSpec
+from aros_bench.solvers.registry import solver_options
 
 NAMES = registry.names()
 

@@ -13,12 +13,12 @@ import pytest
 from test_tables import record
 
 from aros_bench.cli.app import main
-from aros_bench.harness.config import load_config
-from aros_bench.harness.prepare import PERTURBATION_RAD, job_start, prepare, start_points
 from aros_bench.models.catalog import resolve_instance, resolve_scene
+from aros_bench.nlp.prepared import PERTURBATION_RAD, job_start, prepare, start_points
 from aros_bench.report.stats import COLUMNS, stats_rows, wilson_interval
 from aros_bench.report.table4 import coin_flips
 from aros_bench.store.reading import read_records
+from aros_bench.sweep.config import load_config
 
 STATUSES = [
     "optimal",

@@ -14,14 +14,14 @@ import pytest
 
 from aros_bench import problems_dir
 from aros_bench.cli.app import main
-from aros_bench.harness import suite as suite_module
-from aros_bench.harness.config import load_config
-from aros_bench.harness.reference import ReferenceSolve
-from aros_bench.harness.verify import ends_violated
+from aros_bench.judge.independent import ends_violated
+from aros_bench.judge.reference import ReferenceSolve
 from aros_bench.models.catalog import resolve_scene
 from aros_bench.problem import generate
 from aros_bench.problem.instance import bounce_posture_instance
 from aros_bench.problem.motion import time_grid
+from aros_bench.sweep import suite as suite_module
+from aros_bench.sweep.config import load_config
 
 REPO = Path(__file__).resolve().parents[1]
 SUITE = problems_dir() / "suite"

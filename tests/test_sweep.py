@@ -9,12 +9,12 @@ import pytest
 from fake_solvers import FakeSolver
 
 from aros_bench.errors import UserError
-from aros_bench.harness.config import load_config
-from aros_bench.harness.sweep import Sweep
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
 from aros_bench.store.reading import read_records
 from aros_bench.store.records import RECORD_KEYS
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 
 
 class Aborts(FakeSolver):

@@ -8,7 +8,7 @@ import random
 import pandas as pd
 import pytest
 
-from aros_bench.harness.status import STATUSES
+from aros_bench.judge.status import STATUSES
 from aros_bench.report.cells import CSV_COLUMNS, SOLVER_ORDER
 from aros_bench.report.tables import render
 from aros_bench.store.records import RECORD_KEYS

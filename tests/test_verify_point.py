@@ -12,7 +12,7 @@ import pytest
 from aros_bench.cli.app import cli, main
 from aros_bench.cli.point import verify_point_command
 from aros_bench.errors import UserError
-from aros_bench.harness.recheck import recheck_record
+from aros_bench.judge.verify_run import recheck_record
 from aros_bench.store.records import RECORD_KEYS
 
 P1A_FREE = [0, 1, 2, 3, 4, 5, 6]  # joint indices (0-based) of Pa's free joints

@@ -10,13 +10,13 @@ from click.testing import CliRunner
 from fake_solvers import FakeSolver
 
 from aros_bench.cli.app import cli, main
-from aros_bench.harness.prepare import prepare, start_points
-from aros_bench.harness.reference import reference_final_posture
-from aros_bench.harness.solve import solve_one
-from aros_bench.harness.status import classify
-from aros_bench.harness.verify import dense_check, posture_at_many, verify_point
+from aros_bench.judge.independent import dense_check, posture_at_many, verify_point
+from aros_bench.judge.reference import reference_final_posture
+from aros_bench.judge.solve import solve_one
+from aros_bench.judge.status import classify
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.models.rows import model_rows
+from aros_bench.nlp.prepared import prepare, start_points
 from aros_bench.problem.instance import bounce_posture_instance, final_posture_instance
 from aros_bench.problem.motion import time_grid
 from aros_bench.problem.scene import SceneObject

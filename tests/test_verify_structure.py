@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from aros_bench.cli.app import main
-from aros_bench.harness.recheck import recheck_run
+from aros_bench.judge.verify_run import recheck_run
 from aros_bench.store.records import SCHEMA_VERSION
 
 CONFIG = """\

@@ -114,7 +114,7 @@ def list_command(what: str, as_json: bool, under: Path) -> None:
 @click.option("--force", is_flag=True, help="Overwrite existing files.")
 def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out, force) -> None:
     """Write the full model as AMPL .nl (with .row/.col) or GAMS .gms, for NEOS as the paper did."""
-    from ..harness.reference import problem_instance
+    from ..judge.reference import problem_instance
     from ..models.catalog import resolve_scene
     from ..models.export import default_export_name, write_model
     from ..models.pyomo_model import build_model
@@ -176,7 +176,7 @@ def table_command(run_dir, which, fmt, starts, only_problems, only_solvers) -> N
 @click.argument("run_dir", type=click.Path(path_type=Path))
 def verify_command(run_dir) -> None:
     """Re-check every record of a run directory with today's code (exit 1 on any disagreement)."""
-    from ..harness.recheck import recheck_run
+    from ..judge.verify_run import recheck_run
 
     count, disagreements = recheck_run(
         run_dir, lambda n: click.echo(f"re-checking {n} records of {run_dir} …", err=True)
@@ -240,7 +240,7 @@ def run() -> None:
     # A command that never loaded the preparation bound abandoned nothing (importing it here would
     # load the harness on the way out). An abandoned preparation's thread still runs: the
     # interpreter's exit would wait on it and on freeing what it built (seconds); none of it is kept.
-    prep_bound = sys.modules.get("aros_bench.harness.prep_bound")
+    prep_bound = sys.modules.get("aros_bench.sweep.prep_bound")
     if prep_bound is not None and prep_bound.abandoned:
         sys.stdout.flush()
         sys.stderr.flush()

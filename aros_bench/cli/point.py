@@ -31,7 +31,7 @@ def verify_point_command(
     Exit 0 when the point is feasible (Pb: and collision-free on the dense check), 1 when it is
     judged and fails, 2 for bad input. No file is written.
     """
-    from ..harness.point import (
+    from ..judge.outside_point import (
         judge_outside,
         read_sol_answer,
         read_x_file,
@@ -40,9 +40,9 @@ def verify_point_command(
         summary,
         x_point,
     )
-    from ..harness.prepare import prepare
-    from ..harness.reference import problem_instance
+    from ..judge.reference import problem_instance
     from ..models.catalog import resolve_scene
+    from ..nlp.prepared import prepare
 
     if (sol_file is None) == (x_file is None):
         raise UserError("give either --sol FILE (an AMPL .sol) or --x FILE (joint angles in rad)")

@@ -53,12 +53,12 @@ UPDATE_PERTURBED = 4  # regress --update: perturbed copies of start 0 a pinned r
 )
 def regress_command(baseline_file, config_file, out, update, kernel_names, perturbed, jobs) -> None:
     """Re-run a config and compare objectives, statuses and M with the baseline (exit 1 on a regression)."""
-    from ..harness.config import load_config
-    from ..harness.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
-    from ..harness.run import sweep_out_dir
-    from ..harness.solve import new_run_id
+    from ..judge.solve import new_run_id
     from ..report.pinning import pinned_baseline
     from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
+    from ..sweep.config import load_config
+    from ..sweep.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
+    from ..sweep.request import sweep_out_dir
     from .progress import progress_bar
 
     config = load_config(config_file)

@@ -33,7 +33,7 @@ TIME_LIMIT_S = 60.0
 
 
 def _label(solver: str, status: str | None) -> str:
-    from ..harness.status import Status
+    from ..judge.status import Status
 
     return solver if status == Status.OPTIMAL else f"{solver} ({status})"
 
@@ -59,14 +59,14 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
     margins over τ (PNG and PDF)."""
     import numpy as np
 
-    from ..harness.status import Status
+    from ..judge.record_view import instance_label
+    from ..judge.status import Status
     from ..models.catalog import resolve_scene
     from ..models.feasibility import objective_value
     from ..problem.instance import problem_name
     from ..problem.motion import time_grid
     from ..report.figures import figure_stem, motion_figures
     from ..report.motion import dense_summary, motion
-    from ..store.view import instance_label
 
     if out is not None and out.exists() and not out.is_dir():
         raise UserError(f"--out {out} exists and is not a directory")
@@ -93,9 +93,9 @@ def plot_command(problem, scene_file, part, dt, theta_f_deg, solver, run_dir, ou
         instance, theta_b = record_instance(found)
         status, working = found.get("status"), found.get("working_set")
     else:
-        from ..harness.prepare import prepare
-        from ..harness.reference import problem_instance
-        from ..harness.solve import new_run_id, solve_one
+        from ..judge.reference import problem_instance
+        from ..judge.solve import new_run_id, solve_one
+        from ..nlp.prepared import prepare
         from ..solvers import registry
 
         registry.get(solver)  # an unknown solver is bad input

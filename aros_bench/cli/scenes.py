@@ -1,5 +1,5 @@
 """`aros-bench scenes generate`: a suite of random scenes with their reference final postures
-(harness/suite.py keeps or rejects the candidates; problem/generate.py draws them)."""
+(sweep/suite.py keeps or rejects the candidates; problem/generate.py draws them)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def scenes_command() -> None:
 def generate_command(count: int, seed: int, out: Path, force: bool) -> None:
     """Draw scenes until N have an optimal reference Pa solve (ipopt, 16 starts); write them all
     at the end, with the rejected candidates counted per reason on stderr."""
-    from ..harness.suite import check_request, draw_suite, write_suite
+    from ..sweep.suite import check_request, draw_suite, write_suite
 
     check_request(count, seed, out, force)
     suite = draw_suite(count, seed, out, lambda line: click.echo(line, err=True))

@@ -13,7 +13,7 @@ from typing import Any
 import click
 
 from ..errors import UserError
-from ..harness.limits import MAX_SOLVES
+from ..sweep.limits import MAX_SOLVES
 from .options import listed, parse_angles, path_option, problem_options
 from .output import emit_table
 
@@ -128,7 +128,7 @@ def run_command(
     all_records,
 ) -> None:
     """Solve one problem with one or more solvers; every answer is checked independently."""
-    from ..harness.run import RunRequest, execute
+    from ..sweep.request import RunRequest, execute
     from .options import parse_options
 
     request = RunRequest(
@@ -215,10 +215,10 @@ def _end(sweep) -> None:
 )
 def bench_command(config_file, out, jobs, resume, repeats, force, dry_run, backend, scheduler) -> None:
     """Run a sweep: every solve in its own worker process under its time limit."""
-    from ..harness.config import load_config
-    from ..harness.prep_cost import check_cost
-    from ..harness.run import sweep_out_dir
-    from ..harness.solve import new_run_id
+    from ..judge.solve import new_run_id
+    from ..sweep.config import load_config
+    from ..sweep.prep_cost import check_cost
+    from ..sweep.request import sweep_out_dir
 
     _check_backend(backend, scheduler, jobs)
     jobs = jobs or 1
@@ -256,7 +256,7 @@ def _check_backend(backend: str, scheduler: str | None, jobs: int | None) -> Non
     if backend == "dask" and jobs is not None:
         raise UserError("-j is the local backend's pool; with --backend dask the workers are the cluster's")
     if backend == "dask":
-        from ..harness.dask_cluster import parse_scheduler
+        from ..sweep.backends.dask_cluster import parse_scheduler
 
         parse_scheduler(scheduler or "")
 
@@ -264,18 +264,18 @@ def _check_backend(backend: str, scheduler: str | None, jobs: int | None) -> Non
 @contextlib.contextmanager
 def _backend(backend: str, scheduler: str | None, jobs: int) -> Iterator[Any]:
     if backend == "dask":
-        from ..harness.dask_cluster import dask_backend
+        from ..sweep.backends.dask_cluster import dask_backend
 
         with dask_backend(scheduler or "") as connected:
             yield connected
     else:
-        from ..harness.local_backend import LocalBackend
+        from ..sweep.backends.local import LocalBackend
 
         yield LocalBackend(jobs)
 
 
 def _sweep(config, out: Path, backend, repeats: int | None, resume: bool, force: bool):
-    from ..harness.sweep import Sweep
+    from ..sweep.runner import Sweep
     from .progress import progress_bar
 
     with progress_bar(backend.description) as update:
@@ -315,7 +315,7 @@ def _print_plan(config, repeats: int | None, jobs: int, out: Path | None = None)
 
 def _print_preparation(config) -> None:
     """Each instance's estimated preparation, and which ones bench refuses without --force."""
-    from ..harness.prep_cost import config_costs, over_bound
+    from ..sweep.prep_cost import config_costs, over_bound
 
     for shown, cost, limit in config_costs(config):
         refused = over_bound(cost, limit)
@@ -328,9 +328,9 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
     absent solver's 0 s; cells without records at their CPU limit); None without such records."""
     from statistics import median
 
+    from ..judge.record_view import views
     from ..solvers.base import cpu_kill_s
     from ..store.reading import read_records
-    from ..store.view import views
 
     held = views(read_records(out)) if out is not None else []  # [] where --out holds no records
     walls: dict[tuple, list[float]] = {}
@@ -358,9 +358,9 @@ def _past_wall_s(out: Path | None, cells) -> float | None:
 )
 def reference_command(scenes, solver, starts, time_limit) -> None:
     """Solve each scene's Pa (ipopt, 16 starts) and write its θf into the file's [reference]."""
-    from ..harness.reference import write_reference
-    from ..harness.run import check_time_limit
+    from ..judge.reference import write_reference
     from ..solvers import registry
+    from ..sweep.request import check_time_limit
 
     registry.get(solver)  # an unknown solver is bad input, before any solve
     check_time_limit(time_limit)

@@ -269,7 +269,7 @@ def _kill_session(process: subprocess.Popen) -> None:
 
 
 # Compiles under way here (pid = session id → process, build folder), for a thread that gives up on
-# a preparation (harness/prep_bound.py): the compiler's own session would outlive this process.
+# a preparation (sweep/prep_bound.py): the compiler's own session would outlive this process.
 RUNNING: dict[int, tuple[subprocess.Popen, Path]] = {}
 
 

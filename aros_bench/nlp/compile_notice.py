@@ -4,7 +4,7 @@
 How long: MEASURED_S holds what building the functions, generating the C and compiling it took for
 1–4 objects on the 2-core development machine under a load of about 3 (the C compile is > 95 % of
 it, and grows by 13–19 s per object), and for 9 and 17 objects under a 2-core stress (load 5–6;
-harness/prep_cost.py says how); counts between them are interpolated, counts beyond 17 extend the
+sweep/prep_cost.py says how); counts between them are interpolated, counts beyond 17 extend the
 table's mean slope (9.5 s per object). Each compile records
 its own time in its entry's manifest (`compile_s`), and once the cache holds any, the estimate is
 scaled by how much faster or slower this machine was than MEASURED_S (the median ratio of the

@@ -87,7 +87,7 @@ class Buffered(Bound):
 
     def __call__(self, *args: Any) -> np.ndarray:
         # the calling thread's CPU: exact, where the process clock turns tick-coarse (3–4 ms steps)
-        # while a worker's RLIMIT_CPU is armed (harness/cpu_limit.py)
+        # while a worker's RLIMIT_CPU is armed (judge/cpu_limit.py)
         began = time.thread_time()
         for array, value in zip(self.inputs, args, strict=True):
             array[:] = value

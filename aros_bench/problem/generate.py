@@ -1,6 +1,6 @@
 """Random scenes in the packaged scene schema (docs/harness.md, "Generated scenes"): the pure
 drawing of one candidate from a numpy Generator, its geometric checks and its TOML text. Nothing
-here solves; harness/suite.py keeps or rejects candidates with the reference Pa solve.
+here solves; sweep/suite.py keeps or rejects candidates with the reference Pa solve.
 
 All lengths mm, angles deg (as in scene files). The world: table top at z = 1000 mm, the robot's
 front towards −x, the right shoulder at about (2, 390, 1502) mm; P1–P4's targets sit at

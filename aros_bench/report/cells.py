@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..store.view import (
+from ..judge.record_view import (
     ABSENT,
     COLLIDES,
     FAILED,
@@ -89,7 +89,7 @@ COIN_FLIP_MARK = "?"
 TIE_ABS = 1e-6
 TIE_REL = 1e-6
 
-# The cell kinds (store/view.py, best first) as a table marks them.
+# The cell kinds (judge/record_view.py, best first) as a table marks them.
 MARKS = {OPTIMAL: "", COLLIDES: "°", FEASIBLE: "*", LOCAL_INFEASIBLE: "#", FAILED: "†", ABSENT: "‡"}
 
 

@@ -3,7 +3,7 @@
 - Rows are keyed on (instance, solver), instance = (problem, Δ, grid) as in report/pairs.py, at
   start 0 with perturbation null; a row's status and objective are those of the repeat the tables
   would show (the first of the best cell kind), its CPU the median over repeats.
-- Per row: the status class in A and in B (solved, feasible, failed, absent: harness/status.py) with
+- Per row: the status class in A and in B (solved, feasible, failed, absent: judge/status.py) with
   the tables' mark (° a Pb optimal on its grid that collides between grid points, * feasible, #
   local infeasibility, † failed, ‡ absent: the same class can change its cell), the
   objectives as the tables show them and B − A, the CPU ratio B / A, and the rows present in only
@@ -19,7 +19,7 @@ from __future__ import annotations
 import statistics
 from dataclasses import asdict, dataclass
 
-from ..store.view import InstanceId
+from ..judge.record_view import InstanceId
 from .cells import MARKS, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import Outcome, instance_sort_key, outcomes

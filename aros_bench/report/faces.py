@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections import Counter, defaultdict
 
 from ..errors import UserError
-from ..store.view import Records, RecordView, views
+from ..judge.record_view import Records, RecordView, views
 from .cells import distinguish_scenes, paper_records
 
 

@@ -8,10 +8,10 @@ import contextlib
 import numpy as np
 
 from ..errors import UserError
+from ..judge.record_view import RecordView, instance_label, views
 from ..models.catalog import resolve_instance
 from ..problem.instance import Instance
 from ..problem.scene import Scene, load_scene, packaged_scene_file, scene_file_path
-from ..store.view import RecordView, instance_label, views
 
 DT_MATCH = 1e-9
 

@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..harness.verify import DenseCheck, clearance_margins, dense_check
+from ..judge.independent import DenseCheck, clearance_margins, dense_check
 from ..models.margins import margins_at, object_names
 from ..problem.instance import Instance
 from .figures import save

@@ -1,7 +1,7 @@
 """One Pb motion θ(τ) in numbers, for the figures: computed with the numpy kinematics (never the
 compiled NLP): θ(τ) from the motion law of docs/model.md §6 with the instance's θ0 and θf and the given θb,
 the hand path H(τ) and the body spheres from `posture`, the collision marks from the dense check of
-docs/model.md §11 (τ = j/1000 plus the grid points, clearance 0, the target included; harness/verify.py),
+docs/model.md §11 (τ = j/1000 plus the grid points, clearance 0, the target included; judge/independent.py),
 and the motion metrics of docs/motion.md (models/motion_metrics.py), marked on the hand-speed figure."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..harness.verify import (
+from ..judge.independent import (
     COLLISION_TOL,
     DenseCheck,
     clearance_margins,

@@ -15,9 +15,9 @@ import math
 
 import pandas as pd
 
+from ..judge.record_view import Records, grid_label
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
-from ..store.view import Records, grid_label
 from .cells import distinguish_scenes, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import instance_sort_key

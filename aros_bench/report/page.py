@@ -35,9 +35,9 @@ from pathlib import Path
 from markdown_it import MarkdownIt
 
 from ..errors import UserError
+from ..judge.record_view import COLLIDES, OPTIMAL, Records, RecordView, views
 from ..store.files import write_text_atomic
 from ..store.reading import read_run_records
-from ..store.view import COLLIDES, OPTIMAL, Records, RecordView, views
 from . import figures, profiles, sgm
 from .cells import TIE_ABS, TIE_REL, highest_jobs, paper_records, solver_order
 from .lookup import record_instance

@@ -9,9 +9,9 @@ Decisions (docs/harness.md, "Profiles, SGM and compare"):
   statistic, not the profiles. Problems that share a name but not a scene file are told apart as the
   tables do (`cells.distinguish_scenes`).
 - Repeats: an outcome takes the status and objective of the first repeat (by `repeat`) with the best
-  cell kind, as the tables do (`RecordView.kind`, store/view.py), and the median `cpu_s` over the
+  cell kind, as the tables do (`RecordView.kind`, judge/record_view.py), and the median `cpu_s` over the
   repeats that report one; `time_limit_s` is the largest of its repeats' (null when none carries one).
-- Solved = `RecordView.solved` of the repeat shown (store/view.py's SOLVED_RULE): status optimal,
+- Solved = `RecordView.solved` of the repeat shown (judge/record_view.py's SOLVED_RULE): status optimal,
   with its point, and — every Pb, fixed or adaptive — collision-free on the dense check between grid
   points (`collision_free` true). A Pb that is optimal on its grid but collides (the tables' °) is a
   failure; adaptive records are certified in continuous time and must be collision-free too.
@@ -26,8 +26,8 @@ import statistics
 from collections import defaultdict
 from dataclasses import dataclass
 
+from ..judge.record_view import WITH_NUMBER, InstanceId, Records, RecordView, instance_label, views
 from ..store.records import CLASS_OF, StatusClass
-from ..store.view import WITH_NUMBER, InstanceId, Records, RecordView, instance_label, views
 from .cells import distinguish_scenes, solver_order
 
 PairKey = tuple[InstanceId, int]  # (instance, start)

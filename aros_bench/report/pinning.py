@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import pandas as pd
 
 from ..errors import UserError
-from ..harness.status import CLASS_OF, CLASS_RANK, StatusClass
-from ..store.view import views
+from ..judge.record_view import views
+from ..judge.status import CLASS_OF, CLASS_RANK, StatusClass
 from .regress import CLASS_SEPARATOR, EXACT_COLUMNS, baseline_rows, moved, row_key, row_label
 
 

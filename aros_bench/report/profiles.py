@@ -13,9 +13,10 @@ Decisions, from records (`performance_times`, `relative_objectives`; the pairs a
   statistic).
 - Time = the median `cpu_s` over a pair's repeats; status and objective of the repeat the tables
   would show (the first of the best cell kind).
-- Solved = status `optimal` and, for every Pb, `collision_free` true (store/view.py SOLVED_RULE): a Pb that
-  is optimal on its grid but collides between grid points (the tables' °) is NOT solved — the
-  profile measures motions that are collision-free, not the solver's claim on its grid. Adaptive
+- Solved = status `optimal` and, for every Pb, `collision_free` true (judge/record_view.py
+  SOLVED_RULE): a Pb that is optimal on its grid but collides between grid points (the tables' °)
+  is NOT solved — the profile measures motions that are collision-free, not the solver's claim on
+  its grid. Adaptive
   records are certified; they must be collision-free too. Every other status counts as ∞, a
   `feasible` point too. A solved pair without a CPU time counts as ∞.
 - Times are floored at TIME_FLOOR_S (1 µs, below the CPU clock's resolution) so that a time of 0
@@ -36,7 +37,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..store.view import SOLVED_RULE
+from ..judge.record_view import SOLVED_RULE
 from .cells import highest_jobs, solver_order
 from .figures import save
 from .pairs import PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
@@ -100,7 +101,7 @@ def instance_order(instances) -> list[InstanceKey]:
 
 def performance_times(records: list[dict]) -> dict[str, dict[PairKey, float]]:
     """{solver: {(instance, start): median cpu_s, or ∞ when not solved}} over every pair of the
-    records (perturbed copies left out); solved as store/view.py SOLVED_RULE says."""
+    records (perturbed copies left out); solved as judge/record_view.py SOLVED_RULE says."""
     times: dict[str, dict[PairKey, float]] = {}
     for (solver, pair), outcome in outcomes(records).items():
         cpu = outcome.cpu_s

@@ -25,10 +25,10 @@ import pandas as pd
 
 from .. import packaged_or_given
 from ..errors import UserError
-from ..harness.status import CLASS_OF, CLASS_RANK, StatusClass
+from ..judge.record_view import RecordView, views
+from ..judge.status import CLASS_OF, CLASS_RANK, StatusClass
 from ..store.files import write_text_atomic
 from ..store.records import number_or_none
-from ..store.view import RecordView, views
 from .tolerance import ABS_TOL, REL_TOL
 
 BASELINE_COLUMNS = [

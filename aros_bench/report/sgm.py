@@ -1,8 +1,8 @@
 """The shifted geometric mean of CPU time per solver, over the common instance set.
 
 SGM = exp(mean over pairs of ln(t + s)) − s, over the (instance, start) pairs of report/pairs.py:
-- t = the median `cpu_s` over a pair's repeats when the pair is solved (store/view.py SOLVED_RULE: optimal
-  and, for Pb, collision-free: the profiles' rule); a failure — any other status, or a solved pair
+- t = the median `cpu_s` over a pair's repeats when the pair is solved (judge/record_view.py SOLVED_RULE:
+  optimal and, for Pb, collision-free: the profiles' rule); a failure — any other status, or a solved pair
   without a CPU time — is charged at the pair's time limit: the largest `time_limit_s` that the
   compared solvers ran that pair under. Per-solver limits differ (configs/paper.toml gives SCIP 1 s
   on a Pb, everyone else 60 s); charging each failure at its own limit would let a solver that gives
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from ..store.view import Records, views
+from ..judge.record_view import Records, views
 from .cells import highest_jobs, solver_order
 from .latex import float_foot, float_head, latex_text
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 
-from ..store.view import Records, RecordView, views
+from ..judge.record_view import Records, RecordView, views
 from .cells import solver_order
 
 

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..store.view import InstanceId, Records, views
+from ..judge.record_view import InstanceId, Records, views
 from .cells import _tolerance, _within, distinguish_scenes
 from .pairs import Outcome, every_outcome, unperturbed
 

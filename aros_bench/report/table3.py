@@ -16,8 +16,8 @@ from collections import defaultdict
 
 import pandas as pd
 
+from ..judge.record_view import WITH_NUMBER, Records, RecordView, grid_label
 from ..store.records import number_or_none
-from ..store.view import WITH_NUMBER, Records, RecordView, grid_label
 from .cells import MARKS, distinguish_scenes, solver_order
 from .latex import float_foot, float_head, latex_text
 

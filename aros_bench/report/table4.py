@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..store.view import ABSENT, COLLIDES, FAILED, Records, instance_label
+from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, instance_label
 from .cells import MARKS
 from .latex import float_foot, float_head, latex_text
 from .stats import COIN_FLIP, COLUMNS, stats_rows

@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..store.view import Records, views
+from ..judge.record_view import Records, views
 from .cells import (
     ABSENT,
     COIN_FLIP_MARK,

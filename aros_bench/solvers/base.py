@@ -1,7 +1,7 @@
 """The solver plugin contract: a small class per solver, everything else is the harness's job.
 
 A plugin maps its solver's own statuses onto a `claim` (what the solver says happened); the
-harness then judges the returned point itself (harness/verify.py) and never takes the claim alone.
+harness then judges the returned point itself (judge/independent.py) and never takes the claim alone.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from ..errors import UserError
 if TYPE_CHECKING:  # the compiled NLP (casadi, scipy) is the caller's: a solver's module stays light
     from ..nlp.compiled import CompiledNLP
 
-WORKER_ENV = "AROS_BENCH_WORKER"  # set in a solve's worker process (harness/worker.py), which exits
+WORKER_ENV = "AROS_BENCH_WORKER"  # set in a solve's worker process (sweep/worker.py), which exits
 # without freeing anything: a plugin may leave slow-to-free objects alive there
 
 
@@ -75,7 +75,7 @@ CPU_ALLOWANCE_SHARE = 0.1  # … this share of the limit, whichever is more (the
 # the steps of a heuristic, stops on it first and returns its point.
 # The wall-clock backstop: a solve that neither finishes nor spends its CPU (it waits, or hangs in a
 # sleep) is killed at WALL_MULTIPLE × its limit (the worker adds a grace for its own setup and
-# checks: harness/worker.kill_deadline_s). Under -j 2 on 2 cores with 2 more busy processes (a
+# checks: sweep/worker.kill_deadline_s). Under -j 2 on 2 cores with 2 more busy processes (a
 # `stress-ng --cpu 2`) a solve gets about half a core, a third when the sweep's parent works too:
 # 2–3× its CPU in wall time, so a solve at its CPU limit (60 s, killed at 66 s of CPU) still ends
 # there, after about 200 s, not on the 250 s backstop.

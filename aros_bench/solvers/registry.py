@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from importlib.metadata import entry_points
+from typing import Any
 
 from ..errors import UserError
 from .base import Solver
@@ -63,3 +64,9 @@ def get(name: str) -> Solver:
     if name not in _registry:
         raise UserError(f"unknown solver {name!r}; known: {', '.join(_registry)}")
     return _registry[name]()
+
+
+def solver_options(solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The options a solve of `solver` runs with: its plugin's defaults and these overrides, checked
+    (an unknown key or a value of the wrong kind is a UserError). The one place options are judged."""
+    return get(solver).options.merge(solver, overrides)

@@ -25,7 +25,7 @@ file ("Time limit (secs)") but does not act on (measured with drake 1.51.1: on H
 objective that burns 0.1 s of CPU per call, 1.9 s of CPU to INFO 1 under a 0.5 s limit; on P4b
 Δ = 0.025 it was still running after 3.9 s of CPU under a 0.5 s limit). Drake offers no way to
 stop SNOPT from a callback, so the limit that holds is the worker's RLIMIT_CPU
-(harness/cpu_limit.py): the solve is ended at the limit plus its allowance, a `time_limit` record
+(judge/cpu_limit.py): the solve is ended at the limit plus its allowance, a `time_limit` record
 without a point. Outside a worker SNOPT runs unlimited.
 
 The SNOPT print file is the run's log. Status map (SNOPT INFO → claim): 1 → converged;

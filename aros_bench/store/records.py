@@ -47,7 +47,7 @@ PACKAGES = (
 
 class Status(StrEnum):
     """A record's status; the order here is the order of precedence (first match wins,
-    harness/status.py)."""
+    judge/status.py)."""
 
     NOT_INSTALLED = "not_installed"
     SKIPPED = "skipped"
@@ -108,7 +108,7 @@ def resume_key(
     return (scene_sha256, part, n_steps, grid, solver, options_text, start, perturbation, repeat)
 
 
-OPTIONS_FIELD = 5  # where resume_key keeps the options (a held record's: store/view.py record_key)
+OPTIONS_FIELD = 5  # where resume_key keeps the options (a held record's: judge/record_view.py record_key)
 
 
 @dataclass

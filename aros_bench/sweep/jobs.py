@@ -4,7 +4,7 @@ isolated worker process, and the record of a worker that ended without sending o
 
 A Job pickles small (its instance, not the prepared model): the local backend's forked workers
 inherit the prepared instance from the parent, a Dask worker prepares it once
-(harness/prepare.prepared_for).
+(nlp/prepared.prepared_for).
 """
 
 from __future__ import annotations
@@ -18,14 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from ..continuous.exchange import MAX_ROUNDS
+from ..judge.solve import base_record, solve_one
+from ..judge.status import Status
+from ..nlp.prepared import Prepared, job_start, prepared_for
 from ..problem.instance import Instance
 from ..solvers import registry
 from ..solvers.base import Solver, cpu_kill_s
 from ..store.records import OPTIONS_FIELD, Record, provenance, resume_key
-from .config import MAX_ROUNDS
-from .prepare import Prepared, job_start, prepared_for
-from .solve import base_record, solve_one
-from .status import Status
 from .worker import Outcome, Worker, backstop_words, run_isolated, worker_memory_cap
 
 
@@ -100,7 +100,7 @@ class SweepContext:
     max_rounds: int = MAX_ROUNDS
     certify: bool = False
     workers_on_host: int | None = None  # worker processes sharing this host's memory (None: jobs)
-    forced: bool = False  # --force: a preparation may take twice its estimate (harness/prep_cost.py)
+    forced: bool = False  # --force: a preparation may take twice its estimate (sweep/prep_cost.py)
 
     @property
     def memory_cap(self) -> int:

@@ -1,10 +1,10 @@
 """One piece of work in a forked child process: its own process group, an address-space cap, a
 wall-clock deadline, and a pipe for the one string it hands back. Nothing here knows what the
-work is; harness/sweep.py turns what comes back (an Outcome) into a record.
+work is; sweep/runner.py turns what comes back (an Outcome) into a record.
 
 The child inherits everything the parent prepared (compiled NLPs included), so nothing is pickled,
 and runs its BLAS/OpenMP with one thread.
-The work's limit is CPU seconds, which the work enforces itself (harness/cpu_limit.py: RLIMIT_CPU,
+The work's limit is CPU seconds, which the work enforces itself (judge/cpu_limit.py: RLIMIT_CPU,
 whose SIGXCPU keeps its default action here, ending the child: Outcome.over_cpu). The deadline is
 only a wall-clock backstop, at kill_deadline_s: a multiple of the limit, for a child that neither
 finishes nor spends CPU. A child past it is killed with its whole process group (solver
@@ -214,7 +214,7 @@ def _run_child(
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
-    signal.signal(signal.SIGXCPU, signal.SIG_DFL)  # RLIMIT_CPU ends the child (harness/cpu_limit.py)
+    signal.signal(signal.SIGXCPU, signal.SIG_DFL)  # RLIMIT_CPU ends the child (judge/cpu_limit.py)
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))  # … and a crash: neither leaves a core file
     signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     code = 0

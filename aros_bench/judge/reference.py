@@ -16,12 +16,12 @@ import numpy as np
 
 from ..errors import UserError
 from ..models.catalog import reference_posture, resolve_instance
+from ..nlp.prepared import prepare, start_points
 from ..problem.instance import Instance, bounce_posture_instance, final_posture_instance, problem_name
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, load_scene
 from ..store.files import write_text_atomic
 from ..store.records import Record
-from .prepare import prepare, start_points
 from .solve import new_run_id, solve_one
 from .status import Status
 

@@ -1,11 +1,11 @@
 """`aros-bench verify-point`: a solution found elsewhere (NEOS, another machine, a paper), judged
-with the checks of every solve (harness/verify.py) and turned into the record a solve would write.
+with the checks of every solve (judge/independent.py) and turned into the record a solve would write.
 
 Two ways in:
 - an AMPL .sol answering the .nl that `aros-bench export` wrote; its primal values come in the
   .nl's variable order, which the .col file written beside the .nl names (`theta_f[j]` for Pa,
   `theta_b[j]` for Pb), so they are mapped to joints by name. The .sol's solve_result_num is the
-  outside solver's claim (solvers/ampl.py's map), judged by harness/status.py like any other.
+  outside solver's claim (solvers/ampl.py's map), judged by judge/status.py like any other.
 - a text file of joint angles (rad): all 11 joints, or the free ones only (Pa 7, Pb 10) in joint
   order; whitespace or commas between values, `#` starts a comment. It carries no claim, so its
   status is `feasible` or `failed`, never `optimal`.
@@ -26,14 +26,14 @@ import numpy as np
 from ..errors import UserError
 from ..models.feasibility import FEAS_TOL
 from ..models.pyomo_model import ProblemModel
+from ..nlp.prepared import Prepared, full_x
 from ..problem.instance import Instance
 from ..solvers.ampl import claim_of, read_sol
 from ..solvers.base import Claim
 from ..store.records import Record
-from ..store.view import instance_label
-from .prepare import Prepared, full_x
+from .independent import verify_point
+from .record_view import instance_label
 from .solve import base_record, new_run_id, record_verification
-from .verify import verify_point
 
 OUTSIDE = "outside"
 MAX_ANGLE_RAD = 1e3  # a joint angle beyond this is not an angle in rad (no joint turns 160 times)

@@ -33,11 +33,11 @@ import os
 from dataclasses import dataclass
 
 from ..errors import UserError
+from ..judge.record_view import instance_label
 from ..models.catalog import resolve_scene
 from ..nlp import cache, compile_notice, engine
 from ..problem.motion import time_grid
 from ..problem.scene import Scene
-from ..store.view import instance_label
 from .config import SweepConfig
 
 PREPARE_MIN_S = 300.0  # CPU seconds any preparation may take, whatever the solve limit

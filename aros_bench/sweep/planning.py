@@ -7,12 +7,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from ..judge.reference import reference_theta_f
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.instance import Instance, bounce_posture_instance
 from ..problem.motion import TimeGrid, time_grid
 from ..problem.scene import Scene
 from .config import ProblemSpec, SweepConfig
-from .reference import reference_theta_f
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ its own, a solver may spend long in one iteration). The soft RLIMIT_CPU is set, 
 solve, to the CPU the worker has used so far plus base.cpu_kill_s(limit) — so the worker's setup
 before it (build_s) is not charged to the solver — and put back when the solve returns, so our
 verification after it (check_s) is not either. A solve that passes it is ended by SIGXCPU (the
-worker, harness/worker.py, keeps its default action) and recorded as `time_limit`.
+worker, sweep/worker.py, keeps its default action) and recorded as `time_limit`.
 
 Only in a worker (base.in_worker): anywhere else the signal would end the command itself, so there
 a solver's own limit is all there is.

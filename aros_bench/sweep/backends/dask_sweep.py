@@ -1,6 +1,6 @@
-"""The Dask backend of a sweep (`bench --backend dask`; harness/dask_cluster.py connects it).
+"""The Dask backend of a sweep (`bench --backend dask`; sweep/backends/dask_cluster.py connects it).
 
-The client — this process — plans, submits a window of tasks (harness/dask_task.run_task), and
+The client — this process — plans, submits a window of tasks (sweep/backends/dask_task.run_task), and
 alone writes the records and the solvers' logs, one whole line per finished task, as the local
 backend does. A task whose Dask worker died is resubmitted once by the client, then recorded as
 error with the reason; the task's own start ledger keeps that cap on clusters whose scheduler
@@ -20,14 +20,14 @@ from collections.abc import Callable
 from concurrent.futures import CancelledError
 from typing import Any
 
-from ..errors import UserError
-from ..problem.scene import scene_file_label
-from ..store.files import write_bytes_atomic
-from ..store.records import Record, provenance
+from ...errors import UserError
+from ...judge.status import Status
+from ...problem.scene import scene_file_label
+from ...store.files import write_bytes_atomic
+from ...store.records import Record, provenance
+from ..jobs import Job, SweepContext, unsolved_record
+from ..worker import Interrupts
 from .dask_task import ATTEMPTS, OtherVersion, TaskResult, attempts_topic, run_task, worker_identity
-from .jobs import Job, SweepContext, unsolved_record
-from .status import Status
-from .worker import Interrupts
 
 WINDOW_PER_WORKER = 4  # tasks submitted ahead per worker thread, so that none waits for the client
 REFRESH_S = 2.0  # how often the window and `jobs` follow workers joining or leaving

@@ -16,19 +16,19 @@ from typing import Any
 
 import numpy as np
 
+from ..continuous.exchange import MAX_ROUNDS, Loop, process_cpu
 from ..models.feasibility import FEAS_TOL
 from ..models.margins import RowKey
 from ..nlp.compiled import EvalClock
+from ..nlp.prepared import Prepared, full_x
 from ..problem.scene import scene_file_label
 from ..solvers import registry
 from ..solvers.base import Claim, Limits, Solver, SolveResult
+from ..solvers.registry import solver_options
 from ..store.records import Record, provenance
-from .adaptive import Loop, process_cpu
-from .config import MAX_ROUNDS, solver_options
 from .cpu_limit import cpu_limited
-from .prepare import Prepared, full_x
+from .independent import Verification, ends_violated, verify_point
 from .status import Status, classify
-from .verify import Verification, ends_violated, verify_point
 
 
 def new_run_id() -> str:
@@ -153,7 +153,7 @@ def solve_one(
     """Run one solver from one start (on a fixed grid, or the adaptive loop from that grid), then
     judge the answer ourselves. `options` are overrides of
     the plugin's defaults (None: the defaults), checked and merged here as everywhere
-    (harness.config.solver_options; merging options that are already merged changes nothing)."""
+    (solvers.registry.solver_options; merging options that are already merged changes nothing)."""
     solver = registry.get(solver_name)
     defaults = solver.options.defaults
     overrides = {k: v for k, v in (options or {}).items() if k not in defaults or defaults[k] != v}
@@ -219,7 +219,7 @@ def solve_adaptive(
     start_free: np.ndarray,
     max_rounds: int,
 ) -> Record:
-    """The exchange method (harness/adaptive.py) around the plugin, then our own judgement of its
+    """The exchange method (continuous/exchange.py) around the plugin, then our own judgement of its
     final point: every grid and working-set row, the dense check and the certificate."""
     instance = prepared.instance
     record.certified = False  # asked for; true only once proven

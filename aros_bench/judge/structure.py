@@ -1,6 +1,6 @@
 """A record's structure recomputed from its scene, for `aros-bench verify`: the schema version,
-M, rows_to_solver and n_vars of the instance, the adaptive loop's counts (harness/adaptive.py and
-solve.py's solve_adaptive say what holds) and the deterministic start point (harness/prepare.py)."""
+M, rows_to_solver and n_vars of the instance, the adaptive loop's counts (continuous/exchange.py and
+solve.py's solve_adaptive say what holds) and the deterministic start point (nlp/prepared.py)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import math
 import numpy as np
 
 from ..models.margins import JOINT_HIGH, JOINT_LOW, RowKey, margins_at, object_names
+from ..nlp.prepared import Prepared, full_x, job_start, prepared_for
 from ..problem.instance import Instance
 from ..store.records import SCHEMA_VERSION
-from ..store.view import RecordView
-from .prepare import Prepared, full_x, job_start, prepared_for
+from .record_view import RecordView
 
 N_JOINTS = 11
 START_TOL = 1e-12  # start points are recomputed by the same code: only rounding may differ

@@ -26,7 +26,7 @@ from ..store.kernels import (
 )
 from ..store.reading import read_records
 from .config import SweepConfig
-from .sweep import Sweep
+from .runner import Sweep
 
 NATIVE, OTHER, ALL = "native", "other", "all"
 

@@ -1,4 +1,4 @@
-"""The default backend: -j forked worker processes on this machine (harness/worker.py).
+"""The default backend: -j forked worker processes on this machine (sweep/worker.py).
 
 The parent prepares every instance first (and any .nl that several jobs read), so that each worker
 forked after it inherits the compiled NLP; while workers run, the parent only schedules.
@@ -9,12 +9,12 @@ from __future__ import annotations
 from collections import Counter, deque
 from collections.abc import Callable
 
-from ..store.records import Record
-from .jobs import Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
-from .prep_bound import prepared_within
-from .prep_cost import instance_cost, prepare_bound_s
-from .prepare import instance_key
-from .worker import Interrupts, Worker, wait_any
+from ...nlp.prepared import instance_key
+from ...store.records import Record
+from ..jobs import Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
+from ..prep_bound import prepared_within
+from ..prep_cost import instance_cost, prepare_bound_s
+from ..worker import Interrupts, Worker, wait_any
 
 
 class LocalBackend:
@@ -74,7 +74,7 @@ def _loop(
 
 
 def prepare_bounded(siblings: list[Job], forced: bool) -> None:
-    """The jobs' one instance prepared under its bound (harness/prep_cost.py): the largest solve
+    """The jobs' one instance prepared under its bound (sweep/prep_cost.py): the largest solve
     limit of the jobs on it, at least PREPARE_MIN_S, or with --force twice its estimate."""
     instance = siblings[0].instance
     cost = instance_cost(instance.scene, instance.part, instance.grid.n_steps if instance.grid else None)

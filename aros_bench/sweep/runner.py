@@ -1,9 +1,9 @@
 """A sweep: problems × Δ × solvers × starts × repeats, planned into jobs, each job solved in its own
-worker process (harness/worker.py) under a wall-clock limit, records appended as they finish,
+worker process (sweep/worker.py) under a wall-clock limit, records appended as they finish,
 resumable. `aros-bench bench` runs a config's sweep; `aros-bench run` runs a sweep of one problem.
 
-The jobs run on a backend: forked workers here (harness/local_backend.py, the default) or a Dask
-cluster (harness/dask_backend.py). Either way this process alone writes the records, one whole
+The jobs run on a backend: forked workers here (sweep/backends/local.py, the default) or a Dask
+cluster (sweep/backends/dask_sweep.py). Either way this process alone writes the records, one whole
 line per finished job. A job whose worker overruns its limit is recorded as time_limit, one whose
 worker dies as error with its signal. Ctrl-C stops the workers and keeps every finished record.
 """
@@ -18,18 +18,18 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..errors import UserError
+from ..judge.solve import base_record, new_run_id
+from ..judge.status import Status
 from ..problem.instance import Instance, bounce_posture_instance
 from ..store.reading import read_records
 from ..store.records import RECORDS_JSONL, Record, append_record, write_csv
 from ..store.view import record_key
+from .backends.local import LocalBackend
 from .config import SweepConfig
 from .jobs import Job, SweepContext, job_key, without_options
-from .local_backend import LocalBackend
 from .planning import Skipped, planned_instances
 from .prep_bound import describe, prepared_within
 from .prep_cost import NOTE_S, instance_cost, prepare_bound_s
-from .solve import base_record, new_run_id
-from .status import Status
 from .worker import Interrupts
 
 Progress = Callable[[int, int, str, str], None]  # (done, total, last label, Sweep.trouble so far)
@@ -37,8 +37,8 @@ LARGE_N_T = 100  # a grid finer than this, or a preparation longer than prep_cos
 
 
 class Backend(Protocol):
-    """Where a sweep's jobs run: harness/local_backend.py (forked workers) or
-    harness/dask_backend.py (a Dask cluster). The sweep plans and keeps records; a backend only runs."""
+    """Where a sweep's jobs run: sweep/backends/local.py (forked workers) or
+    sweep/backends/dask_sweep.py (a Dask cluster). The sweep plans and keeps records; a backend only runs."""
 
     name: str
     jobs: int  # worker processes: every record's `jobs`

@@ -1,5 +1,5 @@
 """`aros-bench run`: one problem, one or more solvers and starts, records into an out dir.
-The request is checked whole, then run as a sweep of one problem (harness/sweep.py), so `run`
+The request is checked whole, then run as a sweep of one problem (sweep/runner.py), so `run`
 and `bench` solve, isolate and record in the same way."""
 
 from __future__ import annotations
@@ -11,25 +11,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..continuous.exchange import ADAPTIVE_DT, MAX_ROUNDS, MAX_ROUNDS_LIMIT
 from ..errors import UserError
+from ..judge.solve import new_run_id
 from ..models.catalog import resolve_instance, resolve_scene
 from ..problem.instance import problem_name
 from ..problem.motion import time_grid
 from ..solvers import registry
+from ..solvers.registry import solver_options
 from ..store.files import hold_folder_lock
 from ..store.records import GRIDS, RECORDS_CSV, RECORDS_JSONL, Record
-from .config import (
-    ADAPTIVE_DT,
-    MAX_ROUNDS,
-    MAX_ROUNDS_LIMIT,
-    MAX_TIME_LIMIT_S,
-    ProblemSpec,
-    SweepConfig,
-    solver_options,
-)
+from .config import MAX_TIME_LIMIT_S, ProblemSpec, SweepConfig
 from .prep_cost import check_cost
-from .solve import new_run_id
-from .sweep import Sweep
+from .runner import Sweep
 
 
 @dataclass

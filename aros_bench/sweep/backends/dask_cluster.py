@@ -14,8 +14,8 @@ import socket
 from collections.abc import Iterator
 from typing import Any
 
-from ..errors import UserError
-from .dask_backend import WORKERS_TIMEOUT_S, DaskBackend
+from ...errors import UserError
+from .dask_sweep import WORKERS_TIMEOUT_S, DaskBackend
 from .dask_task import worker_identity
 
 LOCAL_PREFIX = "local:"
@@ -26,7 +26,7 @@ CONNECT_TIMEOUT_S = 5.0  # an unreachable scheduler is one line after this, neve
 LOCAL_CLUSTER = {
     "distributed.scheduler.allowed-failures": 0,
     "distributed.worker.multiprocessing-method": "fork",
-    "distributed.worker.preload": ["aros_bench.harness.dask_task"],
+    "distributed.worker.preload": ["aros_bench.sweep.backends.dask_task"],
 }
 
 
@@ -95,7 +95,7 @@ def _local_cluster(distributed: Any, workers: int, held: list[int]) -> Any:
             processes=True,
             host="127.0.0.1",
             dashboard_address="127.0.0.1:0",
-            memory_limit=0,  # every solve has its own cap (harness/worker.py)
+            memory_limit=0,  # every solve has its own cap (sweep/worker.py)
         )
     except (OSError, RuntimeError, TimeoutError, ValueError) as exc:
         if held:  # a Ctrl-C came first
@@ -175,7 +175,7 @@ def _tls_configured(address: str) -> None:
 
 def _check_workers(client: Any, scheduler: str) -> None:
     """At least one worker, and every worker runs the same aros-bench as this client (one that
-    joins later is checked by its first task, harness/dask_task.run_task)."""
+    joins later is checked by its first task, sweep/backends/dask_task.run_task)."""
     try:
         client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
     except TimeoutError:

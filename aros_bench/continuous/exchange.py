@@ -27,10 +27,13 @@ from ..models.margins import JOINT_HIGH, JOINT_LOW, Evaluate, RowKey, local_mini
 from ..models.pyomo_model import with_working_rows
 from ..models.rows import WORKING_MARGIN, working_row_index
 from ..nlp.assembly import Extra, assemble, grid_rows
+from ..nlp.prepared import Prepared, full_x
 from ..problem.instance import Instance
 from ..solvers.base import Claim, Limits, Solver, SolveResult
-from .prepare import Prepared, full_x
 
+ADAPTIVE_DT = 0.1  # s: the starting grid when none is given
+MAX_ROUNDS = 30
+MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
 SCAN_POINTS = 1000  # τ = j/1000 between the instants in use
 NEAR_MARGIN = 3e-2  # a local minimum below 1 + this is nearly active: worth a row …
 NEAR_SLACK_RAD = 1e-3
@@ -190,7 +193,7 @@ def scaled_excess(value: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np
 def process_cpu() -> float:
     """CPU of this process and of the children it waited for (a subprocess solver's), s. From
     getrusage, not time.process_time: once a process has a CPU timer armed (a worker's RLIMIT_CPU,
-    harness/cpu_limit.py), Linux answers CLOCK_PROCESS_CPUTIME_ID from a sample updated every
+    judge/cpu_limit.py), Linux answers CLOCK_PROCESS_CPUTIME_ID from a sample updated every
     scheduler tick (steps of 3–4 ms measured), while getrusage stays exact."""
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime

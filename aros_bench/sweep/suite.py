@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
+from ..judge.independent import ends_violated
+from ..judge.reference import reference_final_posture, reference_table, replace_reference
 from ..models.catalog import resolve_scene
 from ..models.feasibility import objective_value
 from ..problem.generate import ROBOT, Candidate, draw_candidate, geometry_defect, scene_text
@@ -25,8 +27,6 @@ from ..problem.motion import time_grid
 from ..problem.scene import load_scene
 from ..robot.data import load_robot, robot_file
 from ..store.files import write_text_atomic
-from .reference import reference_final_posture, reference_table, replace_reference
-from .verify import ends_violated
 
 MAX_SCENES = 10_000  # more is a typo, not a suite
 CANDIDATES_PER_SCENE = 20  # the cap: at most this many candidates per scene asked for

@@ -12,10 +12,10 @@ import numpy as np
 from scipy.stats import qmc
 
 from ..models.pyomo_model import ProblemModel, build_model
-from ..nlp.assembly import Assembly
-from ..nlp.compiled import CompiledNLP
-from ..nlp.engine import compile_instance, instance_assembly
 from ..problem.instance import Instance
+from .assembly import Assembly
+from .compiled import CompiledNLP
+from .engine import compile_instance, instance_assembly
 
 
 @dataclass

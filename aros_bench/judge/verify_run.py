@@ -19,10 +19,10 @@ from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
 from ..store.records import number_or_none
-from ..store.view import RecordView
+from .independent import verify_point
+from .record_view import RecordView
 from .status import Status
 from .structure import schema_problem, structure_problems, working_rows
-from .verify import verify_point
 
 NEEDS_FEASIBLE = {Status.OPTIMAL, Status.FEASIBLE}
 NEEDS_INFEASIBLE = {Status.INFEASIBLE_POINT, Status.ITERATION_LIMIT, Status.FAILED}  # else `feasible`

@@ -1,4 +1,4 @@
-"""Preparing an instance (harness/prepare.py) under a CPU bound, in a way Ctrl-C and SIGTERM stop
+"""Preparing an instance (nlp/prepared.py) under a CPU bound, in a way Ctrl-C and SIGTERM stop
 within a second (issue 22 item 26).
 
 casadi builds and differentiates a large instance in C++ calls that each run for minutes without
@@ -20,10 +20,10 @@ import time
 from pathlib import Path
 
 from ..errors import UserError
+from ..judge.record_view import instance_label
 from ..nlp import cache
+from ..nlp.prepared import Prepared, known_prepared, prepare, remember_prepared
 from ..problem.instance import Instance
-from ..store.view import instance_label
-from .prepare import Prepared, known_prepared, prepare, remember_prepared
 from .worker import kill_deadline_s
 
 TURN_S = 0.2
@@ -58,7 +58,7 @@ def _session_cpu_s(sessions: set[int]) -> float:
 def prepared_within(instance: Instance, limit_s: float, adaptive: bool = False, advice: str = "") -> Prepared:
     """prepare(instance) (and its assembly, for an adaptive grid), remembered for prepared_for;
     PreparationStopped once it has used more than `limit_s` CPU seconds, or is still at it at the
-    wall-clock backstop a solve of that limit has (harness/worker.kill_deadline_s). `advice` ends
+    wall-clock backstop a solve of that limit has (sweep/worker.kill_deadline_s). `advice` ends
     that message (what the user can do)."""
     held = known_prepared(instance)
     if held is not None and (not adaptive or held._assembly is not None):

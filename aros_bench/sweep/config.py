@@ -25,24 +25,17 @@ from pathlib import Path
 from typing import Any
 
 from .. import packaged_or_given
+from ..continuous.exchange import ADAPTIVE_DT, MAX_ROUNDS, MAX_ROUNDS_LIMIT
 from ..errors import UserError
 from ..models.catalog import PROBLEM_NAME, parse_problem, resolve_scene
 from ..problem.motion import time_grid
 from ..problem.tomlcheck import Table, load_toml
 from ..solvers import registry
+from ..solvers.registry import solver_options
 from ..store.records import GRIDS
 from .limits import MAX_FORCED_SOLVES, MAX_SOLVES
 
-ADAPTIVE_DT = 0.1
-MAX_ROUNDS = 30
-MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
 MAX_TIME_LIMIT_S = 7 * 24 * 3600.0  # a week: a longer limit is no limit, and a hang would never end
-
-
-def solver_options(solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
-    """The options a solve of `solver` runs with: its plugin's defaults and these overrides, checked
-    (an unknown key or a value of the wrong kind is a UserError). The one place options are judged."""
-    return registry.get(solver).options.merge(solver, overrides)
 
 
 @dataclass(frozen=True)

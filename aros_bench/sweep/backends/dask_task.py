@@ -1,5 +1,5 @@
 """What one Dask task runs on its worker: the same isolated solve as the local backend (a forked
-process with a hard wall-clock kill and a memory cap, harness/worker.py), so that a hanging or
+process with a hard wall-clock kill and a memory cap, sweep/worker.py), so that a hanging or
 crashing solver costs one task, never the Dask worker's life. It sends back the record's line and
 the solver's log; it writes nothing where the client keeps its records.
 
@@ -22,9 +22,9 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from ..store.records import provenance
-from .jobs import Job, SweepContext, prepares, share_preparation, solve_isolated, warm
-from .prepare import forget_prepared
+from ...nlp.prepared import forget_prepared
+from ...store.records import provenance
+from ..jobs import Job, SweepContext, prepares, share_preparation, solve_isolated, warm
 
 ATTEMPTS = 2  # runs of one job: the first, and one more after its Dask worker died
 KEEP_PREPARED = 8  # instances a Dask worker keeps prepared (a sweep runs them instance by instance)
@@ -53,7 +53,7 @@ def host_of(address: str) -> str:
 
 
 def run_task(job: Job, context: SweepContext, topic: str, identity: dict) -> TaskResult:
-    """Solve one job on this Dask worker (harness/jobs.solve_isolated), its log sent back."""
+    """Solve one job on this Dask worker (sweep/jobs.solve_isolated), its log sent back."""
     from distributed import get_client, get_worker
 
     worker, client = get_worker(), get_client()
@@ -106,7 +106,7 @@ def worker_identity() -> dict:
 
 
 def dask_setup(worker: object) -> None:
-    """The preload of a LocalCluster's workers (harness/dask_backend.py): they share the client's
+    """The preload of a LocalCluster's workers (sweep/backends/dask_sweep.py): they share the client's
     terminal, and a Ctrl-C there is the client's to handle (it closes the cluster); the workers would
     only print tracebacks. Not meant for the workers of an external cluster."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)

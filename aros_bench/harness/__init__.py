@@ -1,1 +1,0 @@
-"""Problems meet solvers: prepare, solve one, verify, statuses, isolated workers, sweeps, runs."""
