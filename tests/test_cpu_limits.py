@@ -111,7 +111,7 @@ def solve_in_worker(tmp_path: Path, solver: str, limit_s: float = 1.0) -> dict:
     config = tmp_path / "sweep.toml"
     config.write_text(f'problems = ["P1a"]\nsolvers = ["{solver}"]\ntime_limit_s = {limit_s}\n')
     out = tmp_path / "run"
-    Sweep(load_config(config), out, jobs=1, repeats=None, resume=False).run()
+    Sweep(load_config(config), out, jobs=1, repeats=None, resume=False).execute()
     (record,) = read_records(out)
     return record
 
@@ -143,7 +143,7 @@ def test_rlimit_is_set_for_the_solve_alone_and_only_in_a_worker(monkeypatch):
             high = soft_limit_s(2.0, used_cpu_s())
         return json.dumps([before, low, inside, high, resource.getrlimit(resource.RLIMIT_CPU)])
 
-    outcome = worker.run_isolated(in_a_worker, limit_s=10.0, memory_cap=4 << 30)
+    outcome = worker.in_child(in_a_worker, limit_s=10.0, memory_cap=4 << 30)
     before, low, (soft, hard), high, after = json.loads(outcome.payload)
     assert low <= soft <= high and hard == before[1]  # relative to the CPU used when the solve starts
     assert after == before  # our checks after it are not charged
@@ -324,6 +324,6 @@ def test_an_executable_that_only_waits_is_killed_at_the_backstop(hs071_nlp, tmp_
 
 
 def test_sigxcpu_is_a_time_limit_outcome():
-    outcome = worker.Outcome("", None, False, signal.SIGXCPU.name, None, 6.0, 7.0)
+    outcome = worker.ChildExit("", None, False, signal.SIGXCPU.name, None, 6.0, 7.0)
     assert outcome.over_cpu
-    assert not worker.Outcome("", None, True, "SIGKILL", None, 1.0, 14.0).over_cpu
+    assert not worker.ChildExit("", None, True, "SIGKILL", None, 1.0, 14.0).over_cpu

@@ -8,7 +8,7 @@ import pytest
 
 from aros_bench.cli.app import main
 from aros_bench.report.split import cpu_split, cpu_split_markdown
-from aros_bench.sweep.worker import run_isolated
+from aros_bench.sweep.worker import in_child
 
 
 def run_json(capsys, tmp_path, *args):
@@ -69,6 +69,6 @@ def test_a_worker_runs_blas_with_one_thread():
         pools = [pool["num_threads"] for pool in threadpool_info()]
         return json.dumps({"pools": pools, "omp": os.environ.get("OMP_NUM_THREADS")})
 
-    outcome = run_isolated(work, 30.0, 4 << 30)
+    outcome = in_child(work, 30.0, 4 << 30)
     seen = json.loads(outcome.payload)
     assert seen["omp"] == "1" and seen["pools"] and set(seen["pools"]) == {1}

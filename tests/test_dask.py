@@ -222,7 +222,7 @@ def test_a_job_whose_worker_dies_twice_is_recorded_as_error(tmp_path, cluster, a
         config.write_text(f'problems = ["P1a"]\nsolvers = ["{KILLER}", "ipopt"]\n')
         with dask_backend(here.address) as backend:
             sweep = Sweep(load_config(config), tmp_path / "out", 1, None, False, backend=backend)
-            sweep.run()
+            sweep.execute()
     finally:
         registry.unregister(KILLER)
     records = {r["solver"]: r for r in lines(tmp_path / "out")}
@@ -325,7 +325,7 @@ def test_each_worker_prepares_an_instance_once_not_once_per_task(tmp_path, monke
         'problems = ["P1a", "P1b"]\ndts = [0.1]\nsolvers = ["ipopt", "scipy-slsqp"]\nstarts = 3\n'
     )
     with dask_backend("local:2") as backend:
-        Sweep(load_config(config), tmp_path / "out", 1, None, False, backend=backend).run()
+        Sweep(load_config(config), tmp_path / "out", 1, None, False, backend=backend).execute()
         per_worker = backend.client.run(prepared_here)
     assert PREPARED == []  # the client prepared nothing
     assert len(lines(tmp_path / "out")) == 12  # 2 instances × 2 solvers × 3 starts
@@ -364,7 +364,7 @@ def test_a_worker_of_another_version_is_retired_and_runs_nothing(tmp_path, monke
             pytest.warns(UserWarning, match="retiring it from the cluster"),
             pytest.raises(UserError) as raised,
         ):
-            sweep.run()
+            sweep.execute()
         assert backend.client.nthreads() == {}
     assert "no worker for 3 s" in str(raised.value)
     assert read_records(tmp_path / "out") == []

@@ -47,7 +47,7 @@ def test_progress_names_time_limits_and_errors_apart(tmp_path, troubled, capsys)
     sweep = Sweep(
         load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False, progress=plain_lines()
     )
-    counts = sweep.run()
+    counts = sweep.execute()
     assert counts["time_limit"] == 1 and counts["error"] == 1 and counts["optimal"] == 1
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert "1 time_limit, 1 error" in last
@@ -258,7 +258,7 @@ def test_a_worker_that_exits_without_a_record_names_the_memory_cap(tmp_path):
     try:
         config = tmp_path / "c.toml"
         config.write_text('problems = ["P1a"]\nsolvers = ["test-exits"]\n')
-        Sweep(load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False).run()
+        Sweep(load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False).execute()
     finally:
         registry.unregister(ExitsQuietly.name)
     (record,) = read_records(tmp_path / "run")

@@ -227,12 +227,12 @@ def test_scene_values_must_be_in_a_sane_range(tmp_path, capsys):
 
 
 def test_a_worker_that_raises_reports_the_exception():
-    from aros_bench.sweep.worker import run_isolated
+    from aros_bench.sweep.worker import in_child
 
     def work() -> str:
         raise ValueError("the kinematics overflowed")
 
-    outcome = run_isolated(work, limit_s=10.0, memory_cap=4 << 30)
+    outcome = in_child(work, limit_s=10.0, memory_cap=4 << 30)
     assert outcome.error == "ValueError: the kinematics overflowed"
     assert outcome.payload == "" and not outcome.timed_out
 

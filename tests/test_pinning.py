@@ -144,9 +144,9 @@ def test_an_unknown_kernel_is_one_line(tmp_path, capsys):
 
 
 def test_kernels_resolve_once_each_own_first(monkeypatch):
-    from aros_bench.sweep import kernels_run
+    from aros_bench.sweep import kernel_sweeps
 
-    monkeypatch.setattr(kernels_run, "native_kernel", lambda: "SkylakeX")
-    monkeypatch.setattr(kernels_run, "runnable_kernels", lambda: ("Haswell", "Zen", "Prescott", "SkylakeX"))
-    chosen = kernels_run.resolve_kernels(["Haswell", "all", "native"], print)
+    monkeypatch.setattr(kernel_sweeps, "native_kernel", lambda: "SkylakeX")
+    monkeypatch.setattr(kernel_sweeps, "runnable_kernels", lambda: ("Haswell", "Zen", "Prescott", "SkylakeX"))
+    chosen = kernel_sweeps.resolve_kernels(["Haswell", "all", "native"], print)
     assert chosen == ["SkylakeX", "Haswell", "Zen", "Prescott"]

@@ -75,6 +75,6 @@ def test_a_sweep_writes_records_csv_once_not_after_every_record(tmp_path, monkey
     monkeypatch.setattr(sweep_module, "write_csv", lambda out: written.append(original(out)))
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a", "P2a", "P3a"]\nsolvers = ["ipopt"]\n')
-    Sweep(load_config(config), tmp_path / "out", 1, None, False).run()
+    Sweep(load_config(config), tmp_path / "out", 1, None, False).execute()
     assert len(written) == 1
     assert len(pd.read_csv(tmp_path / "out" / "records.csv")) == 3

@@ -31,7 +31,7 @@ def test_same_sweep_twice_gives_the_same_objectives(tmp_path):
     config = load_config(config_file)
     runs = []
     for name in ("one", "two"):
-        Sweep(config, tmp_path / name, jobs=1, repeats=None, resume=False).run()
+        Sweep(config, tmp_path / name, jobs=1, repeats=None, resume=False).execute()
         runs.append({(r["problem"], r["solver"]): r for r in read_records(tmp_path / name)})
     assert runs[0].keys() == runs[1].keys() and len(runs[0]) == 3 * len(DETERMINISTIC)
     for key, first in runs[0].items():

@@ -66,7 +66,7 @@ time_limit_s = 30
         )
     )
     out = tmp_path / "run"
-    counts = Sweep(config, out, jobs=2, repeats=None, resume=False).run()
+    counts = Sweep(config, out, jobs=2, repeats=None, resume=False).execute()
     records = read_records(out)
     assert len(records) == 2 * 2 * 2
     assert sum(counts.values()) == 8
@@ -79,7 +79,7 @@ time_limit_s = 30
     assert all(r["status"] == "optimal" for r in ipopt_pa)
     assert (out / "records.csv").is_file()
     # a second pass with --resume has nothing left to do and writes nothing twice
-    again = Sweep(config, out, jobs=1, repeats=None, resume=True).run()
+    again = Sweep(config, out, jobs=1, repeats=None, resume=True).execute()
     assert sum(again.values()) == 0
     assert len(read_records(out)) == 8
 
@@ -95,11 +95,11 @@ solvers = ["ipopt", "uno-filtersqp"]
         )
     )
     out = tmp_path / "run"
-    Sweep(config, out, jobs=1, repeats=None, resume=False).run()
+    Sweep(config, out, jobs=1, repeats=None, resume=False).execute()
     lines = (out / "records.jsonl").read_text().splitlines()
     # as if killed after two records, one of them cut short mid-line
     (out / "records.jsonl").write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])
-    Sweep(config, out, jobs=1, repeats=None, resume=True).run()
+    Sweep(config, out, jobs=1, repeats=None, resume=True).execute()
     records = read_records(out)
     keys = Counter((r["problem"], r["solver"]) for r in records)
     assert len(records) == 4 and set(keys.values()) == {1}
@@ -118,7 +118,7 @@ time_limit_s = 1
     )
     out = tmp_path / "run"
     began = time.monotonic()
-    Sweep(config, out, jobs=2, repeats=None, resume=False).run()
+    Sweep(config, out, jobs=2, repeats=None, resume=False).execute()
     assert time.monotonic() - began < 30
     by_solver = {r["solver"]: r for r in read_records(out)}
     assert by_solver["test-abort"]["status"] == "error"

@@ -10,7 +10,7 @@ import click
 import pytest
 
 from aros_bench.cli.app import cli, main
-from aros_bench.cli.point import verify_point_command
+from aros_bench.cli.verify_point import verify_point_command
 from aros_bench.errors import UserError
 from aros_bench.judge.verify_run import recheck_record
 from aros_bench.store.records import RECORD_KEYS

@@ -13,7 +13,7 @@ from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import dense_check, posture_at_many, verify_point
 from aros_bench.judge.reference import reference_final_posture
 from aros_bench.judge.solve import solve_one
-from aros_bench.judge.status import classify
+from aros_bench.judge.status import Status, classify, uncertified, without_point, worker_lost
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.models.rows import model_rows
 from aros_bench.nlp.prepared import prepare, start_points
@@ -85,6 +85,39 @@ def test_target_enclosed_by_obstacle_is_never_optimal(scenes):
 )
 def test_status_order(claim, feasible, status):
     assert classify(claim, feasible) == status
+
+
+@pytest.mark.parametrize(
+    ("claim", "status"),
+    [
+        ("converged", "failed"),
+        ("time_limit", "time_limit"),
+        ("infeasible", "local_infeasibility"),
+        ("iteration_limit", "iteration_limit"),
+        ("acceptable", "failed"),
+        (None, "failed"),
+    ],
+)
+def test_an_answer_without_a_point_keeps_its_claim_unless_it_claims_convergence(claim, status):
+    assert without_point(claim) == status
+
+
+@pytest.mark.parametrize(
+    ("status", "timed_out", "after"),
+    [
+        ("optimal", False, "feasible"),
+        ("optimal", True, "time_limit"),
+        ("feasible", False, "feasible"),
+        ("infeasible_point", False, "infeasible_point"),
+        ("local_infeasibility", True, "time_limit"),
+    ],
+)
+def test_an_uncertified_adaptive_point_is_never_optimal(status, timed_out, after):
+    assert uncertified(Status(status), timed_out) == after
+
+
+def test_a_lost_worker_is_a_time_limit_only_when_killed_on_a_limit():
+    assert (worker_lost(True), worker_lost(False)) == ("time_limit", "error")
 
 
 def test_dense_check_catches_a_pass_between_grid_points(scenes):

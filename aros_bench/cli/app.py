@@ -16,12 +16,12 @@ from .cache import cache_command
 from .compare import compare_command
 from .options import kept_records, parse_angles, problem_options, record_filters
 from .output import emit_json, emit_table
-from .point import verify_point_command
 from .records import records_command
 from .regress import regress_command
 from .report import plot_command, report_command
 from .scenes import scenes_command
 from .solve import bench_command, reference_command, run_command
+from .verify_point import verify_point_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})

@@ -67,7 +67,7 @@ def object_counts(text: str) -> list[int]:
 def packaged_needs() -> dict[tuple[str, int], Robot]:
     """(robot, object count) of every packaged scene: P1–P4 and the suite (problems/suite)."""
     from ..models.catalog import PAPER_SCENES
-    from ..nlp.point import robot_key
+    from ..nlp.instant_rows import robot_key
     from ..problem.scene import load_scene, packaged_scene_file, problems_dir
 
     files = [packaged_scene_file(name) for name in PAPER_SCENES]
@@ -92,7 +92,7 @@ def warm_command(objects: str | None) -> None:
     """Compile the engine for the packaged scenes' robot and object counts."""
     from ..models.catalog import PAPER_SCENES
     from ..nlp.engine import compiled_point
-    from ..nlp.point import robot_key
+    from ..nlp.instant_rows import robot_key
     from ..problem.scene import load_scene, packaged_scene_file
 
     if objects is None:

@@ -57,7 +57,7 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
     from ..report.pinning import pinned_baseline
     from ..report.regress import baseline_rows, compare, failure_table, read_baseline, write_baseline
     from ..sweep.config import load_config
-    from ..sweep.kernels_run import ALL, NATIVE, probe, resolve_kernels, run_native, run_under
+    from ..sweep.kernel_sweeps import ALL, NATIVE, probe, resolve_kernels, sweep_native, sweep_under
     from ..sweep.request import sweep_out_dir
     from .progress import progress_bar
 
@@ -72,12 +72,14 @@ def regress_command(baseline_file, config_file, out, update, kernel_names, pertu
     out.mkdir(parents=True, exist_ok=True)
     records = {}
     with progress_bar() as show:
-        records[kernels[0]] = run_native(config, out, perturbed if update else 0, show, jobs)
+        records[kernels[0]] = sweep_native(config, out, perturbed if update else 0, show, jobs)
     for kernel in kernels[1:]:
         click.echo(
             f"regress: {config.file} again under OPENBLAS_CORETYPE={kernel} ({out / kernel})", err=True
         )
-        records[kernel] = run_under(kernel, reported[kernel], config.file or config_file, out / kernel, jobs)
+        records[kernel] = sweep_under(
+            kernel, reported[kernel], config.file or config_file, out / kernel, jobs
+        )
     if update:
         frame = pinned_baseline(kernels[0], records)
         write_baseline(frame, baseline_file)

@@ -280,7 +280,7 @@ def _sweep(config, out: Path, backend, repeats: int | None, resume: bool, force:
 
     with progress_bar(backend.description) as update:
         sweep = Sweep(config, out, backend.jobs, repeats, resume, update, backend=backend, forced=force)
-        sweep.run()
+        sweep.execute()
     return sweep
 
 

@@ -256,7 +256,7 @@ class Loop:
             result = self.solver.solve(nlp, self.options, limits)
         finally:
             rounds.cpu_s += _cpu() - cpu0
-        spent = result.eval_s if result.eval_s is not None else (nlp.clock.cpu_s if nlp.clock.calls else None)
+        spent = nlp.clock.spent(result.eval_s)
         if spent is not None:
             rounds.eval_s = (rounds.eval_s or 0.0) + spent
         if result.iterations is not None:
@@ -265,7 +265,7 @@ class Loop:
             rounds.evaluations[key] = rounds.evaluations.get(key, 0) + count
         return result
 
-    def run(self, start_free: np.ndarray) -> Rounds:
+    def solve(self, start_free: np.ndarray) -> Rounds:
         wall0, began = time.perf_counter(), _cpu()
         build0 = _cpu()
         keys: list[RowKey] = []

@@ -28,7 +28,7 @@ from ..solvers.registry import solver_options
 from ..store.records import Record, provenance
 from .cpu_limit import cpu_limited
 from .independent import Verification, ends_violated, verify_point
-from .status import Status, classify
+from .status import Status, classify, uncertified, without_point
 
 
 def new_run_id() -> str:
@@ -232,7 +232,7 @@ def solve_adaptive(
             prepared.assembly  # noqa: B018 (built once per instance; a sweep builds it before forking)
             base_s = prepared.assembly_s
             with cpu_limited(limits.time_s):  # one limit for all the rounds, scans included
-                rounds = Loop(prepared, solver, options, limits, max_rounds).run(start_free)
+                rounds = Loop(prepared, solver, options, limits, max_rounds).solve(start_free)
     except Exception as exc:
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
@@ -259,18 +259,14 @@ def solve_adaptive(
         return record
     if certificate.certified:
         return record
-    if rounds.timed_out:
-        record.status = Status.TIME_LIMIT
-    elif record.status == Status.OPTIMAL:
-        record.status = Status.FEASIBLE  # converged on its rows; the outer loop did not finish
+    record.status = uncertified(Status(record.status), rounds.timed_out)
     record.message = "; ".join(m for m in (record.message, rounds.stop, certificate.reason) if m)
     return record
 
 
 def split_cpu(record: Record, result: SolveResult, clock: EvalClock, engine: str) -> None:
-    """eval_s: the solver's own statistic, else our callbacks' clock; null when the solver never
-    called us (a .nl file, a subprocess)."""
-    eval_s = result.eval_s if result.eval_s is not None else (clock.cpu_s if clock.calls else None)
+    """eval_s (EvalClock.spent) and the solver's own share of cpu_s."""
+    eval_s = clock.spent(result.eval_s)
     if eval_s is None or record.cpu_s is None:
         return
     record.eval_s = min(eval_s, record.cpu_s)
@@ -357,7 +353,7 @@ def judged(
     record.primal_bound, record.dual_bound, record.gap = result.primal_bound, result.dual_bound, result.gap
     x = result.x
     if x is None or len(x) != prepared.nlp.n or not np.all(np.isfinite(x)):
-        record.status = classify(result.claim, False) if result.claim != Claim.CONVERGED else Status.FAILED
+        record.status = without_point(result.claim)
         record.message = record.message or "the solver returned no usable point"
         return None
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))

@@ -1,4 +1,4 @@
-"""A Pb laid out on its one-point functions (nlp/point.py): the grid's rows presolved once
+"""A Pb laid out on its one-point functions (nlp/instant_rows.py): the grid's rows presolved once
 (`assembly`), then assembled into an NLP with the rows of the grid, the tail and any extra rows at
 instants of their own (`assemble`; the adaptive working set). The same reduced NLP as the flat
 path: same rows, bounds and order.
@@ -19,7 +19,7 @@ from ..models import rows
 from ..models.pyomo_model import ProblemModel
 from ..robot.data import N_JOINTS
 from .compiled import Bound, Callbacks, CompiledNLP, Expressions
-from .point import PointShape, fixed_inputs, instants
+from .instant_rows import PointShape, fixed_inputs, instants
 from .presolve import RawRow, RowFacts, decide, symbolic_facts
 
 SHARED_INPUTS = [0, 1, 2, 4, 5]  # θb, θ0, θf, objects, clearance: the same at every instant

@@ -62,6 +62,13 @@ class EvalClock:
     def reset(self) -> None:
         self.cpu_s, self.calls = 0.0, 0
 
+    def spent(self, solver_own_s: float | None) -> float | None:
+        """CPU s a solve spent evaluating the problem: the solver's own statistic when it keeps one,
+        else this clock; None when the solver never called us (a .nl file, a subprocess)."""
+        if solver_own_s is not None:
+            return solver_own_s
+        return self.cpu_s if self.calls else None
+
 
 class Bound:
     """A casadi Function wired to preallocated arrays: write `inputs`, call `run()`, read `output`

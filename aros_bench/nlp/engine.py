@@ -1,4 +1,4 @@
-"""Pb on the compiled engine: the one-point functions (nlp/point.py), compiled to C once per robot
+"""Pb on the compiled engine: the one-point functions (nlp/instant_rows.py), compiled to C once per robot
 and object count and cached on disk (nlp/cache.py), mapped over the instance's instants and
 assembled into the reduced NLP that the flat path would give (same rows, bounds and order).
 
@@ -28,10 +28,10 @@ from ..problem import motion
 from ..robot import data as robot_data
 from ..robot import frames, kinematics
 from ..robot.data import Robot
-from . import cache, compile_notice, point
+from . import cache, compile_notice, instant_rows
 from .assembly import Assembly, CompiledPoint, assemble, assembly
 from .compiled import CompiledNLP, compile_model
-from .point import (
+from .instant_rows import (
     FUNCTION_NAMES,
     PointFunctions,
     PointShape,
@@ -51,7 +51,7 @@ class EngineWarning(UserWarning):
 _LOADED: dict[tuple[str, int], CompiledPoint] = {}
 _WARNED: set[str] = set()
 RECIPE_MODULES = (
-    point,
+    instant_rows,
     rows,
     geometry,
     instance_module,

@@ -20,13 +20,13 @@ import numpy as np
 
 from ..continuous.exchange import MAX_ROUNDS
 from ..judge.solve import base_record, solve_one
-from ..judge.status import Status
+from ..judge.status import Status, worker_lost
 from ..nlp.prepared import Prepared, job_start, prepared_for
 from ..problem.instance import Instance
 from ..solvers import registry
 from ..solvers.base import Solver, cpu_kill_s
 from ..store.records import OPTIONS_FIELD, Record, provenance, resume_key
-from .worker import Outcome, Worker, backstop_words, run_isolated, worker_memory_cap
+from .worker import ChildExit, Worker, backstop_words, in_child, worker_memory_cap
 
 
 def job_key(
@@ -152,37 +152,32 @@ def start_job(job: Job, context: SweepContext) -> Worker:
     return Worker.start(lambda: solve_job(job, context).to_json(), job.time_limit_s, context.memory_cap)
 
 
-def job_record(job: Job, context: SweepContext, outcome: Outcome) -> Record:
+def job_record(job: Job, context: SweepContext, outcome: ChildExit) -> Record:
     """The record a worker sent, or one that says how the worker ended without sending it."""
     if outcome.payload and not outcome.timed_out:
         return Record(**json.loads(outcome.payload))
+    status = worker_lost(outcome.timed_out or outcome.over_cpu)
     if outcome.timed_out:
-        status = Status.TIME_LIMIT
         message = (
             f"killed by the wall-clock backstop ({backstop_words(job.time_limit_s)}) after "
             f"{outcome.cpu_s:.3g} s of CPU: it had not ended on its CPU limit (waiting, hung, or "
             "starved of CPU)"
         )
     elif outcome.over_cpu:
-        status = Status.TIME_LIMIT
         message = (
             f"killed by RLIMIT_CPU: the solve passed its {job.time_limit_s:g} s CPU limit "
             f"(at {cpu_kill_s(job.time_limit_s):g} s of CPU, the allowance included)"
         )
     elif outcome.error is not None:
-        status, message = Status.ERROR, f"the worker failed: {outcome.error}"
+        message = f"the worker failed: {outcome.error}"
     elif outcome.signal is not None:
         cap = context.memory_cap / (1 << 30)
-        status, message = (
-            Status.ERROR,
-            f"worker killed by signal {outcome.signal} (its memory cap is {cap:.1f} GiB)",
-        )
+        message = f"worker killed by signal {outcome.signal} (its memory cap is {cap:.1f} GiB)"
     else:
         cap = context.memory_cap / (1 << 30)
-        status, message = (
-            Status.ERROR,
+        message = (
             f"worker exited with status {outcome.exit_code} and no record (its memory cap is "
-            f"{cap:.1f} GiB: a solve that outgrows it can end so)",
+            f"{cap:.1f} GiB: a solve that outgrows it can end so)"
         )
     record = unsolved_record(job, context, status, message)
     record.cpu_s, record.wall_s = outcome.cpu_s, outcome.wall_s
@@ -214,5 +209,5 @@ def solve_isolated(job: Job, context: SweepContext) -> Record:
     """One job in a worker process, as a sweep runs it: ended at its CPU limit (or the wall-clock
     backstop) as time_limit, a crash recorded as error; Ctrl-C stops it and leaves no record."""
     work = lambda: solve_job(job, context).to_json()  # noqa: E731
-    outcome = run_isolated(work, job.time_limit_s, context.memory_cap)
+    outcome = in_child(work, job.time_limit_s, context.memory_cap)
     return job_record(job, context, outcome)

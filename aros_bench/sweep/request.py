@@ -178,5 +178,5 @@ def execute(request: RunRequest, emit: Callable[[Record], None]) -> tuple[Path, 
     out_dir.mkdir(parents=True, exist_ok=True)
     forced = request.force
     sweep = Sweep(config, out_dir, request.jobs, 1, False, on_record=emit, run_id=run_id, forced=forced)
-    sweep.run()
+    sweep.execute()
     return out_dir, sweep

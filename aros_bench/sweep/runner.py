@@ -192,7 +192,7 @@ class Sweep:
                     planned.extend(Job(instance, *item) for item in work)
         return planned
 
-    def run(self) -> Counter[str]:
+    def execute(self) -> Counter[str]:
         try:
             with Interrupts() as interrupts:
                 jobs = self.plan()

@@ -1,11 +1,11 @@
 """One piece of work in a forked child process: its own process group, an address-space cap, a
 wall-clock deadline, and a pipe for the one string it hands back. Nothing here knows what the
-work is; sweep/runner.py turns what comes back (an Outcome) into a record.
+work is; sweep/runner.py turns what comes back (a ChildExit) into a record.
 
 The child inherits everything the parent prepared (compiled NLPs included), so nothing is pickled,
 and runs its BLAS/OpenMP with one thread.
 The work's limit is CPU seconds, which the work enforces itself (judge/cpu_limit.py: RLIMIT_CPU,
-whose SIGXCPU keeps its default action here, ending the child: Outcome.over_cpu). The deadline is
+whose SIGXCPU keeps its default action here, ending the child: ChildExit.over_cpu). The deadline is
 only a wall-clock backstop, at kill_deadline_s: a multiple of the limit, for a child that neither
 finishes nor spends CPU. A child past it is killed with its whole process group (solver
 subprocesses too); one that dies is reported with its signal, one whose work raises with the
@@ -71,7 +71,7 @@ def backstop_words(limit_s: float) -> str:
 
 
 @dataclass(frozen=True)
-class Outcome:
+class ChildExit:
     """How a child ended: what it sent, or why it sent nothing."""
 
     payload: str  # the string the work returned ("" when it sent nothing)
@@ -139,7 +139,7 @@ class Worker:
             os.killpg(self.pid, signal.SIGKILL)
         shutil.rmtree(self.scratch, ignore_errors=True)
 
-    def _finish(self, status: int | None, usage: resource.struct_rusage, timed_out: bool) -> Outcome:
+    def _finish(self, status: int | None, usage: resource.struct_rusage, timed_out: bool) -> ChildExit:
         wall_s = time.monotonic() - self.began
         self.ended = True
         if not timed_out:  # a killed child's leftovers may hold the pipe open: never wait on them
@@ -154,7 +154,7 @@ class Worker:
             ended_by = signal.Signals(os.WTERMSIG(status)).name
         elif status is not None:
             code = os.WEXITSTATUS(status)
-        return Outcome(
+        return ChildExit(
             payload="" if error is not None else text.strip(),
             error=error,
             timed_out=timed_out,
@@ -171,8 +171,8 @@ class Worker:
         _, status, usage = os.wait4(self.pid, 0)
         return status, usage
 
-    def kill(self) -> Outcome:
-        """Kill at the deadline: an Outcome with timed_out=True."""
+    def kill(self) -> ChildExit:
+        """Kill at the deadline: a ChildExit with timed_out=True."""
         status, usage = self._kill_group()
         return self._finish(status, usage, timed_out=True)
 
@@ -186,7 +186,7 @@ class Worker:
                 os.close(self.pipe)
         self._clean_up()
 
-    def poll(self) -> Outcome | None:
+    def poll(self) -> ChildExit | None:
         pid, status, usage = os.wait4(self.pid, os.WNOHANG)
         return self._finish(status, usage, timed_out=False) if pid else None
 
@@ -233,7 +233,7 @@ def _run_child(
         os._exit(code)
 
 
-def wait_any(workers: list[Worker], timeout: float) -> list[tuple[Worker, Outcome]]:
+def wait_any(workers: list[Worker], timeout: float) -> list[tuple[Worker, ChildExit]]:
     """Children that have ended, with their outcomes; reads every pipe meanwhile so that no child
     blocks on a full one. Children past their deadline are killed and reported as timed out."""
     if not workers:
@@ -253,7 +253,7 @@ def wait_any(workers: list[Worker], timeout: float) -> list[tuple[Worker, Outcom
     return ended
 
 
-def run_isolated(work: Callable[[], str], limit_s: float, memory_cap: int) -> Outcome:
+def in_child(work: Callable[[], str], limit_s: float, memory_cap: int) -> ChildExit:
     """One piece of work in a child, waited for; Ctrl-C kills the child and propagates."""
     worker = Worker.start(work, limit_s, memory_cap)
     try:

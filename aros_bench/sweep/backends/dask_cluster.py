@@ -175,7 +175,7 @@ def _tls_configured(address: str) -> None:
 
 def _check_workers(client: Any, scheduler: str) -> None:
     """At least one worker, and every worker runs the same aros-bench as this client (one that
-    joins later is checked by its first task, sweep/backends/dask_task.run_task)."""
+    joins later is checked by its first task, sweep/backends/dask_task.solve_task)."""
     try:
         client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
     except TimeoutError:

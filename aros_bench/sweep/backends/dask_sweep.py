@@ -1,6 +1,6 @@
 """The Dask backend of a sweep (`bench --backend dask`; sweep/backends/dask_cluster.py connects it).
 
-The client — this process — plans, submits a window of tasks (sweep/backends/dask_task.run_task), and
+The client — this process — plans, submits a window of tasks (sweep/backends/dask_task.solve_task), and
 alone writes the records and the solvers' logs, one whole line per finished task, as the local
 backend does. A task whose Dask worker died is resubmitted once by the client, then recorded as
 error with the reason; the task's own start ledger keeps that cap on clusters whose scheduler
@@ -27,7 +27,7 @@ from ...store.files import write_bytes_atomic
 from ...store.records import Record, provenance
 from ..jobs import Job, SweepContext, unsolved_record
 from ..worker import Interrupts
-from .dask_task import ATTEMPTS, OtherVersion, TaskResult, attempts_topic, run_task, worker_identity
+from .dask_task import ATTEMPTS, OtherVersion, TaskResult, attempts_topic, solve_task, worker_identity
 
 WINDOW_PER_WORKER = 4  # tasks submitted ahead per worker thread, so that none waits for the client
 REFRESH_S = 2.0  # how often the window and `jobs` follow workers joining or leaving
@@ -96,7 +96,7 @@ class _Run:
 
     def check(self, joined: set[str]) -> None:
         """Workers that joined since: one that runs another aros-bench, or cannot run it at all,
-        is retired before it takes a task (run_task checks again, in case one slips through)."""
+        is retired before it takes a task (solve_task checks again, in case one slips through)."""
         if not joined:
             return
         found = self.client.run(worker_identity, workers=sorted(joined), on_error="return")
@@ -109,7 +109,7 @@ class _Run:
         topic = attempts_topic(self.context.run_id, index)
         key = f"{topic}:a{submitted + 1}"
         future = self.client.submit(
-            run_task, job, self.context, topic, self.identity, key=key, pure=False, retries=0
+            solve_task, job, self.context, topic, self.identity, key=key, pure=False, retries=0
         )
         self.running[future] = (index, job, submitted + 1)
 

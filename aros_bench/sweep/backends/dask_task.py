@@ -52,7 +52,7 @@ def host_of(address: str) -> str:
     return address.split("://", 1)[-1].rsplit(":", 1)[0]
 
 
-def run_task(job: Job, context: SweepContext, topic: str, identity: dict) -> TaskResult:
+def solve_task(job: Job, context: SweepContext, topic: str, identity: dict) -> TaskResult:
     """Solve one job on this Dask worker (sweep/jobs.solve_isolated), its log sent back."""
     from distributed import get_client, get_worker
 

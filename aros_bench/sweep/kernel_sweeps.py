@@ -67,11 +67,11 @@ def resolve_kernels(names: Sequence[str], note: Callable[[str], None]) -> list[s
     return chosen
 
 
-def run_native(config: SweepConfig, out: Path, perturbed: int, progress, jobs: int = 1) -> list[dict]:
+def sweep_native(config: SweepConfig, out: Path, perturbed: int, progress, jobs: int = 1) -> list[dict]:
     """The config in this process, with `perturbed` copies of start 0 as well (-j `jobs`: solves are
     single-threaded each, so their results do not depend on it)."""
     config = dataclasses.replace(config, perturbed=max(perturbed, config.perturbed))
-    Sweep(config, out, jobs=jobs, repeats=1, resume=False, progress=progress).run()
+    Sweep(config, out, jobs=jobs, repeats=1, resume=False, progress=progress).execute()
     return read_records(out)
 
 
@@ -95,7 +95,7 @@ def probe(kernel: str) -> str:
     return reported
 
 
-def run_under(kernel: str, reported: str, config_file: Path, out: Path, jobs: int = 1) -> list[dict]:
+def sweep_under(kernel: str, reported: str, config_file: Path, out: Path, jobs: int = 1) -> list[dict]:
     """The config's start-0 solves in a new process whose OpenBLAS runs `kernel`, which `probe`
     found reported as `reported`."""
     command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config_file), "--out", str(out)]
