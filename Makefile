@@ -3,17 +3,17 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup test lint reference clean cyipopt
+.PHONY: setup test lint docs results-pages reference clean cyipopt
 
 setup:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,dask,parquet,dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,dask,parquet,dev,docs]'
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 
 # regress under this machine's OpenBLAS kernel and one other (a baseline one CPU alone passes fails)
-test: lint
+test: lint docs
 	$(BIN)/python -m pytest -q
 	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
@@ -21,6 +21,18 @@ lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+
+# The docs as a site (mkdocs.yml), strict: a broken link or anchor fails (not with --quiet, under
+# which mkdocs 1.6 counts no warnings). Into .cache/ (git-ignored).
+docs:
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir .cache/site
+
+# Each committed run's page, generated from its records (results/<run>/README.md; no figures).
+results-pages:
+	for run in paper continuous robustness suite; do \
+	  $(BIN)/aros-bench report results/$$run --no-figures --force --out results/$$run/README.md && \
+	  rm -f results/$$run/README.html; \
+	done
 
 clean:
 	rm -rf .cache build dist *.egg-info .pytest_cache .ruff_cache

@@ -83,3 +83,44 @@ def test_python_dash_m_reaches_every_command():
         )
         assert done.returncode == 0, (name, done.stderr)
         assert "Usage: aros-bench " + name in done.stdout
+
+
+HEADING = re.compile(r"^#{1,6} ")
+FENCE = re.compile(r"^\s*(```|~~~)")
+
+
+def headings(page: Path) -> list[str]:
+    """The Markdown headings of a page, outside fenced code."""
+    found, fenced = [], False
+    for line in page.read_text(encoding="utf-8").splitlines():
+        if FENCE.match(line):
+            fenced = not fenced
+        elif not fenced and HEADING.match(line):
+            found.append(line)
+    return found
+
+
+def test_the_readme_is_a_front_door():
+    """At most 200 lines, linking every page of the site; the measured results live in docs/."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200
+    linked = {target.split("#")[0] for target in LINK.findall(text)}
+    pages = {f"docs/{p.name}" for p in (REPO / "docs").glob("*.md")}
+    assert pages <= linked, f"pages the README does not link: {sorted(pages - linked)}"
+
+
+@pytest.mark.parametrize("page", markdown_files(), ids=lambda p: str(p.relative_to(REPO)))
+def test_no_heading_names_an_issue(page):
+    """Headings say what a section is about; which issue asked for it belongs in the text."""
+    named = [line for line in headings(page) if re.search(r"\bissues? \d", line, re.IGNORECASE)]
+    assert not named, f"{page.relative_to(REPO)}: {named}"
+
+
+def test_the_site_lists_every_page_and_only_the_pages():
+    """mkdocs.yml's nav names each docs/*.md once (each is also an `aros-bench docs` topic), and the
+    package's module is left out of the site."""
+    config = (REPO / "mkdocs.yml").read_text(encoding="utf-8")
+    nav = re.findall(r"^\s*- (?:[^:\n]+: )?(\S+\.md)\s*$", config, re.MULTILINE)
+    assert sorted(nav) == sorted(p.name for p in (REPO / "docs").glob("*.md"))
+    assert re.search(r"^docs_dir: docs$", config, re.MULTILINE)
+    assert re.search(r"^exclude_docs: \|\n(?:  .*\n)*?  __init__\.py$", config, re.MULTILINE)

@@ -169,27 +169,34 @@ def test_dry_run_estimates_from_a_past_run_of_the_same_cells(capsys):
     assert sorted(p.name for p in Path("results/paper").iterdir()) == before
 
 
-def _quick_start() -> list[list[str]]:
+def _quick_start(page: str, heading: str) -> list[list[str]]:
+    """The `aros-bench` lines of the first sh block after `heading` in `page`."""
     import shlex
     from pathlib import Path
 
-    text = (Path(__file__).parents[1] / "README.md").read_text()
-    block = text.split("## Quick start", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    text = (Path(__file__).parents[1] / page).read_text()
+    block = text.split(heading, 1)[1].split("```sh", 1)[1].split("```", 1)[0]
     lines = [line.split(" #", 1)[0].strip() for line in block.splitlines()]
     return [shlex.split(line)[1:] for line in lines if line.startswith("aros-bench ")]
 
 
-def test_the_quick_start_parses_and_writes_only_under_the_users_folders():
+@pytest.mark.parametrize(
+    ("page", "heading", "at_least"),
+    [("docs/quickstart.md", "# Quick start", 21), ("README.md", "## Quick start", 8)],
+    ids=["docs-quickstart-every-command", "readme-ten-commands"],
+)
+def test_the_quick_start_parses_and_writes_only_under_the_users_folders(page, heading, at_least):
     """Item 1: every quick-start line is a command line the CLI takes (click parses it), every sweep
-    has its own --out under results/mine/, and the configs it names exist."""
+    has its own --out under results/mine/, and the configs it names exist: in docs/quickstart.md,
+    which lists every command (more than 20), and in the README's short list."""
     from pathlib import Path
 
     import click
 
     from aros_bench.cli.app import cli
 
-    commands = _quick_start()
-    assert len(commands) > 20
+    commands = _quick_start(page, heading)
+    assert len(commands) >= at_least
     outs = []
     for args in commands:
         command = cli.get_command(click.Context(cli), args[0])
