@@ -88,6 +88,10 @@ def test_run_adaptive_writes_the_records_the_spec_names(tmp_path):
     assert record["rounds"] >= 2 and record["rows_final"] == record["rows_to_solver"]
     assert record["M"] > 768  # the paper's M at Δ = 0.1 plus the working set
     assert record["check_s"] > 0 and record["cpu_s"] > 0
+    # the clock split: a planner pays the solves and the loop's own checks, never the judgement
+    assert 0 < record["judge_s"] < record["check_s"] and record["plan_s"] > record["cpu_s"]
+    loop_checks_s = record["plan_s"] - record["cpu_s"]
+    assert record["check_s"] == pytest.approx(record["judge_s"] + loop_checks_s, rel=1e-9)
     # the working set's rows, recomputed here, hold at the final point
     instance = resolve_instance(resolve_scene("P2b", None, None)[0], "b", 0.1)
     keys = [RowKey(*row) for row in record["working_set"]]

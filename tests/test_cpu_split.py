@@ -30,6 +30,8 @@ def test_a_pb_record_splits_its_cpu(capsys, tmp_path, solver):
     assert low_ok and record["eval_s"] <= record["cpu_s"]
     assert record["solver_s"] == pytest.approx(record["cpu_s"] - record["eval_s"], abs=1e-12)
     assert record["check_s"] > 0  # the dense check ran
+    # on a fixed grid a planner pays the solve alone, and the judgement is all of our check
+    assert record["plan_s"] == record["cpu_s"] and record["judge_s"] == record["check_s"]
 
 
 def test_a_pa_record_is_on_the_flat_path(capsys, tmp_path):

@@ -73,6 +73,8 @@ def record(**overrides) -> dict:
         },
         "schema_version": 4,
         "check_s": 0.01,
+        "plan_s": 0.5,  # = cpu_s on a fixed grid
+        "judge_s": 0.01,
         "eval_s": 0.2,
         "solver_s": 0.8,
         "engine": "c",

@@ -34,7 +34,8 @@ CONTINUOUS_COLUMNS = [
     "grid",
     "rounds",
     "rows_final",
-    "check_s",
+    "plan_s",
+    "judge_s",
     "certified",
     "certified_min_margin",
     "certified_where",
@@ -47,7 +48,7 @@ def _cell(record: dict, key: str) -> str | None:
         return None
     if key == "objective":
         return f"{value:.6f}"
-    if key in ("cpu_s", "check_s"):
+    if key in ("cpu_s", "check_s", "plan_s", "judge_s"):
         return f"{value:.3f}"
     if key == "max_violation":
         return f"{value:.1e}"

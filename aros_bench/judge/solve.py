@@ -205,6 +205,7 @@ def solve_one(
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
     split_cpu(record, result, nlp.clock, nlp.engine)
+    record.plan_s = record.cpu_s  # on a fixed grid a planner pays the solve alone
     steps = prepared.instance.grid
     certify_from = steps.interior_taus if certify_fixed and steps is not None else None
     return judge(prepared, record, result, certify_from=certify_from)
@@ -239,6 +240,7 @@ def solve_adaptive(
     held = rounds.keys[: rounds.solved_rows]  # the rows the kept point was solved with
     record.build_s = prepared.build_s + base_s + rounds.build_s
     record.cpu_s, record.wall_s = rounds.cpu_s, rounds.wall_s
+    record.plan_s = rounds.cpu_s + rounds.check_s  # the solves and the method's own scans, certificates
     record.rounds, record.rows_final = rounds.rounds, rounds.rows_final
     record.rows_to_solver, record.M = rounds.rows_final, prepared.problem.M + len(held)
     record.working_set = [k.to_json() for k in held]
@@ -359,6 +361,6 @@ def judged(
     theta = full_x(prepared.instance, np.asarray(x, dtype=float))
     check0 = _cpu()
     check = verify_point(prepared.instance, theta, working, certify_from)
-    record.check_s = _cpu() - check0
+    record.check_s = record.judge_s = _cpu() - check0
     record_verification(record, theta, check, result.claim)
     return check

@@ -30,6 +30,8 @@ OPTIONAL_NUMBERS = (
     "wall_s",
     "build_s",
     "check_s",
+    "plan_s",
+    "judge_s",
     "eval_s",
     "solver_s",
     "max_violation",

@@ -25,10 +25,10 @@ if TYPE_CHECKING:  # pandas loads when a table of records is written, not for ev
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 6  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 7  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
-# jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where)
+# jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s)
 GRIDS = ("fixed", "adaptive")
 PACKAGES = (
     "aros-bench",
@@ -154,7 +154,9 @@ class Record:
     jobs: int
     provenance: dict = field(default_factory=dict)
     schema_version: int = SCHEMA_VERSION  # a record without it is of version 1
-    check_s: float | None = None  # CPU of our verification (dense check included)
+    check_s: float | None = None  # CPU of our verification (dense check included; adaptive: + the loop's)
+    plan_s: float | None = None  # CPU a planner pays: cpu_s + the adaptive method's own scans, certificates
+    judge_s: float | None = None  # CPU of the independent judgement alone (re-check, dense, certificate, …)
     eval_s: float | None = None  # CPU inside our callbacks, or the solver's evaluation statistic
     solver_s: float | None = None  # cpu_s − eval_s
     engine: str | None = None  # "c" | "sx": what evaluated the solver's functions (null: a .nl)
