@@ -194,3 +194,30 @@ def test_plot_and_report_show_an_adaptive_record(tmp_path):
     (out / "records.jsonl").write_text(json.dumps(tampered) + "\n")
     verified = cli("verify", str(out))
     assert verified.returncode == 1 and "certified False → True" in verified.stdout + verified.stderr
+
+
+@pytest.mark.parametrize("problem", ["P1b", "P3b", "P4b"])
+def test_the_scans_minima_are_the_rows_own_minima(problem):
+    """local_minima refines each sampled minimum by parabolic steps: its τ and value are those of a
+    fine brute-force search of the same row between the neighbouring samples (numpy kinematics)."""
+    from aros_bench.models.margins import local_minima, numpy_rows, object_names
+    from aros_bench.nlp.assembly import grid_rows
+    from aros_bench.nlp.prepared import full_x, prepare
+
+    prepared = prepare(resolve_instance(resolve_scene(problem, None, None)[0], "b", 0.1))
+    instance, rng = prepared.instance, np.random.default_rng(3)
+    checked = 0
+    for _ in range(3):
+        theta_b = full_x(instance, prepared.nlp.x0 + rng.normal(0.0, 0.3, size=prepared.nlp.n))
+        taus = np.arange(1001) / 1000
+        found = local_minima(instance, grid_rows(prepared.assembly, theta_b), taus, 1.03, 1e-3)
+        fine_rows = numpy_rows(instance, theta_b)
+        for key, value in found:
+            if key.is_joint:
+                continue
+            fine = np.linspace(max(0.0, key.tau - 1e-3), min(1.0, key.tau + 1e-3), 20001)
+            row = fine_rows(fine)[0][object_names(instance).index(key.object), key.sphere - 1]
+            assert value <= row.min() + 1e-12, (key, value, row.min())  # no lower point was missed
+            assert abs(fine[np.argmin(row)] - key.tau) <= 2e-7, key  # the fine grid's own spacing: 1e-7
+            checked += 1
+    assert checked >= 5

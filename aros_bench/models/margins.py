@@ -20,8 +20,7 @@ from ..robot.kinematics import NUMPY, posture
 from .geometry import ellipsoid_margin
 
 JOINT_LOW, JOINT_HIGH = "joint_low", "joint_high"
-GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
-REFINE_STEPS = 26  # golden-section steps: a bracket of 2e-3 shrinks below 1e-8
+REFINE_STEPS = 4  # parabolic steps from the three samples around a sampled minimum
 
 
 @dataclass(frozen=True)
@@ -130,11 +129,17 @@ def _pair_values(evaluate: Evaluate, taus: np.ndarray, rows: np.ndarray) -> np.n
     )
 
 
+def _sampled(margins: np.ndarray, slacks: np.ndarray, rows: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The sampled values of the rows (kind, i, j) at sample positions `at`."""
+    margin = margins[rows[:, 1] % margins.shape[0], rows[:, 2] % margins.shape[1], at]
+    return np.where(rows[:, 0] == 0, margin, slacks[rows[:, 1] % 2, rows[:, 2] % slacks.shape[1], at])
+
+
 def local_minima(
     instance: Instance, evaluate: Evaluate, taus: np.ndarray, below_margin: float, below_slack_rad: float
 ) -> list[tuple[RowKey, float]]:
     """Every local minimum in τ of every row that is below the given level on the sample `taus`
-    (sorted, inside [0, 1]), refined by golden section between its neighbours: (row, its value)."""
+    (sorted, inside [0, 1]), refined by parabolic interpolation between its neighbours: (row, its value)."""
     margins, slacks = evaluate(taus)
     candidates = []  # (kind, i, j, sample index)
     for kind, values, level in ((0, margins, below_margin), (1, slacks, below_slack_rad)):
@@ -145,9 +150,10 @@ def local_minima(
     if not candidates:
         return []
     rows = np.array([c[:3] for c in candidates])
-    low = taus[[c[3] - 1 for c in candidates]]
-    high = taus[[c[3] + 1 for c in candidates]]
-    best_tau, best = _golden(evaluate, rows, low, high)
+    at = np.array([c[3] for c in candidates])
+    around = np.vstack([taus[at - 1], taus[at], taus[at + 1]])
+    sampled = np.vstack([_sampled(margins, slacks, rows, at + d) for d in (-1, 0, 1)])
+    best_tau, best = _parabolic(evaluate, rows, around, sampled)
     names = object_names(instance)
     found = []
     for (kind, i, j, _), tau, value in zip(candidates, best_tau, best, strict=True):
@@ -159,24 +165,37 @@ def local_minima(
     return found
 
 
-def _golden(
-    evaluate: Evaluate, rows: np.ndarray, low: np.ndarray, high: np.ndarray
+def _parabolic(
+    evaluate: Evaluate, rows: np.ndarray, taus: np.ndarray, values: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Golden-section search of every row on its own bracket at once; the best τ seen and its value."""
-    a, b = low.copy(), high.copy()
-    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
-    fc, fd = _pair_values(evaluate, c, rows), _pair_values(evaluate, d, rows)
+    """Successive parabolic interpolation of every row at once, from its three samples around the
+    minimum (taus, values: 3 × rows, the middle one lowest): the best τ seen and its value. On a
+    bracket of 2e-3 a smooth row's vertex is within 1e-9 in τ after REFINE_STEPS steps."""
+    t, f = taus.copy(), values.copy()
     for _ in range(REFINE_STEPS):
-        left = fc < fd  # the minimum lies in [a, d]: d becomes the new b
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        c_new = np.where(left, b - GOLDEN * (b - a), d)
-        d_new = np.where(left, c, a + GOLDEN * (b - a))
-        values = _pair_values(evaluate, np.where(left, c_new, d_new), rows)
-        fc, fd = np.where(left, values, fd), np.where(left, fc, values)
-        c, d = c_new, d_new
-    ends = np.vstack([low, high, c, d])
-    values = np.vstack([_pair_values(evaluate, low, rows), _pair_values(evaluate, high, rows), fc, fd])
-    pick = np.argmin(values, axis=0)
+        a, b, c = t
+        fa, fb, fc = f
+        top = (b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)
+        bottom = (b - a) * (fb - fc) - (b - c) * (fb - fa)
+        with np.errstate(all="ignore"):
+            vertex = b - 0.5 * top / bottom
+        # a flat or degenerate parabola, or a vertex outside the bracket: halve the wider side
+        wide = np.where(b - a > c - b, (a + b) / 2, (b + c) / 2)
+        inside = np.isfinite(vertex) & (vertex > a) & (vertex < c) & (np.abs(vertex - b) > 1e-15)
+        vertex = np.where(inside, vertex, wide)
+        fv = _pair_values(evaluate, vertex, rows)
+        # keep the bracket around the lowest of the four points
+        left = vertex < b
+        better = fv < fb
+        a, b, c, fa, fb, fc = (
+            np.where(better, np.where(left, a, b), np.where(left, vertex, a)),
+            np.where(better, vertex, b),
+            np.where(better, np.where(left, b, c), np.where(left, c, vertex)),
+            np.where(better, np.where(left, fa, fb), np.where(left, fv, fa)),
+            np.where(better, fv, fb),
+            np.where(better, np.where(left, fb, fc), np.where(left, fc, fv)),
+        )
+        t, f = np.vstack([a, b, c]), np.vstack([fa, fb, fc])
     k = np.arange(rows.shape[0])
-    return ends[pick, k], values[pick, k]
+    pick = np.argmin(f, axis=0)
+    return t[pick, k], f[pick, k]
