@@ -101,3 +101,34 @@ def test_the_ranks_in_the_docs_are_these_ranks():
     assert documented == RANK
     rooms = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     assert rooms == set(RANK) - {""}, "every room of the package has a rank, and every rank a room"
+
+
+def private_imports(path: Path, source: str | None = None) -> list[str]:
+    """The private names (one leading underscore) a module takes from another module of the package
+    with `from X import _name`, lazy imports included; `source` stands in for the file's text."""
+    text = path.read_text(encoding="utf-8") if source is None else source
+    found = []
+    for node in ast.walk(ast.parse(text)):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        ours = node.level > 0 or (node.module or "").split(".")[0] == "aros_bench"
+        private = [a.name for a in node.names if a.name.startswith("_") and not a.name.startswith("__")]
+        if ours and private:
+            found += [f"{'.' * node.level}{node.module or ''} {name}" for name in private]
+    return found
+
+
+def test_no_module_imports_another_modules_private_names():
+    """A leading underscore means "this module's own": another module that needs it gets a public name."""
+    wrong = [f"{p.relative_to(PACKAGE)}: from {found}" for p in modules() for found in private_imports(p)]
+    assert not wrong
+
+
+def test_the_private_import_check_sees_a_planted_one():
+    source = (
+        "from .tables import FORMATS, _markdown_grid\n"
+        "def f():\n    from aros_bench.report.cells import _within\n"
+        "from . import __version__\nfrom os.path import _joinrealpath\n"
+    )
+    found = private_imports(PACKAGE / "report" / "probe.py", source)
+    assert found == [".tables _markdown_grid", "aros_bench.report.cells _within"]

@@ -167,13 +167,14 @@ def highest_jobs(records: Records) -> int:
     return max((r.jobs for r in views(records)), default=1)
 
 
-def _tolerance(f: float) -> float:
+def tie_tolerance(f: float) -> float:
+    """How far from f another objective is still the same solution: 1e-6 + 1e-6·|f|."""
     return TIE_ABS + TIE_REL * abs(f)
 
 
-def _within(value: float | None, best: float) -> bool:
+def within_tie(value: float | None, best: float) -> bool:
     """Is value (None: no eligible value) the same solution as the best, within the tie tolerance?"""
-    return value is not None and value <= best + _tolerance(best)
+    return value is not None and value <= best + tie_tolerance(best)
 
 
 def _natural(text: str) -> list:
@@ -312,7 +313,7 @@ def _build(number: int, records: list[RecordView], starts: str) -> Table:
                 f_star = best_known.get(instance)
                 cell.starts_run = len(per_start)
                 cell.starts_at_best = sum(
-                    f_star is not None and _within(c.shown_if_eligible, f_star) for c in per_start
+                    f_star is not None and within_tie(c.shown_if_eligible, f_star) for c in per_start
                 )
             cells[(solver, column)] = cell
 
@@ -322,7 +323,7 @@ def _build(number: int, records: list[RecordView], starts: str) -> Table:
         if values:
             low = min(values)
             for c in mine:
-                c.best = _within(c.shown_if_eligible, low)
+                c.best = within_tie(c.shown_if_eligible, low)
 
     jobs = highest_jobs(records)
     return Table(number, starts, solvers, list(columns.values()), cells, jobs)

@@ -21,9 +21,9 @@ from dataclasses import asdict, dataclass
 
 from ..judge.record_view import InstanceId
 from .cells import MARKS, solver_order
-from .latex import float_foot, float_head, latex_text
+from .format import float_foot, float_head, latex_text, markdown_grid
 from .pairs import Outcome, instance_sort_key, outcomes
-from .tables import FORMATS, _markdown_grid
+from .tables import FORMATS
 from .tolerance import ABS_TOL, REL_TOL
 
 COLUMNS = (
@@ -206,7 +206,7 @@ def markdown(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str
     out = [f"**Compare.** A = {names[0]}, B = {names[1]}: {summary(rows)}.", ""]
     if rows:
         texts = [[t.replace("|", r"\|") for t in _texts(r)] for r in rows]
-        out += [*_markdown_grid(list(COLUMNS), texts), ""]
+        out += [*markdown_grid(list(COLUMNS), texts), ""]
     out.append(NOTE)
     return "\n".join(out) + "\n"
 

@@ -19,9 +19,9 @@ from ..judge.record_view import Records, grid_label
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import distinguish_scenes, solver_order
-from .latex import float_foot, float_head, latex_text
+from .format import float_foot, float_head, latex_text, markdown_grid
 from .pairs import instance_sort_key
-from .tables import FORMATS, _markdown_grid
+from .tables import FORMATS
 
 N_JOINTS = 11
 METRICS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
@@ -155,7 +155,7 @@ def markdown(records: Records) -> str:
     if table.empty:
         return "\n".join([*out, "No Pb records with a point."]) + "\n"
     texts = [[t.replace("|", r"\|") for t in _texts(row)] for _, row in table.iterrows()]
-    out += [*_markdown_grid(list(COLUMNS), texts), "", NOTES, "", minimum_jerk_note()]
+    out += [*markdown_grid(list(COLUMNS), texts), "", NOTES, "", minimum_jerk_note()]
     return "\n".join(out) + "\n"
 
 

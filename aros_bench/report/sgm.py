@@ -38,9 +38,9 @@ import pandas as pd
 
 from ..judge.record_view import Records, views
 from .cells import highest_jobs, solver_order
-from .latex import float_foot, float_head, latex_text
+from .format import float_foot, float_head, latex_escape, latex_text, markdown_grid
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
-from .tables import FORMATS, _latex_escape, _markdown_grid
+from .tables import FORMATS
 
 SHIFT_S = 0.1
 DEFAULT_TIME_LIMIT_S = 60.0  # the harness's default limit (configs' time_limit_s, run --time-limit)
@@ -245,7 +245,7 @@ def markdown(records: list[dict], shift_s: float = SHIFT_S) -> str:
     if not table.rows:
         return "\n".join([*out, "No records."]) + "\n"
     texts = [[t.replace("|", r"\|") for t in _texts(row)] for row in table.rows]
-    out += [*_markdown_grid(list(COLUMNS), texts), "", caption(records, table).replace("#", r"\#")]
+    out += [*markdown_grid(list(COLUMNS), texts), "", caption(records, table).replace("#", r"\#")]
     return "\n".join(out) + "\n"
 
 
@@ -259,7 +259,7 @@ def latex(records: list[dict], shift_s: float = SHIFT_S) -> str:
         " & ".join(latex_text(c) for c in COLUMNS) + r" \\",
         r"\midrule",
     ]
-    out += [" & ".join(_latex_escape(t) for t in _texts(row)) + r" \\" for row in table.rows]
+    out += [" & ".join(latex_escape(t) for t in _texts(row)) + r" \\" for row in table.rows]
     out += [
         *float_foot(note),
     ]

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..judge.record_view import InstanceId, Records, views
-from .cells import _tolerance, _within, distinguish_scenes
+from .cells import distinguish_scenes, tie_tolerance, within_tie
 from .pairs import Outcome, every_outcome, unperturbed
 
 if TYPE_CHECKING:  # pandas loads when the statistics are asked for, not for Tables 1–2
@@ -78,7 +78,7 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
 def same_objective(a: float | None, b: float | None) -> bool:
     if a is None or b is None:
         return a is None and b is None
-    return abs(a - b) <= _tolerance(b)
+    return abs(a - b) <= tie_tolerance(b)
 
 
 def agrees(copy: Outcome, start0: Outcome) -> bool:
@@ -106,7 +106,7 @@ def _successes(row: dict, starts: list[Outcome], best: float | None) -> None:
     row["successes"] = len(wins)
     row["success_rate"] = len(wins) / len(starts)
     row["success_low"], row["success_high"] = wilson_interval(len(wins), len(starts))
-    row["at_best"] = 0 if best is None else sum(_within(o.objective, best) for o in wins)
+    row["at_best"] = 0 if best is None else sum(within_tie(o.objective, best) for o in wins)
     if wins:
         own = min(wins, key=lambda o: (o.objective, o.start))
         row["own_best_objective"], row["own_best_start"] = own.objective, own.start

@@ -19,7 +19,7 @@ import pandas as pd
 from ..judge.record_view import WITH_NUMBER, Records, RecordView, grid_label
 from ..store.records import number_or_none
 from .cells import MARKS, distinguish_scenes, solver_order
-from .latex import float_foot, float_head, latex_text
+from .format import float_foot, float_head, latex_text
 
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
 CSV_COLUMNS = (

@@ -13,7 +13,7 @@ import pandas as pd
 
 from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, instance_label
 from .cells import MARKS
-from .latex import float_foot, float_head, latex_text
+from .format import float_foot, float_head, latex_text
 from .stats import COIN_FLIP, COLUMNS, stats_rows
 
 HEADER = (

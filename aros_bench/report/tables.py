@@ -39,7 +39,7 @@ from .cells import (
     check_request,
 )
 from .faces import refuse_contradictions
-from .latex import escape, float_head
+from .format import float_head, latex_escape, latex_mark, latex_symbol, markdown_grid
 from .stats import COIN_FLIP, stats_rows
 
 FORMATS = ("markdown", "csv", "latex")
@@ -75,20 +75,7 @@ class Style:
 PLAIN = Style(bold=str, mark=str, symbol=str, text=str)
 MARKDOWN = Style(bold=lambda s: f"**{s}**", mark=str, symbol=str, text=lambda s: s.replace("|", r"\|"))
 
-_LATEX_MARK = {"": "", "°": r"$^{\circ}$", "*": r"$^{*}$", "#": r"$^{\#}$", COIN_FLIP_MARK: r"$^{?}$"}
-_LATEX_SYMBOL = {"#": r"\#", "†": r"$\dagger$", "‡": r"$\ddagger$"}
-
-
-def _latex_escape(text: str) -> str:
-    return escape(text)
-
-
-LATEX = Style(
-    bold=lambda s: rf"\textbf{{{s}}}",
-    mark=lambda m: _LATEX_MARK[m],
-    symbol=lambda m: _LATEX_SYMBOL[m],
-    text=_latex_escape,
-)
+LATEX = Style(bold=lambda s: rf"\textbf{{{s}}}", mark=latex_mark, symbol=latex_symbol, text=latex_escape)
 
 
 def _count(cell: Cell, style: Style) -> str:
@@ -174,17 +161,6 @@ def _halves(columns: list[Column]) -> list[list[Column]]:
 # ------------------------------------------------------------------------------------------ markdown
 
 
-def _markdown_grid(header: list[str], rows: list[list[str]]) -> list[str]:
-    widths = [max(len(line[i]) for line in [header, *rows]) for i in range(len(header))]
-    widths = [max(w, 3) for w in widths]
-
-    def line(cells: list[str]) -> str:
-        return "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True)) + " |"
-
-    rule = "| " + " | ".join(("-" * w if i == 0 else "-" * (w - 1) + ":") for i, w in enumerate(widths))
-    return [line(header), rule + " |", *(line(r) for r in rows)]
-
-
 def markdown_blocks(
     title: str, blocks: list[tuple[str, list[list[str]]]], header: list[str], notes: str, empty: str
 ) -> str:
@@ -196,7 +172,7 @@ def markdown_blocks(
     for name, rows in blocks:
         escaped = [[t.replace("|", r"\|") for t in row] for row in rows]
         shown = name.replace("*", r"\*")  # f* in a heading would end its italics
-        out += [f"*{shown}*", "", *_markdown_grid(header, escaped), ""]
+        out += [f"*{shown}*", "", *markdown_grid(header, escaped), ""]
     out.append(notes.replace("#", r"\#"))
     return "\n".join(out) + "\n"
 
@@ -219,7 +195,7 @@ def _markdown(table: Table) -> str:
             for column in table.columns:
                 row += list(table1_texts(table.cell(solver, column), MARKDOWN))
             rows.append(row)
-        out += _markdown_grid(header, rows)
+        out += markdown_grid(header, rows)
     else:
         for i, half in enumerate(_halves(table.columns)):
             if i:
@@ -228,7 +204,7 @@ def _markdown(table: Table) -> str:
             rows = [
                 [text(s), *(table2_text(table.cell(s, c), MARKDOWN) for c in half)] for s in table.solvers
             ]
-            out += _markdown_grid(header, rows)
+            out += markdown_grid(header, rows)
     for note in footnotes(table):
         # a paragraph each; a leading # would make a heading
         out += ["", note.replace("#", r"\#", 1) if note.startswith("#") else note]
@@ -239,7 +215,7 @@ def _markdown(table: Table) -> str:
 
 
 def _latex_header(column: Column) -> str:
-    return _latex_escape(column.problem) + (f" ($M={column.M}$)" if column.M is not None else "")
+    return latex_escape(column.problem) + (f" ($M={column.M}$)" if column.M is not None else "")
 
 
 def _latex_dt(column: Column) -> str:
@@ -264,7 +240,7 @@ def _latex_note(line: str) -> str:
 def _latex(table: Table) -> str:
     label = f"tab:aros-table{table.number}"
     out = [
-        *float_head(_latex_escape(caption(table)).replace("–", "--"), label),
+        *float_head(latex_escape(caption(table)).replace("–", "--"), label),
     ]
     if not table.columns:
         out += [rf"No {'Pa' if table.number == 1 else 'Pb'} records.", r"\end{table}"]
@@ -279,7 +255,7 @@ def _latex(table: Table) -> str:
         out.append(_latex_row(["", *(["Obj.", "CPU(sec.)"] * len(table.columns))]))
         out.append(r"\midrule")
         for solver in table.solvers:
-            row = [_latex_escape(solver)]
+            row = [latex_escape(solver)]
             for column in table.columns:
                 row += list(table1_texts(table.cell(solver, column), LATEX))
             out.append(_latex_row(row))
@@ -295,7 +271,7 @@ def _latex(table: Table) -> str:
             spans, rules, first = [], [], 2
             for problem in problems:
                 n = sum(c.problem == problem for c in half)
-                spans.append(rf"\multicolumn{{{n}}}{{c}}{{{_latex_escape(problem)}}}")
+                spans.append(rf"\multicolumn{{{n}}}{{c}}{{{latex_escape(problem)}}}")
                 rules.append(rf"\cmidrule(lr){{{first}-{first + n - 1}}}")
                 first += n
             out.append(_latex_row(["", *spans, *pad]))
@@ -304,7 +280,7 @@ def _latex(table: Table) -> str:
             out.append(_latex_row(["", *(["Obj./CPU (sec.)"] * len(half)), *pad]))
             out.append(r"\midrule")
             for solver in table.solvers:
-                row = [_latex_escape(solver), *(table2_text(table.cell(solver, c), LATEX) for c in half)]
+                row = [latex_escape(solver), *(table2_text(table.cell(solver, c), LATEX) for c in half)]
                 out.append(_latex_row(row + pad))
     out += [r"\bottomrule", r"\end{tabular}", "", r"\smallskip", r"{\footnotesize"]
     out += [_latex_note(line) + r"\par" for line in footnotes(table)]
