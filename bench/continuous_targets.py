@@ -1,116 +1,162 @@
-"""Issue 12's targets, side by side, from one run of configs/continuous.toml.
+"""The continuous-time method's targets, before and after, side by side in one run.
 
-    .venv/bin/aros-bench bench --config configs/continuous.toml --out results/continuous -j 2
-    .venv/bin/python bench/continuous_targets.py [RUN]   # default results/continuous
+    .venv/bin/python bench/continuous_targets.py [--baseline 2ce1d2f] [--repeats 3] [--solvers …]
 
-For each Pb and each of ipopt, uno-filtersqp and nlopt-slsqp it prints:
-- whether the adaptive answer is certified;
-- its objective over the same solver's fixed Δ = 0.005 objective (target ≤ 1.005);
-- its cpu_s + check_s over that solver's fixed Δ = 0.025 cpu_s (target ≤ 1).
+Both trees — the package at --baseline (checked out with `git archive`) and this checkout — run
+bench/continuous_child.py in a child process each, one after the other on the same machine: per Pb
+and solver, the adaptive exchange method from Δ = 0.1 (start 0) and the fixed Δ = 0.025 solve, the
+least of `--repeats` each. It prints, per problem and solver, before and after: planning CPU
+(`plan_s`: the solves plus the method's own scans and certificates, never the judgement), rounds,
+rows, objective; after/before; and the targets:
 
-The adaptive `check_s` holds the loop's own scans and certificates and the final judgement (every
-row, the dense check, the certificate again). The judgement is re-timed here from the record
-(median of 3), so the last column shows the method alone: (cpu_s + check_s − judgement) over the
-same fixed cpu_s.
+- plan_s ≤ the same solver's fixed Δ = 0.025 cpu_s (every solver that certifies);
+- objective ≤ 1.005 × the same solver's fixed Δ = 0.005 objective, from the committed run
+  results/continuous (the objective of a solve does not depend on the machine; the ten comparable
+  cells are ipopt, uno-filtersqp, nlopt-slsqp on P1b–P4b without nlopt-slsqp's P3b/P4b);
+- per problem, the fastest certified plan_s ≤ 0.1 s (aim 0.03 s on P1b–P2b).
 
-Then, per problem, the fastest certified record of any solver and grid (cpu_s + check_s; the aim
-is ≤ 0.1 s). Ratios only: the machine is shared.
+The machine is shared: ratios measured side by side carry, seconds move with the load.
 """
 
 from __future__ import annotations
 
-import statistics
+import argparse
+import json
+import math
+import os
+import subprocess
 import sys
-import time
+import tempfile
 from pathlib import Path
 
-import numpy as np
+from trees import ROOT, checkout  # bench/trees.py (this script's folder is on sys.path)
 
-from aros_bench.judge.independent import verify_point
-from aros_bench.models.certificate import certify
-from aros_bench.models.margins import RowKey
-from aros_bench.report.lookup import record_instance
-from aros_bench.store.reading import read_run_records
-
-SOLVERS = ("ipopt", "uno-filtersqp", "nlopt-slsqp")
-AIM_S = 0.1
-
-
-def _find(records: list[dict], problem: str, solver: str, grid: str, dt: float) -> dict | None:
-    for record in records:
-        if (
-            record["problem"] == problem
-            and record["solver"] == solver
-            and (record.get("grid") or "fixed") == grid
-            and abs(float(record["dt"]) - dt) < 1e-9
-            and record["start"] == 0
-        ):
-            return record
-    return None
+DEFAULT_BASELINE = "2ce1d2f"  # main when issue 24 measured the method
+PROBLEMS = ("P1b", "P2b", "P3b", "P4b")
+CERTIFYING = (
+    "ipopt",
+    "ipopt-lbfgs",
+    "cyipopt",
+    "snopt",
+    "bonmin",
+    "uno-filtersqp",
+    "nlopt-slsqp",
+    "scipy-slsqp",
+)
+QUALITY_SOLVERS = ("ipopt", "uno-filtersqp", "nlopt-slsqp")
+QUALITY_LEFT_OUT = {("nlopt-slsqp", "P3b"), ("nlopt-slsqp", "P4b")}  # their Δ = 0.005 solves fail
+AIM_S, AIM_FAST_S = 0.1, 0.03
+OBJECTIVE_RATIO = 1.005
 
 
-def _ratio(top: float | None, bottom: float | None) -> str:
-    if top is None or bottom is None or bottom <= 0:
-        return "—"
-    return f"{top / bottom:.2f}"
-
-
-def _cost(record: dict | None) -> float | None:
-    if record is None or record.get("cpu_s") is None:
-        return None
-    return float(record["cpu_s"]) + float(record.get("check_s") or 0.0)
-
-
-def judgement_s(record: dict) -> float:
-    """CPU of the final judgement of an adaptive record, re-timed: rows, dense check, certificate."""
-    instance, theta_b = record_instance(record)
-    working = [RowKey(float(t), int(s), str(o)) for t, s, o in record["working_set"]]
-    spent = []
-    for _ in range(3):
-        began = time.process_time()
-        verify_point(instance, theta_b, working)
-        certify(instance, theta_b, np.array(record["instants"]))
-        spent.append(time.process_time() - began)
-    return statistics.median(spent)
-
-
-def main(run: Path) -> None:
-    records = read_run_records(run)
-    problems = sorted({r["problem"] for r in records if r["part"] == "b"})
-    print(
-        "problem solver         certified  f_adaptive/f(Δ=0.005)  (cpu+check)/cpu(Δ=0.025)"
-        "  without the judgement"
-    )
-    for problem in problems:
-        for solver in SOLVERS:
-            adaptive = _find(records, problem, solver, "adaptive", 0.1)
-            fine = _find(records, problem, solver, "fixed", 0.005)
-            middle = _find(records, problem, solver, "fixed", 0.025)
-            if adaptive is None:
-                continue
-            f_fine = fine.get("objective") if fine and fine["status"] == "optimal" else None
-            fixed_cpu = middle.get("cpu_s") if middle else None
-            cost = _cost(adaptive)
-            method = cost - judgement_s(adaptive) if cost is not None and adaptive.get("x") else None
+def measured(tree: Path, repeats: int, solvers: list[str]) -> dict[tuple[str, str], dict]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    child = ROOT / "bench" / "continuous_child.py"
+    arguments = [sys.executable, str(child), str(repeats), ",".join(PROBLEMS), ",".join(solvers)]
+    done = subprocess.run(arguments, capture_output=True, text=True, env=env, cwd=tree)
+    if done.returncode != 0:
+        raise SystemExit(f"{tree}: the child failed ({done.returncode}): {done.stderr[-600:]}")
+    found = {}
+    for line in done.stdout.splitlines():
+        row = json.loads(line)
+        if "unavailable" in row:
             print(
-                f"{problem:7} {solver:14} {adaptive.get('certified')!s:10} "
-                f"{_ratio(adaptive.get('objective'), f_fine):>21}  "
-                f"{_ratio(cost, fixed_cpu):>24}  {_ratio(method, fixed_cpu):>21}"
+                f"{tree.name}: {row['solver']} is not available here ({row['unavailable']})", file=sys.stderr
+            )
+            continue
+        found[(row["problem"], row["solver"])] = row
+    return found
+
+
+def fine_objectives() -> dict[tuple[str, str], float]:
+    """The fixed Δ = 0.005 objective of each (problem, solver) that solved it, from results/continuous."""
+    found = {}
+    with (ROOT / "results" / "continuous" / "records.jsonl").open(encoding="utf-8") as lines:
+        for line in lines:
+            r = json.loads(line)
+            fine = r["part"] == "b" and r.get("grid", "fixed") == "fixed" and math.isclose(r["dt"] or 0, 5e-3)
+            if fine and r["start"] == 0 and r["status"] == "optimal" and r.get("objective") is not None:
+                found[(r["problem"], r["solver"])] = float(r["objective"])
+    return found
+
+
+def _number(value: float | None, digits: int = 3) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def _ratio(top: float | None, bottom: float | None) -> float | None:
+    return None if top is None or bottom is None or bottom <= 0 else top / bottom
+
+
+def report(before: dict, after: dict, fine: dict) -> None:
+    print(
+        f"{'problem':7} {'solver':14} | {'before: plan_s':>14} {'rounds':>6} {'rows':>5} {'objective':>9} |"
+        f" {'after: plan_s':>13} {'rounds':>6} {'rows':>5} {'objective':>9} {'cert':>5} |"
+        f" {'after/before':>12} {'plan/f025 ≤ 1':>13} {'f/f005 ≤ 1.005':>14}"
+    )
+    quality_met = quality_cells = plan_met = plan_cells = 0
+    for problem in PROBLEMS:
+        for solver in CERTIFYING:
+            old, new = before.get((problem, solver)), after.get((problem, solver))
+            if new is None:
+                continue
+            old = old or {}
+            certified = bool(new["certified"])
+            plan_ratio = _ratio(new["plan_s"], new["fixed_025_cpu_s"]) if certified else None
+            if certified:
+                plan_cells += 1
+                plan_met += plan_ratio is not None and plan_ratio <= 1.0
+            objective_ratio = _ratio(new["objective"], fine.get((problem, solver))) if certified else None
+            if solver in QUALITY_SOLVERS and (solver, problem) not in QUALITY_LEFT_OUT:
+                quality_cells += 1
+                quality_met += objective_ratio is not None and objective_ratio <= OBJECTIVE_RATIO
+            print(
+                f"{problem:7} {solver:14} | {_number(old.get('plan_s')):>14} {old.get('rounds') or '—':>6}"
+                f" {old.get('rows_final') or '—':>5} {_number(old.get('objective'), 5):>9} |"
+                f" {_number(new['plan_s']):>13} {new['rounds'] or '—':>6} {new['rows_final'] or '—':>5}"
+                f" {_number(new['objective'], 5):>9} {'yes' if certified else 'no':>5} |"
+                f" {_number(_ratio(new['plan_s'], old.get('plan_s')), 2):>12}"
+                f" {_number(plan_ratio, 2):>13} {_number(objective_ratio, 4):>14}"
             )
     print()
-    print("problem  fastest certified (cpu_s + check_s)            distance to 0.1 s")
-    for problem in problems:
-        certified = [
-            r for r in records if r["problem"] == problem and r.get("certified") and _cost(r) is not None
-        ]
-        if not certified:
-            print(f"{problem:8} none certified")
-            continue
-        best = min(certified, key=lambda r: _cost(r) or 0.0)
-        grid = "adaptive" if best.get("grid") == "adaptive" else f"Δ={best['dt']:g}"
-        cost = _cost(best) or 0.0
-        print(f"{problem:8} {best['solver']:14} {grid:10} {cost:.3f} s  ×{cost / AIM_S:.1f} of the aim")
+    print(f"plan_s ≤ the solver's fixed Δ = 0.025 cpu_s: {plan_met} of {plan_cells} certified cells")
+    print(
+        f"objective ≤ {OBJECTIVE_RATIO} × fixed Δ = 0.005: {quality_met} of {quality_cells} cells"
+        " (target ≥ 9)"
+    )
+    print()
+    print(f"{'problem':7} {'fastest certified plan_s: before':>32} {'after':>24}  target")
+    for problem in PROBLEMS:
+        cells = []
+        for rows in (before, after):
+            best = min(
+                (
+                    r
+                    for (p, _), r in rows.items()
+                    if p == problem and r["certified"] and r["plan_s"] is not None
+                ),
+                key=lambda r: r["plan_s"],
+                default=None,
+            )
+            cells.append("none certified" if best is None else f"{best['plan_s']:.3f} s {best['solver']}")
+        aim = f"≤ {AIM_S:g} s" + (f" (aim {AIM_FAST_S:g} s)" if problem in ("P1b", "P2b") else "")
+        print(f"{problem:7} {cells[0]:>32} {cells[1]:>24}  {aim}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", default=DEFAULT_BASELINE)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--solvers", default=",".join(CERTIFYING))
+    args = parser.parse_args()
+    solvers = args.solvers.split(",")
+    with tempfile.TemporaryDirectory() as folder:
+        old_tree = checkout(args.baseline, Path(folder))
+        print(f"before: {args.baseline} ({old_tree}); after: this checkout ({ROOT})", flush=True)
+        before = measured(old_tree, args.repeats, solvers)
+        after = measured(ROOT, args.repeats, solvers)
+    report(before, after, fine_objectives())
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("results/continuous"))
+    main()

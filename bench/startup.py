@@ -13,14 +13,14 @@ The machine is shared: the ratios, measured side by side, carry; the seconds mov
 from __future__ import annotations
 
 import argparse
-import io
 import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
+
+from trees import checkout  # bench/trees.py (this script's folder is on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_BASELINE = "2ce1d2f"  # main when issue 24 measured the start-up
@@ -33,13 +33,6 @@ COMMANDS: list[tuple[str, list[str], float | None]] = [
     ("import aros_bench.cli.app", ["-c", "import aros_bench.cli.app"], None),
 ]
 BARE = ["-c", "pass"]
-
-
-def checkout(baseline: str, into: Path) -> Path:
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", baseline], capture_output=True, check=True)
-    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
-        tar.extractall(into, filter="data")
-    return into
 
 
 def cpu_s(arguments: list[str], tree: Path | None) -> float:
