@@ -20,8 +20,9 @@ The numbers come from report/motion.py (numpy kinematics and the dense check, ne
   for an above grip — P3/P4) dashed for comparison, the grid points and any collision interval marked,
   the speed peak and the motion metrics of docs/motion.md beside their minimum-jerk values.
 
-Each figure is saved as PNG (150 dpi) and PDF; the functions return the paths written. Figures are
-matplotlib `Figure` objects, never pyplot's: files, never windows, and no global backend switch.
+Each figure is saved as PNG (150 dpi) and PDF (report/figure_files.py); the functions return the
+paths written. Figures are matplotlib `Figure` objects, never pyplot's: files, never windows, and no
+global backend switch.
 """
 
 from __future__ import annotations
@@ -41,9 +42,10 @@ from ..problem.instance import Instance
 from ..problem.motion import BOUNCE_TIME, DURATION_S
 from ..problem.scene import SceneObject
 from ..robot.kinematics import Posture
+from .figure_files import save
+from .margins_plot import margins_figure
 from .motion import Motion, check_instance, dense_summary, intervals, mark_metrics, motion, postures, title
 
-DPI = 150
 INSTANTS = (0.0, 0.25, 0.5, 0.75, 1.0)  # postures drawn in the scene
 # (title, elevation, azimuth, close-up?): the whole motion, and the objects seen from the other side
 VIEWS = (
@@ -58,16 +60,6 @@ PATH_COLOUR = "black"
 ARM_JOINTS = range(7)
 HAND_JOINTS = range(7, 11)
 HAND_NAMES = {7: "θ8 spread", 8: "θ9 finger 1", 9: "θ10 finger 2", 10: "θ11 finger 3"}
-
-
-def save(fig: Figure, stem: Path) -> list[Path]:
-    """stem.png and stem.pdf."""
-    stem = Path(stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = [stem.with_name(stem.name + ".png"), stem.with_name(stem.name + ".pdf")]
-    fig.savefig(paths[0], dpi=DPI)
-    fig.savefig(paths[1])
-    return paths
 
 
 # ------------------------------------------------------------------------------------------- scene
@@ -381,8 +373,6 @@ def motion_figures(
 ) -> dict[str, list[Path]]:
     """The four figures of one motion into out_dir: {"scene"|"joints"|"speed"|"margins": [png, pdf]};
     `working` is an adaptive record's working set, marked on the margins."""
-    from .margins_plot import margins_figure  # it draws with this module's helpers
-
     stem = stem or figure_stem(instance, label)
     out_dir = Path(out_dir)
     data = data or motion(instance, theta_b)

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from ..judge.independent import DenseCheck, clearance_margins, dense_check
 from ..models.margins import margins_at, object_names
 from ..problem.instance import Instance
-from .figures import save
+from .figure_files import save
 from .motion import postures, title
 
 POINTS = 4001

@@ -39,7 +39,7 @@ from matplotlib.lines import Line2D
 
 from ..judge.record_view import SOLVED_RULE
 from .cells import highest_jobs, solver_order
-from .figures import save
+from .figure_files import save
 from .pairs import PairKey, outcomes, pair_label, pair_sort_key, pairs_summary
 from .ticks import plain_log_ticks
 
