@@ -5,12 +5,8 @@ The executable is looked up on PATH first, then in known package folders (pyomo-
 `bin/ripopt`); without one the plugin is not available (the harness records not_installed).
 It runs as `<exe> problem.nl -AMPL key=value ...` in a fresh temporary directory that holds
 problem.nl/.row/.col (written by `CompiledNLP.write_nl`); stdout and stderr go to the run's log.
-
-| option | default | note |
-|---|---|---|
-| any key | the executable's own | on argv as key=str(value); keys with whitespace or '=' are rejected |
-| | | values: one scalar, a number finite (OptionSpec rules 1–2, base.py); nothing else is checked |
-| max_wall_time (ripopt only) | the wall-clock backstop (4 × the run's time limit) | the smaller one wins |
+Any key is an option, handed over on argv as key=str(value) (see the table below); ripopt's
+max_wall_time, if given, meets the wall-clock backstop (4 × the run's time limit): the smaller wins.
 
 The run's time limit is CPU seconds of the executable: its RLIMIT_CPU (set between fork and exec)
 is the limit plus its allowance (base.cpu_kill_s), and SIGXCPU ends it there: claim time_limit, x =
@@ -22,13 +18,8 @@ its own and write its point. On the timeout it is killed with everything it star
 time_limit, x = None. The answer is read from problem.sol (Pyomo's ASL .sol parser; the primal
 values come in .nl order, which problem.col names) and mapped back to the NLP's variable order.
 A variable the .nl does not contain (it appears in no kept row nor the objective) keeps its start,
-clipped into its bounds.
-
-Status map (solve_result_num → claim): 0–99 → converged; 100–199 → acceptable; 200–299 →
-infeasible; 300–399 → failed (unbounded); 400–499 → iteration_limit, or time_limit when the
-message mentions time (ripopt's 401 "Maximum CPU Time Exceeded"); 500 and above → failed; no .sol
-file or no solve_result_num → failed, with the exit code and the last line of output. The solver
-status is the .sol's message plus " (solve_result_num N)". The iteration count is not reported.
+clipped into its bounds. The solver status is the .sol's message plus " (solve_result_num N)".
+The iteration count is not reported.
 """
 
 from __future__ import annotations
@@ -46,24 +37,14 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-from pyomo.contrib.solver.common.util import SolverError
-from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
 
 from ..errors import UserError
-from .base import (
-    Claim,
-    Limits,
-    OptionSpec,
-    Solver,
-    SolveResult,
-    cpu_kill_s,
-    option_error,
-    value_problem,
-    wall_backstop_s,
-)
+from .base import Claim, Limits, Solver, SolveResult, StatusMap, cpu_kill_s, wall_backstop_s
+from .describe import module_doc
+from .options import OptionSpec, option_error, value_problem
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
@@ -75,11 +56,36 @@ TIME_OPTION = {"ripopt": "max_wall_time"}
 GRACE_S = 1.0
 VERSION_TIMEOUT_S = 5.0
 _versions: dict[str, str | None] = {}
+STATUS = StatusMap.table(
+    "solve_result_num",
+    [
+        (range(0, 100), Claim.CONVERGED),
+        (range(100, 200), Claim.ACCEPTABLE),
+        (range(200, 300), Claim.INFEASIBLE),
+        (range(300, 400), Claim.FAILED, "unbounded"),
+        (
+            range(400, 500),
+            Claim.ITERATION_LIMIT,
+            'time_limit when the message mentions time (ripopt\'s 401 "Maximum CPU Time Exceeded")',
+        ),
+    ],
+    notes=[
+        "no .sol file or no solve_result_num → failed, with the exit code and the last line of output",
+        "past its CPU limit (SIGXCPU) or killed by the wall-clock backstop → time_limit, without a point",
+    ],
+)
 
 
 @dataclass(frozen=True)
 class AnyOptions(OptionSpec):
     """No defaults; any key the executable knows, handed over as key=value on its command line."""
+
+    any_key: ClassVar[bool] = True
+    others: str = (
+        "on argv as key=str(value); keys with whitespace or '=' are rejected; a value is one scalar, "
+        "a number finite (OptionSpec rules 1–2), nothing else is checked"
+    )
+    owner: str = "the executable"
 
     def merge(self, solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
         for key, value in overrides.items():
@@ -125,6 +131,9 @@ def read_sol(path: Path) -> SolFile:
     `objno <i> <solve_result_num>`), read by Pyomo's ASL .sol parser. What that parser refuses but
     executables do write — no Options block (older pounce-solver), an objno line without its code — is
     read leniently (solve_result_num None); ValueError when it is not a .sol at all."""
+    from pyomo.contrib.solver.common.util import SolverError
+    from pyomo.contrib.solver.solvers.asl_sol_reader import parse_asl_sol_file
+
     try:
         with open(path, errors="replace") as handle:
             data = parse_asl_sol_file(handle)
@@ -162,15 +171,11 @@ def _read_sol_leniently(lines: list[str]) -> SolFile:
 
 
 def claim_of(solve_result_num: int, message: str) -> Claim:
-    if 0 <= solve_result_num <= 99:
-        return Claim.CONVERGED
-    if 100 <= solve_result_num <= 199:
-        return Claim.ACCEPTABLE
-    if 200 <= solve_result_num <= 299:
-        return Claim.INFEASIBLE
-    if 400 <= solve_result_num <= 499:
-        return Claim.TIME_LIMIT if "time" in message.lower() else Claim.ITERATION_LIMIT
-    return Claim.FAILED
+    """STATUS's claim, with its note on 400–499: time_limit when the message mentions time."""
+    claim = STATUS.claim(solve_result_num)
+    if claim == Claim.ITERATION_LIMIT and "time" in message.lower():
+        return Claim.TIME_LIMIT
+    return claim
 
 
 class StagedNL:
@@ -264,8 +269,13 @@ def _kill(process: subprocess.Popen) -> None:
 
 class AmplSolver(StagedNL, Solver):
     family = "ampl"
+    packages = ("pyomo-ripopt",)  # ships the ripopt executable (KNOWN_FOLDERS)
+    status_map = STATUS
 
-    def __init__(self, executable: str, name: str | None = None):
+    def __init__(
+        self, executable: str, name: str | None = None, table_order: int | None = None, paper_row: str = "—"
+    ):
+        self.table_order, self.paper_row = table_order, paper_row
         self.executable = executable
         self.name = name or f"ampl:{executable}"
         self.options = AnyOptions()
@@ -375,4 +385,8 @@ def ampl_solver(name: str) -> Solver | None:
 
 
 def register_all(register: Any) -> None:
-    register("couenne", lambda: AmplSolver("couenne", name="couenne"))
+    # a row of the paper's tables (where Couenne reported an error on every problem)
+    register("couenne", lambda: AmplSolver("couenne", name="couenne", table_order=60, paper_row="Couenne"))
+
+
+__doc__ = module_doc(__doc__, AmplSolver("<exe>"))

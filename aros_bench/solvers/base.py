@@ -8,21 +8,24 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import fnmatch
 import importlib
-import math
+import numbers
 import os
 import sys
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import UserError
+from .options import Option as Option  # a plugin finds the whole contract here
+from .options import OptionSpec
 
 if TYPE_CHECKING:  # the compiled NLP (casadi, scipy) is the caller's: a solver's module stays light
     from ..nlp.compiled import CompiledNLP
@@ -114,123 +117,90 @@ class CpuBudget:
         return self.ran_out
 
 
-Probe = Callable[[str, Any], str | None]
-KIND_NAMES: dict[type, str] = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
-_probed: dict[tuple[str, str, str, Any], str | None] = {}  # (solver, key, type, value) → complaint
+@dataclass(frozen=True)
+class StatusRow:
+    """Statuses of the solver that give one claim: exact values, ranges of integers, or strings
+    with a * (any run of characters, as in "ITERATION_LIMIT/*")."""
+
+    statuses: tuple[Any, ...]
+    claim: Claim
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "claim", Claim(self.claim))
+
+    def matches(self, status: Any) -> bool:
+        for pattern in self.statuses:
+            if isinstance(pattern, range):
+                if isinstance(status, numbers.Integral) and status in pattern:
+                    return True
+            elif isinstance(pattern, str) and "*" in pattern:
+                if isinstance(status, str) and fnmatch.fnmatchcase(status, pattern):
+                    return True
+            elif status == pattern:  # as a dict lookup would match it
+                return True
+        return False
 
 
 @dataclass(frozen=True)
-class OptionSpec:
-    """Options a plugin accepts: `defaults` (recorded with every run), further declared keys
-    (`extra`, with their kind in `kinds`), and — when the plugin has a `probe` — any other key the
-    solver itself accepts.
+class StatusMap:
+    """A plugin's map from its solver's statuses to claims, as data: the first row that matches
+    gives the claim, `otherwise` holds for any other status. `notes` say in words what the
+    plugin decides beyond the table (a CPU budget found spent, a message's words); the docstring
+    and `list solvers --format markdown` render the table and the notes."""
 
-    `merge` refuses the first bad override with a UserError of one line that names solver.key, the
-    value and the rule broken:
-    1. a value is one TOML scalar: true/false, an integer, a float or a string;
-    2. a number (an int or a float, not a bool) is finite: no nan, no ±inf;
-    3. a declared key takes its kind: its default's, else kinds[key] (int: an integer; float: any
-       number; str: a string; bool: true or false);
-    4. a declared numeric key is ≥ 0, since every numeric option a built-in plugin declares is a
-       count, a limit or a tolerance (checked against each plugin's table). A plugin states an
-       exception as bounds[key] = (low, high); the built-in ones: scip.node_limit ≥ −1 (SCIP's −1
-       is "no limit") and snopt.scale_option in [0, 2] (SNOPT ignores other values unannounced);
-    5. without a probe, a key that is not declared is unknown;
-    6. with a probe, every override (declared or not) is also shown to the solver:
-       probe(key, value) is None when the solver takes it, else the solver's complaint (an unknown
-       key's starts with "unknown option"). Rule 4 does not bind undeclared keys (IPOPT's
-       obj_scaling_factor may be negative, SCIP's heuristics/*/freq = −1 turns a heuristic off):
-       their range is the solver's to judge. A probe runs in the parent before the first solve,
-       prints nothing to the terminal (solver_output_to), and is asked once per (solver, key,
-       value) in a process. A probe that raises ImportError (the solver is not installed here)
-       lets the declared keys through on rules 1–4 and refuses the others as unchecked.
-    """
+    of: str  # what the statuses are, e.g. "IPOPT return_status"
+    rows: tuple[StatusRow, ...]
+    otherwise: Claim = Claim.FAILED
+    notes: tuple[str, ...] = ()
 
-    defaults: dict[str, Any] = field(default_factory=dict)
-    extra: frozenset[str] = frozenset()
-    kinds: dict[str, type] = field(default_factory=dict)
-    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
-    probe: Probe | None = field(default=None, compare=False)
+    @classmethod
+    def table(
+        cls,
+        of: str,
+        rows: Iterable[tuple[Any, ...]],
+        otherwise: Claim = Claim.FAILED,
+        notes: Iterable[str] = (),
+    ) -> StatusMap:
+        """From (status or tuple of statuses, claim[, note]) rows."""
+        made = []
+        for statuses, claim, *note in rows:
+            many = statuses if isinstance(statuses, tuple) else (statuses,)
+            made.append(StatusRow(many, claim, *note))
+        return cls(of, tuple(made), Claim(otherwise), tuple(notes))
 
-    def declared(self) -> set[str]:
-        return set(self.defaults) | set(self.extra) | set(self.kinds)
-
-    def merge(self, solver: str, overrides: dict[str, Any]) -> dict[str, Any]:
-        declared = self.declared()
-        for key, value in overrides.items():
-            if key not in declared and self.probe is None:
-                known = ", ".join(sorted(declared)) or "none"
-                raise UserError(f"unknown option {solver}.{key}; {solver} accepts: {known}")
-            problem = value_problem(value)
-            if problem is None and key in declared:
-                problem = self._declared_problem(key, value)
-            if problem is None:
-                problem = self._probed(solver, key, value, key in declared)
-            if problem is not None:
-                raise option_error(solver, key, value, problem)
-        return {**self.defaults, **overrides}
-
-    def _declared_problem(self, key: str, value: Any) -> str | None:
-        kind = type(self.defaults[key]) if key in self.defaults else self.kinds.get(key)
-        if kind is not None and not fits(kind, value):
-            return f"takes {KIND_NAMES.get(kind, kind.__name__)}"
-        if is_number(value):
-            low, high = self.bounds.get(key, (0, math.inf))
-            if not low <= value <= high:
-                if key not in self.bounds:
-                    return "must be >= 0 (a count, a limit or a tolerance)"
-                return f"must be >= {low:g}" if high == math.inf else f"must be in [{low:g}, {high:g}]"
-        return None
-
-    def _probed(self, solver: str, key: str, value: Any, declared: bool) -> str | None:
-        if self.probe is None:
-            return None
-        token = (solver, key, type(value).__name__, value)
-        if token not in _probed:
-            try:
-                _probed[token] = self.probe(key, value)
-            except ImportError as error:  # the solver is not installed here: nothing to ask
-                return None if declared else f"cannot be checked, {solver} is not usable here ({error})"
-            except Exception as error:  # a probe's own failure is still one line, not a traceback
-                return f"{solver} could not check it ({type(error).__name__}: {error})"
-        return _probed[token]
+    def claim(self, status: Any) -> Claim:
+        return next((row.claim for row in self.rows if row.matches(status)), self.otherwise)
 
 
-def is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+@dataclass(frozen=True)
+class KnownFailure:
+    """A conformance check (solvers/checks.py) a plugin is known to fail, with what was measured:
+    the check runs and must fail by an assertion (xfail); `strict`: a pass fails too, so that the
+    entry is dropped once the plugin conforms; `run=False`: not run at all (it would take the
+    machine down)."""
 
-
-def fits(kind: type, value: Any) -> bool:
-    """Whether a value is of a kind: an int is no bool; a float kind takes any number."""
-    if kind is bool or isinstance(value, bool):
-        return kind is bool and isinstance(value, bool)
-    if kind is float:
-        return is_number(value)
-    return isinstance(value, kind)
-
-
-def value_problem(value: Any) -> str | None:
-    """Rules 1 and 2 of OptionSpec, for any option of any plugin (AnyOptions too)."""
-    if not isinstance(value, bool | int | float | str):
-        return "must be one value: true/false, a number or a string"
-    if isinstance(value, float) and not math.isfinite(value):
-        return "must be a finite number"
-    return None
-
-
-def option_error(solver: str, key: str, value: Any, problem: str) -> UserError:
-    """The one line for a refused option: solver.key, the value, what is wrong (squeezed to a line)."""
-    shown = (
-        repr(value) if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else value
-    )
-    text = " ".join(problem.split())
-    return UserError(f"option {solver}.{key} = {shown}: {text[:400]}")
+    reason: str
+    strict: bool = False
+    run: bool = True
 
 
 class Solver(ABC):
+    """A plugin. Besides its methods it declares its facts, which the rest of the harness reads
+    from it and nowhere else: its row's place in the tables, the paper's row it stands for, the
+    packages a record's provenance lists, its options, its status map and the conformance checks
+    it is known to fail (docs/harness.md §8)."""
+
     name: str
     family: str
     options: OptionSpec = OptionSpec()
+    table_order: int | None = None  # its row's place in Tables 1–2 (lowest first); None: after
+    # the rows that declare one, alphabetically
+    paper_row: str = "—"  # the row of the paper it stands for ("—": none), as docs/harness.md §9 says
+    packages: tuple[str, ...] = ()  # distributions whose versions a record's provenance lists
+    status_map: StatusMap | None = None
+    known_failures: Mapping[str, KnownFailure] = MappingProxyType({})  # check name → what fails
+    check_options: Mapping[str, Mapping[str, Any]] = MappingProxyType({})  # check name → options
 
     @abstractmethod
     def available(self) -> tuple[bool, str]:

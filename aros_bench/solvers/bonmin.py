@@ -1,15 +1,5 @@
 """Bonmin as shipped in the casadi wheel (all variables continuous): plugin `bonmin`.
 
-| option | default | note |
-|---|---|---|
-| algorithm | Bonmin's own (B-BB) | B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP |
-| time_limit | the run's time limit | CPU seconds (Bonmin's clock), checked between nodes; the smaller wins |
-| node_limit, allowable_gap | Bonmin's own | ≥ 0 here (Bonmin itself takes a negative allowable_gap) |
-| num_resolve_at_root | Bonmin's own (0) | extra root solves from random starts (5 gets P1a solved) |
-| max_iter, tol | as Bonmin sets its inner Ipopt | options of the inner Ipopt |
-| any other | Bonmin's own | any option Bonmin has, its inner Ipopt's included (e.g. bb_log_level) |
-| max_cpu_time | — | refused: the run's time limit sets it |
-
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to Bonmin as the ipopt plugin shows IPOPT (ipopt.casadi_probe with casadi's `bonmin.`
 prefix): casadi reports the option's type, or "No such BONMIN option", when the solver is first
@@ -23,10 +13,6 @@ elapsed time; src/CbcBonmin/BonCbc.cpp), checked between branch-and-bound nodes 
 continuous problems (one node) it is the inner Ipopt's max_cpu_time, checked every iteration, that
 stops a solve (measured: with a sleeping objective, time_limit = 0.5 let the root solve run 65 s of
 wall time to SUCCESS; max_cpu_time = 0.5 stopped it at 1.3 s of CPU, after 79 s of wall time).
-Status map (return_status → claim): SUCCESS → converged; Claim.INFEASIBLE → infeasible;
-LIMIT_EXCEEDED → iteration_limit, or time_limit once the limit's CPU time is spent; anything else →
-failed, except time_limit once the limit's CPU time is spent (an exhausted inner Ipopt shows up as
-MINLP_ERROR).
 Bonmin reports no iteration count (casadi says 0), so iterations stay unknown. Only SUCCESS and
 LIMIT_EXCEEDED come with a point; on other statuses casadi returns zeros, so x is None.
 """
@@ -38,32 +24,58 @@ from importlib.metadata import version as dist_version
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import casadi as ca
 import numpy as np
 
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, Limits, Solver, SolveResult, StatusMap, solver_output_to
+from .describe import module_doc
 from .ipopt import PROBE_TIME_S, casadi_eval_s, casadi_probe
+from .options import Option, OptionSpec
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # casadi loads when a solve or a probe needs it, not to read this plugin's facts
+    import casadi as ca
+
     from ..nlp.compiled import CompiledNLP
 
-KINDS: dict[str, type] = {
-    "algorithm": str,
-    "time_limit": float,
-    "node_limit": int,
-    "max_iter": int,
-    "tol": float,
-    "allowable_gap": float,
-    "num_resolve_at_root": int,
-}
-EXTRA = frozenset(KINDS)
-SET_HERE = {"max_cpu_time": "set from the run's time limit (--time-limit)"}
+INNER = "as Bonmin sets its inner Ipopt"
+OPTIONS = (
+    Option("algorithm", str, unset="Bonmin's own (B-BB)", doc="B-BB, B-OA, B-QG, B-Hyb, B-Ecp, B-iFP"),
+    Option(
+        "time_limit",
+        float,
+        unset="the run's time limit",
+        doc="CPU seconds (Bonmin's clock), checked between nodes; the smaller wins",
+    ),
+    Option("node_limit", int, doc="Bonmin's limit on branch-and-bound nodes"),
+    Option("max_iter", int, unset=INNER, doc="an option of the inner Ipopt"),
+    Option("tol", float, unset=INNER, doc="an option of the inner Ipopt"),
+    Option("allowable_gap", float, doc="≥ 0 here (Bonmin itself takes a negative allowable_gap)"),
+    Option(
+        "num_resolve_at_root",
+        int,
+        unset="Bonmin's own (0)",
+        doc="extra root solves from random starts (5 gets P1a solved)",
+    ),
+)
+REFUSED = {"max_cpu_time": "set from the run's time limit (--time-limit)"}
 WITH_POINT = ("SUCCESS", "LIMIT_EXCEEDED")  # otherwise casadi hands back zeros, not a point
-STATUS = {"SUCCESS": Claim.CONVERGED, "INFEASIBLE": Claim.INFEASIBLE, "LIMIT_EXCEEDED": Claim.ITERATION_LIMIT}
+STATUS = StatusMap.table(
+    "Bonmin return_status",
+    [
+        ("SUCCESS", Claim.CONVERGED),
+        ("INFEASIBLE", Claim.INFEASIBLE),
+        ("LIMIT_EXCEEDED", Claim.ITERATION_LIMIT, "time_limit once the limit's CPU time is spent"),
+    ],
+    notes=[
+        "any status but SUCCESS and INFEASIBLE is time_limit once the limit's CPU time is spent "
+        "(an exhausted inner Ipopt shows up as MINLP_ERROR)"
+    ],
+)
 
 
 def bonmin_version() -> str:
     """Bonmin's version from the pkg-config file in the casadi wheel, e.g. "1.8.9 (casadi 3.8.2)"."""
+    import casadi as ca
+
     found = "unknown"
     pc = Path(ca.__file__).parent / "pkgconfig" / "bonmin.pc"
     if pc.exists():
@@ -75,8 +87,8 @@ def bonmin_version() -> str:
 
 def probe(key: str, value: Any) -> str | None:
     """Bonmin's own verdict on one option (OptionSpec rule 6)."""
-    if key in SET_HERE:
-        return SET_HERE[key]
+    import casadi as ca
+
     if not ca.has_nlpsol("bonmin"):
         raise ImportError("casadi has no bonmin plugin")
     settings = {"bonmin.bb_log_level": 0, "bonmin.nlp_log_level": 0, "bonmin.time_limit": PROBE_TIME_S}
@@ -86,15 +98,29 @@ def probe(key: str, value: Any) -> str | None:
 class Bonmin(Solver):
     name = "bonmin"
     family = "bonmin"
-    options = OptionSpec({}, EXTRA, KINDS, probe=probe)
+    table_order = 50
+    paper_row = "Bonmin"
+    packages = ("casadi",)
+    status_map = STATUS
+    options = OptionSpec.declare(
+        *OPTIONS,
+        probe=probe,
+        refused=REFUSED,
+        others="any option Bonmin has, its inner Ipopt's included (e.g. bb_log_level)",
+        owner="Bonmin",
+    )
 
     def available(self) -> tuple[bool, str]:
+        import casadi as ca
+
         return (True, "") if ca.has_nlpsol("bonmin") else (False, "casadi has no bonmin plugin")
 
     def version(self) -> str | None:
         return bonmin_version()
 
     def _build(self, nlp: CompiledNLP, options: dict[str, Any], budget: float, limits: Limits) -> ca.Function:
+        import casadi as ca
+
         settings = {f"bonmin.{key}": value for key, value in options.items()}
         if np.isfinite(budget):
             settings["bonmin.time_limit"] = settings["bonmin.max_cpu_time"] = budget
@@ -121,7 +147,7 @@ class Bonmin(Solver):
         elapsed = time.process_time() - cpu
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
-        claim = STATUS.get(status, Claim.FAILED)
+        claim = STATUS.claim(status)
         if claim != Claim.CONVERGED and claim != Claim.INFEASIBLE and elapsed >= budget:
             claim = Claim.TIME_LIMIT
         evaluations = {
@@ -147,3 +173,6 @@ class Bonmin(Solver):
 
 def register_all(register: Any) -> None:
     register("bonmin", Bonmin)
+
+
+__doc__ = module_doc(__doc__, Bonmin())

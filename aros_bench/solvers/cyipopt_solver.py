@@ -1,16 +1,7 @@
 """IPOPT through cyipopt, fed the NLP's numeric callbacks: plugin `cyipopt`.
 
 cyipopt is compiled against an installed Ipopt; `make cyipopt` (scripts/build_cyipopt.sh) builds
-it against the Ipopt inside the casadi wheel.
-
-| option | default | note |
-|---|---|---|
-| tol | 1e-8 | IPOPT's own |
-| max_iter | 3000 | |
-| declared | IPOPT's own | the declared keys of the ipopt plugin (acceptable_tol, constr_viol_tol, …) |
-| any other | IPOPT's own | any option this Ipopt has, e.g. hessian_approximation = "limited-memory" |
-| max_cpu_time | — | refused: the run's time limit sets it |
-| max_wall_time | — | refused: a wall-clock limit would make the verdict depend on the machine's load |
+it against the Ipopt inside the casadi wheel. Its options are the ipopt plugin's (ipopt.OPTIONS).
 
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to IPOPT itself (`probe`): a one-variable problem gets the option through
@@ -23,10 +14,8 @@ float (`add_option`), in the probe and in the solve alike.
 
 The time limit (CPU seconds) goes to IPOPT's max_cpu_time, IPOPT's own CPU clock (user CPU since
 the solve began, checked once per iteration; our callbacks' time counts, our sleeps do not).
-Status map (IPOPT ApplicationReturnStatus → claim): 0 Solve_Succeeded → converged;
-1 Solved_To_Acceptable_Level, 6 Feasible_Point_Found → acceptable; 2 Infeasible_Problem_Detected →
-infeasible; −1 Maximum_Iterations_Exceeded → iteration_limit; −4 Maximum_CpuTime_Exceeded,
-−5 Maximum_WallTime_Exceeded → time_limit; anything else → failed.
+IPOPT's ApplicationReturnStatus is recorded by its name (NAMES), which the ipopt plugin's status
+map turns into a claim.
 """
 
 from __future__ import annotations
@@ -38,8 +27,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, finite_bounds, importable, solver_output_to
-from .ipopt import EXTRA, KINDS, PROBE_TIME_S, SET_HERE, complaint
+from .base import Limits, Solver, SolveResult, finite_bounds, importable, solver_output_to
+from .describe import module_doc
+from .ipopt import OPTIONS, OTHERS, PROBE_TIME_S, REFUSED, STATUS, complaint
+from .options import OptionSpec
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
@@ -52,10 +43,6 @@ NAMES = {
     -10: "Not_Enough_Degrees_Of_Freedom", -11: "Invalid_Problem_Definition", -12: "Invalid_Option",
     -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
     -102: "Insufficient_Memory", -199: "Internal_Error",
-}  # fmt: skip
-STATUS = {
-    0: Claim.CONVERGED, 1: Claim.ACCEPTABLE, 6: Claim.ACCEPTABLE, 2: Claim.INFEASIBLE,
-    -1: Claim.ITERATION_LIMIT, -4: Claim.TIME_LIMIT, -5: Claim.TIME_LIMIT,
 }  # fmt: skip
 
 
@@ -139,8 +126,6 @@ class _Tiny:
 
 def probe(key: str, value: Any) -> str | None:
     """IPOPT's own verdict on one option through cyipopt (OptionSpec rule 6)."""
-    if key in SET_HERE:
-        return SET_HERE[key]
     import cyipopt  # ImportError: not installed, so nothing to ask
 
     error, status = "", 0
@@ -166,7 +151,12 @@ def probe(key: str, value: Any) -> str | None:
 class Cyipopt(Solver):
     name = "cyipopt"
     family = "ipopt"
-    options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA, KINDS, probe=probe)
+    table_order = 30
+    packages = ("cyipopt",)
+    status_map = STATUS  # by IPOPT's name of the status (NAMES)
+    options = OptionSpec.declare(
+        *OPTIONS, probe=probe, refused=REFUSED, others=OTHERS.replace("IPOPT", "this Ipopt"), owner="IPOPT"
+    )
 
     def available(self) -> tuple[bool, str]:
         return importable("cyipopt", "; run `make cyipopt`")
@@ -197,7 +187,7 @@ class Cyipopt(Solver):
         status = int(info["status"])
         return SolveResult(
             x=np.asarray(x, dtype=float).ravel(),
-            claim=STATUS.get(status, Claim.FAILED),
+            claim=STATUS.claim(NAMES.get(status)),
             solver_status=NAMES.get(status, f"status {status}"),
             iterations=callbacks.iterations,
             evaluations=callbacks.counts,
@@ -206,3 +196,6 @@ class Cyipopt(Solver):
 
 def register_all(register: Any) -> None:
     register("cyipopt", Cyipopt)
+
+
+__doc__ = module_doc(__doc__, Cyipopt())

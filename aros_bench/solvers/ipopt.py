@@ -1,17 +1,6 @@
 """IPOPT as shipped in the casadi wheel: `ipopt` (exact Hessian) and `ipopt-lbfgs` (the paper's
 setting, limited-memory Hessian).
 
-| option | default | note |
-|---|---|---|
-| tol | 1e-8 | IPOPT's own |
-| max_iter | 3000 | |
-| print_level | 5 | the log's verbosity |
-| declared | IPOPT's own | acceptable_tol, constr_viol_tol, bound_relax_factor (numbers ≥ 0), mu_strategy, |
-| | | linear_solver, nlp_scaling_method, honor_original_bounds (strings) |
-| any other | IPOPT's own | any option IPOPT has, e.g. hessian_approximation = "limited-memory" |
-| max_cpu_time | — | refused: the run's time limit sets it (`ipopt-lbfgs`: hessian_approximation too) |
-| max_wall_time | — | refused: a wall-clock limit would make the verdict depend on the machine's load |
-
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to IPOPT itself (`casadi_probe`): casadi is asked the option's IPOPT type (an Integer,
 Number or String option, or "No such IPOPT option") by building the solver on a one-variable
@@ -29,10 +18,7 @@ warm-started with them and WARM_START's settings, each unless the options set it
 The time limit (CPU seconds) goes to IPOPT's max_cpu_time: IPOPT's own CPU clock (the user CPU of
 the process since the solve began, getrusage), checked once per iteration (measured: with a
 sleeping objective, IPOPT stopped at 0.7 s of CPU after 45 s of wall time; max_wall_time stopped it
-after 0.8 s of wall time). Status map (IPOPT return_status → claim):
-Solve_Succeeded → converged; Solved_To_Acceptable_Level, Feasible_Point_Found → acceptable;
-Infeasible_Problem_Detected → infeasible; Maximum_Iterations_Exceeded → iteration_limit;
-Maximum_CpuTime_Exceeded, Maximum_WallTime_Exceeded → time_limit; anything else → failed.
+after 0.8 s of wall time).
 """
 
 from __future__ import annotations
@@ -44,39 +30,45 @@ from importlib.metadata import version as dist_version
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import casadi as ca
 import numpy as np
 
-from .base import KIND_NAMES, Claim, Limits, OptionSpec, Solver, SolveResult, fits, solver_output_to
+from .base import Claim, Limits, Solver, SolveResult, StatusMap, solver_output_to
+from .describe import module_doc
+from .options import KIND_NAMES, Option, OptionSpec, fits
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # casadi loads when a solve or a probe needs it, not to read this plugin's facts
+    import casadi as ca
+
     from ..nlp.compiled import CompiledNLP
 
-STATUS = {
-    "Solve_Succeeded": Claim.CONVERGED,
-    "Solved_To_Acceptable_Level": Claim.ACCEPTABLE,
-    "Feasible_Point_Found": Claim.ACCEPTABLE,
-    "Infeasible_Problem_Detected": Claim.INFEASIBLE,
-    "Maximum_Iterations_Exceeded": Claim.ITERATION_LIMIT,
-    "Maximum_CpuTime_Exceeded": Claim.TIME_LIMIT,
-    "Maximum_WallTime_Exceeded": Claim.TIME_LIMIT,
-}
-KINDS: dict[str, type] = {
-    "acceptable_tol": float,
-    "constr_viol_tol": float,
-    "bound_relax_factor": float,
-    "print_level": int,
-    "mu_strategy": str,
-    "linear_solver": str,
-    "nlp_scaling_method": str,
-    "honor_original_bounds": str,
-}
-EXTRA = frozenset(KINDS)
-SET_HERE = {
+STATUS = StatusMap.table(
+    "IPOPT return_status",
+    [
+        ("Solve_Succeeded", Claim.CONVERGED),
+        (("Solved_To_Acceptable_Level", "Feasible_Point_Found"), Claim.ACCEPTABLE),
+        ("Infeasible_Problem_Detected", Claim.INFEASIBLE),
+        ("Maximum_Iterations_Exceeded", Claim.ITERATION_LIMIT),
+        (("Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded"), Claim.TIME_LIMIT),
+    ],
+)
+OPTIONS = (  # the ipopt and cyipopt plugins' own; IPOPT judges any other (OptionSpec rule 6)
+    Option("tol", default=1e-8, doc="IPOPT's convergence tolerance"),
+    Option("max_iter", default=3000, doc="IPOPT's iteration limit"),
+    Option("acceptable_tol", float, doc="the tolerance of IPOPT's acceptable level"),
+    Option("constr_viol_tol", float, doc="IPOPT's tolerance on the constraint violation"),
+    Option("bound_relax_factor", float, doc="how far IPOPT relaxes the bounds"),
+    Option("print_level", int, unset="5 (not recorded)", doc="the log's verbosity"),
+    Option("mu_strategy", str, doc="IPOPT's barrier update: monotone, adaptive"),
+    Option("linear_solver", str, doc="IPOPT's linear solver, e.g. mumps"),
+    Option("nlp_scaling_method", str, doc="IPOPT's scaling of the problem"),
+    Option("honor_original_bounds", str, doc="whether IPOPT puts its answer back into the bounds: yes, no"),
+)
+REFUSED = {
     "max_cpu_time": "set from the run's time limit (--time-limit, CPU seconds)",
     "max_wall_time": "refused: the run's time limit is CPU seconds (max_cpu_time); a wall-clock "
     "limit would make the verdict depend on the machine's load",
 }
+OTHERS = 'any option IPOPT has, e.g. hessian_approximation = "limited-memory"'
 PROBE_TIME_S = 1.0
 CASADI_KINDS = (('"is_int()"', int), ('"is_double()"', float), ('"is_string()"', str))
 RANGE = re.compile(r"^\S+ <=? \(.*\) <=? \S+$")  # IPOPT's "0 <= (3000) <= +inf"
@@ -121,6 +113,8 @@ def complaint(log: str) -> str:
 def casadi_attempt(plugin: str, settings: dict[str, Any]) -> tuple[str, str, str]:
     """Build casadi's nlpsol `plugin` on min (x − 1)², −10 ≤ x ≤ 10 with these settings and solve it,
     all output to a scratch log: (casadi's error or "", the log, the return status or "")."""
+    import casadi as ca
+
     x = ca.SX.sym("x")
     error = status = ""
     with tempfile.TemporaryDirectory(prefix="aros-probe-") as folder:
@@ -169,6 +163,8 @@ def casadi_probe(plugin: str, solver: str, key: str, value: Any, settings: dict[
 
 def ipopt_version() -> str:
     """IPOPT's version from the library file the casadi wheel ships (libipopt.so.3.14.19)."""
+    import casadi as ca
+
     libraries = sorted(Path(ca.__file__).parent.glob("libipopt.so.*.*"))
     found = libraries[-1].name.removeprefix("libipopt.so.") if libraries else "unknown"
     return f"{found} (casadi {dist_version('casadi')})"
@@ -176,16 +172,27 @@ def ipopt_version() -> str:
 
 class Ipopt(Solver):
     family = "ipopt"
+    packages = ("casadi",)
+    status_map = STATUS
 
     def __init__(self, name: str = "ipopt", limited_memory: bool = False):
         self.name = name
         self.limited_memory = limited_memory
-        self.options = OptionSpec({"tol": 1e-8, "max_iter": 3000}, EXTRA, KINDS, probe=self.probe)
+        self.table_order = 10 if limited_memory else 20
+        self.paper_row = (
+            "IPOPT as the paper ran it (L-BFGS Hessian)" if limited_memory else "— (exact Hessian)"
+        )
+        refused = dict(REFUSED)
+        if limited_memory:
+            refused["hessian_approximation"] = f"set by {name} itself (limited-memory)"
+        self.options = OptionSpec.declare(
+            *OPTIONS, probe=self.probe, refused=refused, others=OTHERS, owner="IPOPT"
+        )
 
     def probe(self, key: str, value: Any) -> str | None:
         """IPOPT's own verdict on one option (OptionSpec rule 6), with this plugin's settings."""
-        if key in SET_HERE or (self.limited_memory and key == "hessian_approximation"):
-            return SET_HERE.get(key, f"set by {self.name} itself (limited-memory)")
+        import casadi as ca
+
         if not ca.has_nlpsol("ipopt"):
             raise ImportError("casadi has no ipopt plugin")
         settings: dict[str, Any] = {"ipopt.print_level": 1, "ipopt.sb": "yes"}
@@ -195,12 +202,16 @@ class Ipopt(Solver):
         return casadi_probe("ipopt", "IPOPT", key, value, settings)
 
     def available(self) -> tuple[bool, str]:
+        import casadi as ca
+
         return (True, "") if ca.has_nlpsol("ipopt") else (False, "casadi has no ipopt plugin")
 
     def version(self) -> str | None:
         return ipopt_version()
 
     def _build(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> ca.Function:
+        import casadi as ca
+
         settings = {f"ipopt.{k}": v for k, v in options.items()}
         settings.setdefault("ipopt.print_level", 5)
         settings["ipopt.max_cpu_time"] = float(limits.time_s)
@@ -233,7 +244,7 @@ class Ipopt(Solver):
         }
         return SolveResult(
             x=np.asarray(solution["x"], dtype=float).ravel(),
-            claim=STATUS.get(status, Claim.FAILED),
+            claim=STATUS.claim(status),
             solver_status=status,
             iterations=int(stats.get("iter_count", 0)),
             evaluations=evaluations,
@@ -241,3 +252,6 @@ class Ipopt(Solver):
             lam_g=np.asarray(solution["lam_g"], dtype=float).ravel(),
             lam_x=np.asarray(solution["lam_x"], dtype=float).ravel(),
         )
+
+
+__doc__ = module_doc(__doc__, Ipopt("ipopt"), Ipopt("ipopt-lbfgs", limited_memory=True))

@@ -1,14 +1,6 @@
 """nlopt: `nlopt-slsqp` (LD_SLSQP) and `nlopt-auglag` (AUGLAG around a local LD_SLSQP).
 
-| option | default | note |
-|---|---|---|
-| ftol_rel | 1e-10 | relative tolerance on f |
-| maxeval | 20000 | objective evaluations, all subproblems together for AUGLAG |
-| xtol_rel | nlopt's own (off) | relative tolerance on x |
-| local_ftol_rel | ftol_rel | `nlopt-auglag` only: the local SLSQP's ftol_rel |
-| local_maxeval | nlopt's own (off) | `nlopt-auglag` only: the local SLSQP's maxeval |
-
-Only these keys: nlopt's settings are the fixed calls of its API (set_ftol_rel, set_maxeval, …),
+Only the declared keys: nlopt's settings are the fixed calls of its API (set_ftol_rel, set_maxeval, …),
 not a list to query, so there is no probe; OptionSpec checks them (rules in base.py: numbers,
 finite, ≥ 0, maxeval and local_maxeval integers — nlopt's own "≤ 0 = off" is 0 here).
 
@@ -18,12 +10,7 @@ clipped into the bounds. The time limit is CPU seconds, and nlopt's own (set_max
 (measured: a sleeping objective ended MAXTIME_REACHED with no CPU spent), so it is not used: the
 objective callback compares this process's CPU time since the solve began (time.process_time,
 base.CpuBudget) with the limit and raises nlopt.ForcedStop once it has passed. nlopt reports no
-iterations; the evaluations are counted here. Status map (nlopt result → claim): SUCCESS,
-STOPVAL_REACHED, FTOL_REACHED, XTOL_REACHED → converged; MAXEVAL_REACHED → iteration_limit;
-FORCED_STOP at the CPU limit (and MAXTIME_REACHED, which nothing here sets) → time_limit, with the
-best point evaluated so far; a raised failure (FAILURE, INVALID_ARGS, OUT_OF_MEMORY,
-ROUNDOFF_LIMITED, any other FORCED_STOP) → failed, with the best point evaluated so far. nlopt
-never detects infeasibility.
+iterations; the evaluations are counted here. nlopt never detects infeasibility.
 """
 
 from __future__ import annotations
@@ -33,37 +20,46 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, CpuBudget, KnownFailure, Limits, Solver, SolveResult, StatusMap, solver_output_to
+from .describe import module_doc
+from .options import Option, OptionSpec
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
 
-try:
-    import nlopt
-except ImportError as error:  # pragma: no cover - depends on the environment
-    nlopt = None
-    IMPORT_ERROR = str(error)
 
-# nlopt raises on negative result codes; its SWIG wrapper's own classes (nlopt.runtime_error, ...,
-# all under nlopt.exception) are not Python's RuntimeError etc.
-FAILURES = (RuntimeError, ValueError, MemoryError) + (
-    () if nlopt is None else (nlopt.exception, nlopt.RoundoffLimited, nlopt.ForcedStop)
-)
+def failures(nlopt: Any) -> tuple[type[BaseException], ...]:
+    """What nlopt raises on a negative result code: its SWIG wrapper's own classes
+    (nlopt.runtime_error, ..., all under nlopt.exception) are not Python's RuntimeError etc."""
+    return (RuntimeError, ValueError, MemoryError, nlopt.exception, nlopt.RoundoffLimited, nlopt.ForcedStop)
+
 
 ROW_TOL = 1e-8
-CODES = {
-    1: ("SUCCESS", Claim.CONVERGED),
-    2: ("STOPVAL_REACHED", Claim.CONVERGED),
-    3: ("FTOL_REACHED", Claim.CONVERGED),
-    4: ("XTOL_REACHED", Claim.CONVERGED),
-    5: ("MAXEVAL_REACHED", Claim.ITERATION_LIMIT),
-    6: ("MAXTIME_REACHED", Claim.TIME_LIMIT),
-    -1: ("FAILURE", Claim.FAILED),
-    -2: ("INVALID_ARGS", Claim.FAILED),
-    -3: ("OUT_OF_MEMORY", Claim.FAILED),
-    -4: ("ROUNDOFF_LIMITED", Claim.FAILED),
-    -5: ("FORCED_STOP", Claim.FAILED),
-}
+NAMES = {
+    1: "SUCCESS", 2: "STOPVAL_REACHED", 3: "FTOL_REACHED", 4: "XTOL_REACHED", 5: "MAXEVAL_REACHED",
+    6: "MAXTIME_REACHED", -1: "FAILURE", -2: "INVALID_ARGS", -3: "OUT_OF_MEMORY", -4: "ROUNDOFF_LIMITED",
+    -5: "FORCED_STOP",
+}  # fmt: skip
+BEST = "with the best point evaluated so far"
+STATUS = StatusMap.table(
+    "nlopt result",
+    [
+        (("SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED"), Claim.CONVERGED),
+        ("MAXEVAL_REACHED", Claim.ITERATION_LIMIT),
+        ("MAXTIME_REACHED", Claim.TIME_LIMIT, "nothing here sets it"),
+        (("FAILURE", "INVALID_ARGS", "OUT_OF_MEMORY", "ROUNDOFF_LIMITED", "FORCED_STOP"), Claim.FAILED, BEST),
+    ],
+    notes=[f"stopped at the CPU limit (FORCED_STOP by the objective's check) → time_limit, {BEST}"],
+)
+OPTIONS = (
+    Option("ftol_rel", default=1e-10, doc="relative tolerance on f"),
+    Option("maxeval", default=20000, doc="objective evaluations, all subproblems together for AUGLAG"),
+    Option("xtol_rel", float, unset="nlopt's own (off)", doc="relative tolerance on x"),
+)
+LOCAL = (
+    Option("local_ftol_rel", float, unset="ftol_rel", doc="the local SLSQP's ftol_rel"),
+    Option("local_maxeval", int, unset="nlopt's own (off)", doc="the local SLSQP's maxeval"),
+)
 
 
 class _Problem:
@@ -97,6 +93,8 @@ class _Problem:
 
     def objective(self, x: np.ndarray, grad: np.ndarray) -> float:
         if self.budget.spent():
+            import nlopt
+
             raise nlopt.ForcedStop  # nlopt's way out of a callback: optimize() raises it
         self.counts["f"] += 1
         value = self.nlp.f(x)
@@ -122,22 +120,37 @@ class _Problem:
 
 class NloptSolver(Solver):
     family = "nlopt"
+    packages = ("nlopt",)
+    status_map = STATUS
 
     def __init__(self, name: str, auglag: bool = False):
         self.name = name
         self.auglag = auglag
-        kinds: dict[str, type] = {"xtol_rel": float}
-        if auglag:
-            kinds |= {"local_ftol_rel": float, "local_maxeval": int}
-        self.options = OptionSpec({"ftol_rel": 1e-10, "maxeval": 20000}, frozenset(kinds), kinds)
+        self.table_order = 90 if auglag else 80
+        self.options = OptionSpec.declare(*OPTIONS, *(LOCAL if auglag else ()), owner="nlopt")
+        self.known_failures = {
+            "log_is_not_empty": KnownFailure(
+                f"{name} writes no output at all: the log file is created but stays 0 bytes", strict=True
+            )
+        }
 
     def available(self) -> tuple[bool, str]:
-        return (True, "") if nlopt is not None else (False, f"nlopt not importable: {IMPORT_ERROR}")
+        try:
+            import nlopt  # noqa: F401
+        except ImportError as error:
+            return False, f"nlopt not importable: {error}"
+        return True, ""
 
     def version(self) -> str | None:
-        return None if nlopt is None else str(nlopt.__version__)
+        try:
+            import nlopt
+        except ImportError:
+            return None
+        return str(nlopt.__version__)
 
     def _optimizer(self, nlp: CompiledNLP, options: dict[str, Any]) -> Any:
+        import nlopt
+
         opt = nlopt.opt(nlopt.AUGLAG if self.auglag else nlopt.LD_SLSQP, nlp.n)
         opt.set_lower_bounds(nlp.lbx)
         opt.set_upper_bounds(nlp.ubx)
@@ -154,6 +167,8 @@ class NloptSolver(Solver):
         return opt
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        import nlopt
+
         problem = _Problem(nlp, CpuBudget(limits.time_s))
         opt = self._optimizer(nlp, options)
         opt.set_min_objective(problem.objective)
@@ -169,11 +184,12 @@ class NloptSolver(Solver):
         with solver_output_to(limits.log_path):
             try:
                 x = np.asarray(opt.optimize(x0), dtype=float)
-            except FAILURES as e:
+            except failures(nlopt) as e:
                 message = f"{type(e).__name__}: {str(e) or opt.get_errmsg() or 'no message'}"
                 x = problem.best[2] if problem.best is not None else x0
         code = int(opt.last_optimize_result())
-        status, claim = CODES.get(code, (f"code {code}", Claim.FAILED))
+        status = NAMES.get(code, f"code {code}")
+        claim = STATUS.claim(status)
         if problem.budget.ran_out:
             claim, message = Claim.TIME_LIMIT, f"stopped at the CPU time limit ({limits.time_s:g} s)"
         elif message:
@@ -191,3 +207,6 @@ class NloptSolver(Solver):
 def register_all(register: Callable[[str, Callable[[], Solver]], None]) -> None:
     register("nlopt-slsqp", lambda: NloptSolver("nlopt-slsqp"))
     register("nlopt-auglag", lambda: NloptSolver("nlopt-auglag", auglag=True))
+
+
+__doc__ = module_doc(__doc__, NloptSolver("nlopt-slsqp"), NloptSolver("nlopt-auglag", auglag=True))

@@ -7,14 +7,6 @@ SCIP's variables carry the Pyomo names; the point is mapped back to the NLP's va
 name (SCIP's auxiliary objective variable `nlobjvar` is ignored, a variable the .nl does not
 contain keeps its start, clipped into its bounds).
 
-| option | default | SCIP parameter |
-|---|---|---|
-| gap | 1e-4 | limits/gap (relative) |
-| feastol | SCIP's own (1e-6) | numerics/feastol |
-| node_limit | SCIP's own (unlimited) | limits/nodes (≥ −1: SCIP's −1 is no limit) |
-| any SCIP parameter | SCIP's own | by its own name, e.g. `--option scip.limits/solutions=1` |
-| limits/time, timing/clocktype | — | refused: the run's time limit sets them (CPU seconds) |
-
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to SCIP (`probe`): the parameter must be one of Model().getParams(), its value of the
 type of that parameter's current value there (bool, int, float — any number —, str), and a
@@ -28,10 +20,8 @@ seconds"; SCIP's default, 2, is the wall clock), with the time spent reading the
 limit). SCIP checks its clock between its steps, not inside one (its root multistart heuristic has
 overrun the limit by seconds); the worker's RLIMIT_CPU ends any solve that overruns by more than
 its allowance. SCIP's log goes to the run's log file (setLogfile, with hideOutput). `iterations`
-is the number of branch-and-bound nodes (over all restarts), not an iteration count. Status map
-(SCIP status → claim): optimal, gaplimit → converged (the gap limit is ours to set); infeasible →
-infeasible; timelimit → time_limit; nodelimit, totalnodelimit, stallnodelimit → iteration_limit;
-anything else → failed. Without a solution, x is None.
+is the number of branch-and-bound nodes (over all restarts), not an iteration count. Without a
+solution, x is None.
 """
 
 from __future__ import annotations
@@ -40,35 +30,55 @@ import functools
 import math
 import tempfile
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from .ampl import StagedNL, to_nlp_order
 from .base import (
-    KIND_NAMES,
     Claim,
+    KnownFailure,
     Limits,
-    OptionSpec,
     Solver,
     SolveResult,
-    fits,
+    StatusMap,
     importable,
     in_worker,
     solver_output_to,
 )
+from .describe import module_doc
+from .options import KIND_NAMES, Option, OptionSpec, fits
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
 
-STATUS = {
-    "optimal": Claim.CONVERGED,
-    "gaplimit": Claim.CONVERGED,
-    "infeasible": Claim.INFEASIBLE,
-    "timelimit": Claim.TIME_LIMIT,
-    "nodelimit": Claim.ITERATION_LIMIT,
-    "totalnodelimit": Claim.ITERATION_LIMIT,
-    "stallnodelimit": Claim.ITERATION_LIMIT,
-}
-PARAMETERS = {"gap": "limits/gap", "feastol": "numerics/feastol", "node_limit": "limits/nodes"}
+STATUS = StatusMap.table(
+    "SCIP status",
+    [
+        (("optimal", "gaplimit"), Claim.CONVERGED, "the gap limit is ours to set"),
+        ("infeasible", Claim.INFEASIBLE),
+        ("timelimit", Claim.TIME_LIMIT),
+        (("nodelimit", "totalnodelimit", "stallnodelimit"), Claim.ITERATION_LIMIT),
+    ],
+)
+OPTIONS = (
+    Option("gap", default=1e-4, native="limits/gap", doc="the relative gap SCIP stops at"),
+    Option(
+        "feastol",
+        float,
+        native="numerics/feastol",
+        unset="SCIP's own (1e-6)",
+        doc="SCIP's feasibility tolerance",
+    ),
+    Option(
+        "node_limit",
+        int,
+        native="limits/nodes",
+        bounds=(-1, math.inf),
+        unset="SCIP's own (unlimited)",
+        doc="branch-and-bound nodes (SCIP's −1 is no limit)",
+    ),
+)
+PARAMETERS = {option.key: option.native for option in OPTIONS}  # our key → SCIP's parameter
 SET_HERE = {
     "limits/time": "set from the run's time limit (--time-limit)",
     "timing/clocktype": "set by the plugin: the run's time limit is CPU seconds (clocktype 1)",
@@ -90,8 +100,6 @@ def _probe_model() -> tuple[Any, dict[str, Any]]:
 def probe(key: str, value: Any) -> str | None:
     """SCIP's own verdict on one parameter (OptionSpec rule 6); see the docstring."""
     name = PARAMETERS.get(key, key)
-    if name in SET_HERE:
-        return SET_HERE[name]
     model, defaults = _probe_model()  # ImportError: not installed, so nothing to ask
     if name not in defaults:
         return f"unknown option: SCIP has no parameter {name!r}"
@@ -125,12 +133,27 @@ _KEPT: list[Any] = []
 class Scip(StagedNL, Solver):
     name = "scip"
     family = "scip"
-    options = OptionSpec(
-        {"gap": 1e-4},
-        frozenset({"feastol", "node_limit"}),
-        {"feastol": float, "node_limit": int},
-        bounds={"node_limit": (-1, math.inf)},
+    table_order = 120
+    paper_row = "— (global: primal, dual bound, gap)"
+    packages = ("pyscipopt",)
+    status_map = STATUS
+    options = OptionSpec.declare(
+        *OPTIONS,
         probe=probe,
+        refused=SET_HERE,  # SCIP's own names: no key of ours maps onto them
+        others="any SCIP parameter by its own name, e.g. `--option scip.limits/solutions=1`",
+        owner="SCIP",
+    )
+    known_failures = MappingProxyType(
+        {
+            "time_limit_honoured": KnownFailure(
+                "SCIP 10.0.2 on P4b Δ=0.025 with limits/time = 0.2: readProblem alone takes ~6 s "
+                "outside the limit, optimize() returned after 16 s in one run and in two others grew "
+                "past 24 GB RSS and was OOM-killed after ~3 min; not run, it would take the test "
+                "process (and the shared machine) down",
+                run=False,
+            )
+        }
     )
 
     def available(self) -> tuple[bool, str]:
@@ -170,7 +193,7 @@ class Scip(StagedNL, Solver):
             x = to_nlp_order(nlp, values)
         return SolveResult(
             x=x,
-            claim=STATUS.get(status, Claim.FAILED),
+            claim=STATUS.claim(status),
             solver_status=status,
             iterations=int(model.getNTotalNodes()),
             primal_bound=finite_or_none(model.getPrimalbound()),
@@ -181,3 +204,6 @@ class Scip(StagedNL, Solver):
 
 def register_all(register: Any) -> None:
     register("scip", Scip)
+
+
+__doc__ = module_doc(__doc__, Scip())

@@ -1,16 +1,6 @@
 """scipy.optimize.minimize: `scipy-slsqp` (SLSQP) and `scipy-trust-constr` (trust-constr with
 exact sparse Jacobian and Hessians).
 
-| solver | option | default | note |
-|---|---|---|---|
-| scipy-slsqp | ftol | 1e-10 | |
-| scipy-slsqp | maxiter | 3000 | |
-| scipy-trust-constr | gtol | 1e-8 | stops early on HS071 at 17.014034 (see below) |
-| scipy-trust-constr | maxiter | 3000 | |
-| scipy-trust-constr | xtol, barrier_tol, initial_tr_radius | scipy's own | |
-| both | any other | scipy's own | any option minimize takes for the method (show_options), e.g. disp |
-| both | callback, workers | — | refused: the plugin's time limit; finite-difference workers (unused) |
-
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then shown to scipy (`probe`): min (x − 1)² with one bound and one NonlinearConstraint is solved
 with the option (output to os.devnull, stopped after PROBE_TIME_S): an unknown key makes SLSQP warn
@@ -24,14 +14,9 @@ rest), bounds as Bounds(lbx, ubx). scipy has no time limit: a callback, called o
 raises StopIteration once this process's CPU time (time.process_time, base.CpuBudget) since the
 solve began passes limits.time_s, CPU seconds (SLSQP then reports status 99; measured: with a
 sleeping objective both methods converge, whatever the wall time). Evaluations: f, grad, hess as
-scipy counts them, g and jac counted here. Status map:
-SLSQP 0 → converged, 9 → iteration_limit, stopped by the time callback → time_limit, anything else
-(4, inequality constraints incompatible, included: scipy proves no infeasibility) → failed;
-trust-constr 1 (gtol) → converged, 2 (xtol: the trust region collapsed, no KKT test passed) →
-acceptable, 0 → iteration_limit, 3 (the time callback) → time_limit, anything else (4, constraint
-violation exceeds gtol) → failed. With the default gtol trust-constr stops on HS071 at
+scipy counts them, g and jac counted here. With the default gtol trust-constr stops on HS071 at
 f = 17.014034 (barrier parameter still 6e-6); gtol 1e-12, xtol 1e-16, barrier_tol 1e-12 reach
-f* = 17.0140173.
+f* = 17.0140173 (HS071_SETTINGS: the conformance check runs with them).
 """
 
 from __future__ import annotations
@@ -43,19 +28,16 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy import sparse
 
-from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, CpuBudget, KnownFailure, Limits, Solver, SolveResult, StatusMap, solver_output_to
+from .describe import module_doc
+from .options import Option, OptionSpec
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # scipy loads when a solve or a probe needs it, not to read this plugin's facts
+    from scipy import sparse
+    from scipy.optimize import OptimizeResult
+
     from ..nlp.compiled import CompiledNLP
-
-try:
-    import scipy
-    from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, OptimizeWarning, minimize
-except ImportError as error:  # pragma: no cover - depends on the environment
-    scipy = None
-    IMPORT_ERROR = str(error)
 
 SET_HERE = {
     "callback": "set by the plugin (its time limit)",
@@ -66,10 +48,9 @@ PROBE_TIME_S = 1.0
 
 def probe(method: str, key: str, value: Any) -> str | None:
     """scipy's own verdict on one option of `method` (OptionSpec rule 6): a tiny solve."""
-    if key in SET_HERE:
-        return SET_HERE[key]
-    if scipy is None:
-        raise ImportError(IMPORT_ERROR)
+    from scipy import sparse
+    from scipy.optimize import Bounds, NonlinearConstraint, OptimizeWarning, minimize
+
     unknown = f"unknown option: scipy's {method} has no option {key!r}"
     trust = method == "trust-constr"
     one = sparse.csc_matrix(np.eye(1)) if trust else np.eye(1)
@@ -103,27 +84,57 @@ def probe(method: str, key: str, value: Any) -> str | None:
     return unknown if any("Unknown solver options" in text for text in said) else None
 
 
-METHODS = {
+def spec(method: str, *options: Option) -> OptionSpec:
+    return OptionSpec.declare(
+        *options,
+        probe=functools.partial(probe, method),
+        refused=SET_HERE,
+        others="any option minimize takes for the method (show_options), e.g. disp",
+        owner="scipy",
+    )
+
+
+ITERATIONS = Option("maxiter", default=3000, doc="scipy's iteration limit")
+TIMED = "stopped by the plugin's time callback → time_limit"
+METHODS = {  # plugin → (scipy's method, options, status map)
     "scipy-slsqp": (
         "SLSQP",
-        OptionSpec({"ftol": 1e-10, "maxiter": 3000}, probe=functools.partial(probe, "SLSQP")),
+        spec("SLSQP", Option("ftol", default=1e-10, doc="SLSQP's tolerance on f"), ITERATIONS),
+        StatusMap.table(
+            "SLSQP status",
+            [(0, Claim.CONVERGED), (9, Claim.ITERATION_LIMIT, "iteration limit")],
+            notes=[TIMED, "4 (inequality constraints incompatible) is failed: scipy proves no infeasibility"],
+        ),
     ),
     "scipy-trust-constr": (
         "trust-constr",
-        OptionSpec(
-            {"gtol": 1e-8, "maxiter": 3000},
-            frozenset({"xtol", "barrier_tol", "initial_tr_radius"}),
-            {"xtol": float, "barrier_tol": float, "initial_tr_radius": float},
-            probe=functools.partial(probe, "trust-constr"),
+        spec(
+            "trust-constr",
+            Option("gtol", default=1e-8, doc="stops early on HS071 at 17.014034 (see above)"),
+            ITERATIONS,
+            Option("xtol", float, doc="trust-constr's tolerance on the step"),
+            Option("barrier_tol", float, doc="trust-constr's tolerance on the barrier parameter"),
+            Option("initial_tr_radius", float, doc="trust-constr's first trust radius"),
+        ),
+        StatusMap.table(
+            "trust-constr status",
+            [
+                (1, Claim.CONVERGED, "gtol"),
+                (2, Claim.ACCEPTABLE, "xtol: the trust region collapsed, no KKT test passed"),
+                (0, Claim.ITERATION_LIMIT),
+                (3, Claim.TIME_LIMIT, "the time callback"),
+            ],
+            notes=[TIMED, "4 (constraint violation exceeds gtol) is failed"],
         ),
     ),
 }
-SLSQP_STATUS = {0: Claim.CONVERGED, 9: Claim.ITERATION_LIMIT}
-TRUST_CONSTR_STATUS = {1: Claim.CONVERGED, 2: Claim.ACCEPTABLE, 0: Claim.ITERATION_LIMIT, 3: Claim.TIME_LIMIT}
+HS071_SETTINGS = {"gtol": 1e-12, "xtol": 1e-16, "barrier_tol": 1e-12}  # reach f* (see above)
 
 
 def symmetric(lower: sparse.spmatrix) -> sparse.csr_matrix:
     """The full symmetric matrix from its lower triangle."""
+    from scipy import sparse
+
     return sparse.csr_matrix(lower + lower.T - sparse.diags(lower.diagonal()))
 
 
@@ -153,18 +164,39 @@ class _Counted:
 
 class ScipySolver(Solver):
     family = "scipy"
+    packages = ("scipy",)
 
     def __init__(self, name: str):
         self.name = name
-        self.method, self.options = METHODS[name]
+        self.method, self.options, self.status_map = METHODS[name]
+        self.table_order = 100 + 10 * list(METHODS).index(name)
+        self.known_failures = {
+            "log_is_not_empty": KnownFailure(
+                f"{name} writes no output at all: the log file is created but stays 0 bytes (scipy "
+                "prints only with disp or verbose, which the checks do not set)",
+                strict=True,
+            )
+        }
+        if self.method == "trust-constr":
+            self.check_options = {"hs071_solved_and_verified": HS071_SETTINGS}
 
     def available(self) -> tuple[bool, str]:
-        return (True, "") if scipy is not None else (False, f"scipy not importable: {IMPORT_ERROR}")
+        try:
+            import scipy.optimize  # noqa: F401
+        except ImportError as error:
+            return False, f"scipy not importable: {error}"
+        return True, ""
 
     def version(self) -> str | None:
-        return None if scipy is None else str(scipy.__version__)
+        try:
+            import scipy
+        except ImportError:
+            return None
+        return str(scipy.__version__)
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
+        from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
         trust = self.method == "trust-constr"
         rows = _Counted(nlp, dense=not trust)
         constraints = []
@@ -209,7 +241,7 @@ class ScipySolver(Solver):
                 **extra,
             )
         status = int(result.status)
-        claim = (TRUST_CONSTR_STATUS if trust else SLSQP_STATUS).get(status, Claim.FAILED)
+        claim = METHODS[self.name][2].claim(status)
         if budget.ran_out:
             claim = Claim.TIME_LIMIT
         evaluations = {
@@ -229,3 +261,6 @@ class ScipySolver(Solver):
 def register_all(register: Callable[[str, Callable[[], Solver]], None]) -> None:
     for name in METHODS:
         register(name, functools.partial(ScipySolver, name))
+
+
+__doc__ = module_doc(__doc__, *(ScipySolver(name) for name in METHODS))

@@ -4,16 +4,7 @@ The NLP goes into a MathematicalProgram as one cost (f, ∇f), one vector constr
 lbg ≤ g(x) ≤ ubg whose sparse Jacobian pattern is declared, and bounding boxes; our own
 derivatives are handed over through AutoDiffXd, Drake never differentiates anything.
 
-| option | default | SNOPT name |
-|---|---|---|
-| major_iterations_limit | SNOPT's own | Major iterations limit |
-| major_optimality_tolerance | SNOPT's own | Major optimality tolerance |
-| major_feasibility_tolerance | SNOPT's own | Major feasibility tolerance |
-| iterations_limit | SNOPT's own | Iterations limit (minor) |
-| time_limit | the run's time limit | Time limit (the smaller one wins; SNOPT 7.4 does not act on it) |
-| scale_option | SNOPT's own (0) | Scale option (2 scales the nonlinear rows too; P1a needs it) |
-
-Only these keys, no probe: Drake hands options to SNOPT without a word on a bad one — measured
+Only the declared keys, no probe: Drake hands options to SNOPT without a word on a bad one — measured
 with drake 1.51.1 (SNOPT 7.4): an unknown keyword ("No such option"), a string for an integer
 option and an out-of-range value (Major optimality tolerance −1) are all dropped in silence, with
 nothing in the print file. So OptionSpec's checks are all there is (rules in base.py): the limits
@@ -28,9 +19,7 @@ stop SNOPT from a callback, so the limit that holds is the worker's RLIMIT_CPU
 (judge/cpu_limit.py): the solve is ended at the limit plus its allowance, a `time_limit` record
 without a point. Outside a worker SNOPT runs unlimited.
 
-The SNOPT print file is the run's log. Status map (SNOPT INFO → claim): 1 → converged;
-2, 3 → acceptable; 11–16 → infeasible; 31, 32, 33 → iteration_limit; 34 → time_limit;
-anything else → failed. Without an INFO, Drake's SolutionResult decides.
+The SNOPT print file is the run's log.
 """
 
 from __future__ import annotations
@@ -40,25 +29,65 @@ import re
 import tempfile
 from importlib.metadata import version as dist_version
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Claim, Limits, OptionSpec, Solver, SolveResult, solver_output_to
+from .base import Claim, KnownFailure, Limits, Solver, SolveResult, StatusMap, solver_output_to
+from .describe import module_doc
+from .options import Option, OptionSpec
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
 
 # `type: ignore[arg-type]` below: pydrake's stubs type arrays as ndarray[float64, …], which no numpy
 # array's static type matches.
-NAMES = {
-    "major_iterations_limit": "Major iterations limit",
-    "major_optimality_tolerance": "Major optimality tolerance",
-    "major_feasibility_tolerance": "Major feasibility tolerance",
-    "iterations_limit": "Iterations limit",
-    "time_limit": "Time limit",
-    "scale_option": "Scale option",
-}
+OPTIONS = (
+    Option("major_iterations_limit", int, native="Major iterations limit", doc="SNOPT's major iterations"),
+    Option(
+        "major_optimality_tolerance",
+        float,
+        native="Major optimality tolerance",
+        doc="SNOPT's tolerance on optimality",
+    ),
+    Option(
+        "major_feasibility_tolerance",
+        float,
+        native="Major feasibility tolerance",
+        doc="SNOPT's tolerance on the rows' violation",
+    ),
+    Option("iterations_limit", int, native="Iterations limit", doc="SNOPT's minor iterations"),
+    Option(
+        "time_limit",
+        float,
+        native="Time limit",
+        unset="the run's time limit",
+        doc="the smaller one wins; SNOPT 7.4 does not act on it",
+    ),
+    Option(
+        "scale_option",
+        int,
+        native="Scale option",
+        bounds=(0, 2),
+        unset="SNOPT's own (0)",
+        doc="2 scales the nonlinear rows too; P1a needs it",
+    ),
+)
+NAMES = {option.key: option.native for option in OPTIONS}  # our key → SNOPT's keyword
+STATUS = StatusMap.table(
+    "SNOPT INFO (else Drake's SolutionResult)",
+    [
+        (1, Claim.CONVERGED),
+        ((2, 3), Claim.ACCEPTABLE),
+        (range(11, 17), Claim.INFEASIBLE),
+        ((31, 32, 33), Claim.ITERATION_LIMIT),
+        (34, Claim.TIME_LIMIT),
+        ("kSolutionFound", Claim.CONVERGED, "Drake's SolutionResult: no INFO was reported"),
+        ("kInfeasibleConstraints", Claim.INFEASIBLE, "Drake's SolutionResult: no INFO was reported"),
+        ("kIterationLimit", Claim.ITERATION_LIMIT, "Drake's SolutionResult: no INFO was reported"),
+    ],
+)
 INFO_TEXT = {
     1: "optimality conditions satisfied",
     2: "feasible point found",
@@ -96,18 +125,6 @@ INFO_TEXT = {
     84: "not enough real storage",
     91: "invalid input argument",
 }
-
-
-def info_claim(info: int) -> Claim:
-    if info == 1:
-        return Claim.CONVERGED
-    if info in (2, 3):
-        return Claim.ACCEPTABLE
-    if 11 <= info <= 16:
-        return Claim.INFEASIBLE
-    if info in (31, 32, 33):
-        return Claim.ITERATION_LIMIT
-    return Claim.TIME_LIMIT if info == 34 else Claim.FAILED
 
 
 def _drake_version() -> str:
@@ -173,11 +190,19 @@ def _with_gradient(value: Any, jacobian: Any, counts: dict[str, int], key: str) 
 class Snopt(Solver):
     name = "snopt"
     family = "snopt"
-    options = OptionSpec(
-        {},
-        frozenset(NAMES),
-        {key: float if key == "time_limit" or "tolerance" in key else int for key in NAMES},
-        bounds={"scale_option": (0, 2)},
+    table_order = 40
+    paper_row = "SNOPT"
+    packages = ("drake",)
+    status_map = STATUS
+    options = OptionSpec.declare(*OPTIONS, owner="SNOPT")
+    known_failures = MappingProxyType(
+        {
+            "time_limit_honoured": KnownFailure(
+                "SNOPT 7.4 (drake 1.51.1) does not act on 'Time limit' = 0.2: on P4b Δ=0.025 it runs "
+                "on to INFO 1 (about 7 s on the compiled engine, 12–30 s before issue 11)",
+                strict=False,  # a fast idle machine may finish inside the slack
+            )
+        }
     )
 
     def available(self) -> tuple[bool, str]:
@@ -196,7 +221,7 @@ class Snopt(Solver):
         return snopt_version()
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
-        from pydrake.solvers import MathematicalProgram, SolutionResult
+        from pydrake.solvers import MathematicalProgram
 
         counts = dict.fromkeys(("f", "f_grad", "g", "g_grad"), 0)
         prog = MathematicalProgram()
@@ -234,16 +259,12 @@ class Snopt(Solver):
         if info is None and found:
             info = int(found.group(1))
         if info is not None:
-            claim = info_claim(int(info))
+            claim = STATUS.claim(int(info))
             meaning = INFO_TEXT.get(int(info)) or (found.group(2).strip() if found else "unknown")
             status = f"INFO {info}: {meaning}"
         else:
             outcome = result.get_solution_result()
-            claim = {
-                SolutionResult.kSolutionFound: Claim.CONVERGED,
-                SolutionResult.kInfeasibleConstraints: Claim.INFEASIBLE,
-                SolutionResult.kIterationLimit: Claim.ITERATION_LIMIT,
-            }.get(outcome, Claim.FAILED)
+            claim = STATUS.claim(outcome.name)
             status = str(outcome)
         majors = re.search(r"No\. of major iterations\s+(\d+)", text)
         return SolveResult(
@@ -262,3 +283,6 @@ class Snopt(Solver):
 
 def register_all(register: Any) -> None:
     register("snopt", Snopt)
+
+
+__doc__ = module_doc(__doc__, Snopt())

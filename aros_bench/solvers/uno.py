@@ -3,12 +3,6 @@
 Uno gets the NLP's numeric callbacks: COO Jacobian, lower-triangle Hessian of L = σf + λᵀg
 (Uno's MULTIPLIER_POSITIVE convention).
 
-| option | default | note |
-|---|---|---|
-| max_iterations, primal_tolerance, dual_tolerance | Uno's own (preset filtersqp) | |
-| time_limit | the run's time limit | CPU seconds, checked by the plugin (below); the smaller one wins |
-| any other | Uno's own (preset filtersqp) | any option Uno has, e.g. globalization_mechanism = "LS" |
-
 Every override is checked in the parent before the first solve (OptionSpec, rules in base.py),
 then handed to a fresh UnoSolver with the preset (`probe`): unopy's set_option raises KeyError for
 a key Uno does not have ("… does not exist") and TypeError for a value of another type ("… is not
@@ -23,11 +17,7 @@ std::chrono::steady_clock since "Improved timer", #847; measured with unopy 0.4.
 objective ended TIME_LIMIT after 0.6 s of wall time and 0.01 s of CPU), so it is not handed over:
 Uno's termination callback, called once per iteration, ends the solve (USER_TERMINATION, with the
 current iterate) once this process's CPU time since the solve began (time.process_time,
-base.CpuBudget) has passed the limit. Status map (optimization_status / solution_status → claim):
-SUCCESS with FEASIBLE_KKT_POINT → converged; SUCCESS with FEASIBLE_FJ_POINT (Fritz John, not KKT)
-or FEASIBLE_SMALL_STEP → acceptable; INFEASIBLE_STATIONARY_POINT or INFEASIBLE_SMALL_STEP →
-infeasible; ITERATION_LIMIT → iteration_limit; TIME_LIMIT, or USER_TERMINATION by the CPU check →
-time_limit; anything else → failed.
+base.CpuBudget) has passed the limit. The solver status is optimization_status/solution_status.
 """
 
 from __future__ import annotations
@@ -37,30 +27,44 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Claim, CpuBudget, Limits, OptionSpec, Solver, SolveResult, importable, solver_output_to
+from .base import Claim, CpuBudget, Limits, Solver, SolveResult, StatusMap, importable, solver_output_to
+from .describe import module_doc
+from .options import Option, OptionSpec
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
 
-KINDS: dict[str, type] = {
-    "max_iterations": int,
-    "primal_tolerance": float,
-    "dual_tolerance": float,
-    "time_limit": float,
-}
-EXTRA = frozenset(KINDS)
+PRESET = "Uno's own (preset filtersqp)"
+OPTIONS = (
+    Option("max_iterations", int, unset=PRESET, doc="Uno's iteration limit"),
+    Option("primal_tolerance", float, unset=PRESET, doc="Uno's tolerance on feasibility"),
+    Option("dual_tolerance", float, unset=PRESET, doc="Uno's tolerance on stationarity"),
+    Option(
+        "time_limit",
+        float,
+        unset="the run's time limit",
+        doc="CPU seconds, checked by the plugin (see above); the smaller one wins",
+    ),
+)
+STATUS = StatusMap.table(
+    "optimization_status/solution_status",
+    [
+        (("*/INFEASIBLE_STATIONARY_POINT", "*/INFEASIBLE_SMALL_STEP"), Claim.INFEASIBLE),
+        ("SUCCESS/FEASIBLE_KKT_POINT", Claim.CONVERGED),
+        (
+            ("SUCCESS/FEASIBLE_FJ_POINT", "SUCCESS/FEASIBLE_SMALL_STEP"),
+            Claim.ACCEPTABLE,
+            "FJ: a Fritz John point, not KKT",
+        ),
+        ("ITERATION_LIMIT/*", Claim.ITERATION_LIMIT),
+        ("TIME_LIMIT/*", Claim.TIME_LIMIT),
+    ],
+    notes=["USER_TERMINATION by the plugin's CPU check → time_limit"],
+)
 
 
 def claim_of(optimization: str, solution: str) -> Claim:
-    if solution in ("INFEASIBLE_STATIONARY_POINT", "INFEASIBLE_SMALL_STEP"):
-        return Claim.INFEASIBLE
-    if optimization == "SUCCESS":
-        if solution == "FEASIBLE_KKT_POINT":
-            return Claim.CONVERGED
-        return Claim.ACCEPTABLE if solution in ("FEASIBLE_FJ_POINT", "FEASIBLE_SMALL_STEP") else Claim.FAILED
-    return {"ITERATION_LIMIT": Claim.ITERATION_LIMIT, "TIME_LIMIT": Claim.TIME_LIMIT}.get(
-        optimization, Claim.FAILED
-    )
+    return STATUS.claim(f"{optimization}/{solution}")
 
 
 def set_option(solver: Any, key: str, value: Any) -> None:
@@ -79,11 +83,20 @@ def set_option(solver: Any, key: str, value: Any) -> None:
 
 class Uno(Solver):
     family = "uno"
+    table_order = 70
+    paper_row = "filterSQP (inside FilMINT and MINLP)"
+    packages = ("unopy",)
+    status_map = STATUS
 
     def __init__(self, name: str = "uno-filtersqp", preset: str = "filtersqp"):
         self.name = name
         self.preset = preset
-        self.options = OptionSpec({}, EXTRA, KINDS, probe=self.probe)
+        self.options = OptionSpec.declare(
+            *OPTIONS,
+            probe=self.probe,
+            others='any option Uno has, e.g. globalization_mechanism = "LS"',
+            owner="Uno",
+        )
 
     def probe(self, key: str, value: Any) -> str | None:
         """Uno's own verdict on one option's key and type (OptionSpec rule 6); see the docstring."""
@@ -185,3 +198,6 @@ class Uno(Solver):
 
 def register_all(register: Any) -> None:
     register("uno-filtersqp", lambda: Uno("uno-filtersqp", "filtersqp"))
+
+
+__doc__ = module_doc(__doc__, Uno())
