@@ -25,10 +25,12 @@ from ..problem.scene import scene_file_label
 from ..solvers import registry
 from ..solvers.base import Claim, Limits, Solver, SolveResult
 from ..solvers.registry import solver_options
-from ..store.records import Record, provenance
+from ..store.records import Record, packages_from, provenance
 from .cpu_limit import cpu_limited
 from .independent import Verification, ends_violated, verify_point
 from .status import Status, classify, uncertified, without_point
+
+packages_from(registry.packages)  # a record's provenance lists the packages the plugins declare
 
 
 def new_run_id() -> str:

@@ -7,6 +7,7 @@ import math
 import platform
 import socket
 import subprocess
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 from functools import cache
@@ -30,19 +31,27 @@ SCHEMA_VERSION = 7  # bumped when record keys change (1: the first build; 2: + s
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
 # jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s)
 GRIDS = ("fixed", "adaptive")
-PACKAGES = (
-    "aros-bench",
-    "pyomo",
-    "casadi",
-    "numpy",
-    "scipy",
-    "nlopt",
-    "unopy",
-    "pyscipopt",
-    "drake",
-    "cyipopt",
-    "pyomo-ripopt",
-)
+HARNESS_PACKAGES = ("aros-bench", "pyomo", "casadi", "numpy", "scipy")  # what every solve runs on
+# The order records have always listed their packages in, so that a record's bytes stay the same.
+# It orders, it does not choose: the solvers' packages a record lists are those their plugins
+# declare (Solver.packages, read through the registry), and one it does not name comes after these.
+RECORDED_ORDER = (*HARNESS_PACKAGES, "nlopt", "unopy", "pyscipopt", "drake", "cyipopt", "pyomo-ripopt")
+_solver_packages: Callable[[], Iterable[str]] = tuple
+
+
+def packages_from(source: Callable[[], Iterable[str]]) -> None:
+    """Where provenance finds the solvers' packages: judge/solve.py, which builds every record and
+    may import both rooms, points it at solvers/registry.packages (store may not import solvers)."""
+    global _solver_packages
+    _solver_packages = source
+
+
+def recorded_packages(solver_packages: Iterable[str]) -> tuple[str, ...]:
+    """The harness's packages and the solvers', each once, in RECORDED_ORDER, then any other in the
+    order given."""
+    chosen = dict.fromkeys((*HARNESS_PACKAGES, *solver_packages))
+    place = {name: i for i, name in enumerate(RECORDED_ORDER)}
+    return tuple(sorted(chosen, key=lambda name: place.get(name, len(place))))
 
 
 class Status(StrEnum):
@@ -205,10 +214,17 @@ def number_or_none(value: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def provenance(solver_packages: Iterable[str] | None = None) -> dict:
+    """Where a solve ran and on what: the host, the machine, the packages (the harness's and the
+    solvers': `solver_packages`, else those the judge pointed provenance at) and the commit."""
+    found = _solver_packages() if solver_packages is None else solver_packages
+    return _provenance(recorded_packages(found))
+
+
 @cache
-def provenance() -> dict:
+def _provenance(names: tuple[str, ...]) -> dict:
     packages: dict[str, str | None] = {}
-    for name in PACKAGES:
+    for name in names:
         try:
             packages[name] = dist_version(name)
         except PackageNotFoundError:
