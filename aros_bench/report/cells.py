@@ -48,24 +48,21 @@ from ..judge.record_view import (
     RecordView,
     views,
 )
+from ..solvers.registry import table_order
 
 if TYPE_CHECKING:  # pandas loads for the tidy CSV form only, not for every table
     import pandas as pd
 
-SOLVER_ORDER = (
-    "ipopt-lbfgs",
-    "ipopt",
-    "cyipopt",
-    "snopt",
-    "bonmin",
-    "couenne",
-    "uno-filtersqp",
-    "nlopt-slsqp",
-    "nlopt-auglag",
-    "scipy-slsqp",
-    "scipy-trust-constr",
-    "scip",
-)
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    """SOLVER_ORDER: the rows with a declared place, in the order the plugins declare
+    (Solver.table_order, read through the registry when asked: a plugin registered later has its
+    place too)."""
+    if name == "SOLVER_ORDER":
+        return table_order()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 STARTS = ("first", "best")
 TABLES = (1, 2)
 CSV_COLUMNS = (
@@ -182,8 +179,9 @@ def _natural(text: str) -> list:
 
 
 def solver_order(solvers: Iterable[str]) -> list[str]:
-    """The paper's row order for the solvers we know, then the others alphabetically."""
-    rank = {name: i for i, name in enumerate(SOLVER_ORDER)}
+    """The paper's row order for the solvers whose plugins declare a place, then the others
+    alphabetically."""
+    rank = {name: i for i, name in enumerate(table_order())}
     return sorted(set(solvers), key=lambda s: (rank.get(s, len(rank)), s))
 
 
