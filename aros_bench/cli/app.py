@@ -67,14 +67,24 @@ def docs_command(topic: str | None) -> None:
 @click.argument("what", type=click.Choice(["problems", "solvers", "runs"]))
 @click.option("--json", "as_json", is_flag=True, help="JSON lines on stdout.")
 @click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["plain", "markdown"]),
+    default="plain",
+    show_default=True,
+    help="markdown: a Markdown table; for solvers, then each plugin's facts, options and status map.",
+)
+@click.option(
     "--under",
     type=click.Path(path_type=Path),
     default=Path("results"),
     show_default=True,
     help="runs: the folder searched (every folder below it holding records).",
 )
-def list_command(what: str, as_json: bool, under: Path) -> None:
+def list_command(what: str, as_json: bool, fmt: str, under: Path) -> None:
     """List the problem instances (with n_vars and M), the solvers, or the runs under a folder."""
+    if as_json and fmt != "plain":
+        raise UserError("--json and --format markdown are two outputs: choose one")
     if what == "runs":
         from .runs import RUN_COLUMNS, run_rows
 
@@ -101,8 +111,17 @@ def list_command(what: str, as_json: bool, under: Path) -> None:
                 }
             )
         columns = ["name", "family", "available", "version", "reason"]
+        if fmt == "markdown":
+            from ..solvers.describe import solvers_markdown
+
+            click.echo(solvers_markdown(rows, registry.plugins()), nl=False)
+            return
     if as_json:
         emit_json(rows)
+    elif fmt == "markdown":
+        from ..solvers.describe import listing_markdown
+
+        click.echo(listing_markdown(rows, columns))
     else:
         emit_table(rows, columns)
 

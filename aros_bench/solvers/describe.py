@@ -30,8 +30,11 @@ def shown(value: Any) -> str:
     """An option's value as a TOML scalar reads: 1e-8, 3000, true, "adaptive"."""
     if isinstance(value, bool):
         return str(value).lower()
+    if isinstance(value, float) and value and not 1e-3 <= abs(value) < 1e6:
+        mantissa, exponent = f"{value:e}".split("e")
+        return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
     if isinstance(value, float):
-        return f"{value:g}".replace("e-0", "e-").replace("e+0", "e+")
+        return f"{value:g}"
     if isinstance(value, str):
         return f'"{value}"'
     return str(value)
