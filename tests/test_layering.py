@@ -132,3 +132,94 @@ def test_the_private_import_check_sees_a_planted_one():
     )
     found = private_imports(PACKAGE / "report" / "probe.py", source)
     assert found == [".tables _markdown_grid", "aros_bench.report.cells _within"]
+
+
+def module_name(path: Path) -> str:
+    """aros_bench/report/tables.py → aros_bench.report.tables (a package: its folder's name)."""
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imported_modules(path: Path, known: set[str], source: str | None = None) -> set[str]:
+    """The modules of the package (names in `known`) a module imports, lazy imports included:
+    `from .x import y` imports x, or x.y when y is a module itself."""
+    package = module_name(path).split(".")
+    if path.name != "__init__.py":
+        package = package[:-1]
+    text = path.read_text(encoding="utf-8") if source is None else source
+    found = set()
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom):
+            base = package[: len(package) - (node.level - 1)] if node.level else []
+            target = ".".join([*base, *(node.module.split(".") if node.module else [])])
+            for alias in node.names:
+                found.add(f"{target}.{alias.name}" if f"{target}.{alias.name}" in known else target)
+        elif isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+    return found & known - {module_name(path)}
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The circles of an import graph: each strongly connected set of two or more modules, sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found = []
+
+    def visit(node: str) -> None:  # Tarjan's algorithm
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        for other in sorted(graph.get(node, ())):
+            if other not in index:
+                visit(other)
+                low[node] = min(low[node], low[other])
+            elif other in stack:
+                low[node] = min(low[node], index[other])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return sorted(found)
+
+
+def room_graph(room: str, sources: dict[Path, str | None]) -> dict[str, set[str]]:
+    """Who imports whom among the modules of one room (its subfolders included)."""
+    known = {module_name(p) for p in sources}
+    prefix = f"aros_bench.{room}"
+    inside = {name for name in known if name == prefix or name.startswith(prefix + ".")}
+    return {
+        module_name(p): imported_modules(p, known, text) & inside
+        for p, text in sources.items()
+        if module_name(p) in inside
+    }
+
+
+def test_no_room_has_an_import_circle():
+    """Inside a room, imports form no circle, lazy ones included: a module that needs another's
+    helper and is needed by it means one of them holds what belongs to a third."""
+    sources: dict[Path, str | None] = dict.fromkeys(modules())
+    circles = {room: import_cycles(room_graph(room, sources)) for room in RANK if room}
+    assert not {room: found for room, found in circles.items() if found}
+
+
+def test_the_circle_check_sees_a_planted_one():
+    planted: dict[Path, str | None] = {
+        PACKAGE / "report" / "__init__.py": "",
+        PACKAGE / "report" / "probe_a.py": "from .probe_b import helper\n",
+        PACKAGE / "report" / "probe_b.py": "def helper():\n    from . import probe_c\n",
+        PACKAGE / "report" / "probe_c.py": "import aros_bench.report.probe_a\nfrom ..judge import status\n",
+        PACKAGE / "report" / "probe_d.py": "from .probe_a import helper\n",
+    }
+    graph = room_graph("report", planted)
+    assert graph["aros_bench.report.probe_c"] == {"aros_bench.report.probe_a"}
+    names = ["aros_bench.report.probe_a", "aros_bench.report.probe_b", "aros_bench.report.probe_c"]
+    assert import_cycles(graph) == [names]

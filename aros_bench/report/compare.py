@@ -12,19 +12,23 @@
 - Order: the tables' (Pa, then Pb; problems in natural order; fixed Δ descending, then adaptive),
   then the tables' solver order (cells.solver_order).
 - It is a diff, not a gate: the command exits 0 whatever changed; `summary` is its one line.
+- `COMPARE`, a spec of report/spec.py, writes it: its model is the rows with the two runs' names.
 """
 
 from __future__ import annotations
 
 import statistics
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 from ..judge.record_view import InstanceId
 from .cells import MARKS, solver_order
-from .format import float_foot, float_head, latex_text, markdown_grid
 from .pairs import Outcome, instance_sort_key, outcomes
-from .tables import FORMATS
+from .spec import Block, TableSpec
 from .tolerance import ABS_TOL, REL_TOL
+
+if TYPE_CHECKING:  # pandas loads for the CSV only: the other formats and the comparison go without it
+    import pandas as pd
 
 COLUMNS = (
     "Problem",
@@ -202,46 +206,48 @@ NOTE = (
 )
 
 
-def markdown(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str:
-    out = [f"**Compare.** A = {names[0]}, B = {names[1]}: {summary(rows)}.", ""]
-    if rows:
-        texts = [[t.replace("|", r"\|") for t in _texts(r)] for r in rows]
-        out += [*markdown_grid(list(COLUMNS), texts), ""]
-    out.append(NOTE)
-    return "\n".join(out) + "\n"
-
-
-def latex(rows: list[CompareRow], names: tuple[str, str] = ("A", "B")) -> str:
-    tex = latex_text
-    title = f"Compare: A = {names[0]}, B = {names[1]}"
-    out = [
-        *float_head(tex(title), "tab:aros-compare"),
-        r"\begin{tabular}{lrllllrrrrrrl}",
-        r"\toprule",
-        " & ".join(tex(c) for c in COLUMNS) + r" \\",
-        r"\midrule",
-    ]
-    out += [" & ".join(tex(t) for t in _texts(r)) + r" \\" for r in rows]
-    out += [
-        *float_foot(tex(f"{summary(rows)}. {NOTE}")),
-    ]
-    return "\n".join(out) + "\n"
-
-
 def as_dicts(rows: list[CompareRow]) -> list[dict]:
     return [asdict(r) for r in rows]
 
 
-def csv(rows: list[CompareRow]) -> str:
-    import pandas as pd  # for this CSV only: the other formats and the comparison go without it
+@dataclass(frozen=True)
+class Comparison:
+    """What the compare table is made of: its rows, and the names of run A and run B."""
 
-    return pd.DataFrame(as_dicts(rows), columns=list(CSV_COLUMNS)).to_csv(index=False, lineterminator="\n")
+    rows: list[CompareRow]
+    names: tuple[str, str] = ("A", "B")
+
+
+class CompareTable(TableSpec[Comparison]):
+    name = "Compare"
+    label = "tab:aros-compare"
+    columns = COLUMNS
+    tabular = "lrllllrrrrrrl"
+
+    def frame(self, model: Comparison) -> pd.DataFrame:
+        import pandas as pd
+
+        return pd.DataFrame(as_dicts(model.rows), columns=list(CSV_COLUMNS))
+
+    def caption(self, model: Comparison) -> str:
+        return f"Compare: A = {model.names[0]}, B = {model.names[1]}"
+
+    def title(self, model: Comparison) -> str:
+        return f"**{self.name}.** A = {model.names[0]}, B = {model.names[1]}: {summary(model.rows)}."
+
+    def notes(self, model: Comparison) -> list[str]:
+        return [NOTE]
+
+    def notes_tex(self, model: Comparison) -> str:
+        return self.tex(f"{summary(model.rows)}. {NOTE}")
+
+    def blocks(self, model: Comparison) -> list[Block]:
+        return [Block(None, [_texts(row) for row in model.rows])]
+
+
+COMPARE = CompareTable()
 
 
 def render(rows: list[CompareRow], fmt: str = "markdown", names: tuple[str, str] = ("A", "B")) -> str:
     """The comparison as markdown, csv or latex."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown format {fmt!r}: use one of {', '.join(FORMATS)}")
-    if fmt == "csv":
-        return csv(rows)
-    return markdown(rows, names) if fmt == "markdown" else latex(rows, names)
+    return COMPARE.render(fmt, Comparison(rows, names))

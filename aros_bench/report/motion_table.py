@@ -6,22 +6,24 @@ collision-free on the dense check, straightness (path length / distance), τ of 
 speed skew, jerk cost in m²/s⁵ (the record keeps mm²/s⁵; 1 m² = 10⁶ mm²) and the largest joint
 excursion in degrees with its joint. CSV keeps the record's units and all 11 excursions (rad). The
 note under the table gives the minimum-jerk reference values and what human reaching looks like.
-Rendering reuses the helpers of Tables 1–3 (report/tables.py, report/cells.py).
+`MOTION`, a spec of report/spec.py, writes it.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import pandas as pd
-
-from ..judge.record_view import Records, grid_label
+from ..judge.record_view import Records, RecordView, grid_label
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import distinguish_scenes, solver_order
-from .format import float_foot, float_head, latex_text, markdown_grid
+from .format import fixed, latex_text, missing, yes_no
 from .pairs import instance_sort_key
-from .tables import FORMATS
+from .spec import Block, RecordTable
+
+if TYPE_CHECKING:  # pandas loads when the table is built, not with the registry of tables
+    import pandas as pd
 
 N_JOINTS = 11
 METRICS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
@@ -110,26 +112,20 @@ def rows(records: Records) -> pd.DataFrame:
                 },
             }
         )
+    import pandas as pd
+
     return pd.DataFrame(found, columns=list(CSV_COLUMNS))
-
-
-def _missing(value) -> bool:
-    return value is None or pd.isna(value)
-
-
-def _number(value, digits: int) -> str:
-    return "–" if _missing(value) else f"{value:.{digits}f}"
 
 
 def _texts(row: pd.Series) -> list[str]:
     grid = grid_label(float(row["dt"]), str(row["grid"]))  # every Pb record has its Δ
-    start = str(int(row["start"])) if not _missing(row["start"]) else ""
-    if not _missing(row["perturbation"]):
+    start = str(int(row["start"])) if not missing(row["start"]) else ""
+    if not missing(row["perturbation"]):
         start += f"p{int(row['perturbation'])}"
-    free = "–" if _missing(row["collision_free"]) else ("yes" if row["collision_free"] else "no")
-    jerk = None if _missing(row["jerk_cost"]) else row["jerk_cost"] / MM2_PER_M2
+    free = yes_no(row["collision_free"], "–")
+    jerk = None if missing(row["jerk_cost"]) else row["jerk_cost"] / MM2_PER_M2
     largest = "–"
-    if not _missing(row["excursion_max_deg"]):
+    if not missing(row["excursion_max_deg"]):
         largest = f"{row['excursion_max_deg']:.1f}° (θ{int(row['excursion_joint'])})"
     return [
         str(row["problem"]),
@@ -138,10 +134,10 @@ def _texts(row: pd.Series) -> list[str]:
         start,
         str(row["status"]),
         free,
-        _number(row["straightness"], 3),
-        _number(row["speed_peak_tau"], 3),
-        _number(row["speed_skew"], 3),
-        _number(jerk, 1),
+        fixed(row["straightness"], 3, "–"),
+        fixed(row["speed_peak_tau"], 3, "–"),
+        fixed(row["speed_skew"], 3, "–"),
+        fixed(jerk, 1, "–"),
         largest,
     ]
 
@@ -149,48 +145,50 @@ def _texts(row: pd.Series) -> list[str]:
 CAPTION = "Motion metrics of the Pb solutions: how human-like each reach is"
 
 
-def markdown(records: Records) -> str:
-    table = rows(records)
-    out = [f"**Motion table.** {CAPTION} (docs/motion.md).", ""]
-    if table.empty:
-        return "\n".join([*out, "No Pb records with a point."]) + "\n"
-    texts = [[t.replace("|", r"\|") for t in _texts(row)] for _, row in table.iterrows()]
-    out += [*markdown_grid(list(COLUMNS), texts), "", NOTES, "", minimum_jerk_note()]
-    return "\n".join(out) + "\n"
+class MotionTable(RecordTable["pd.DataFrame"]):
+    """The model is `rows(records)`."""
+
+    key = "motion"
+    name = "Motion table"
+    label = "tab:aros-motion"
+    columns = COLUMNS
+    tabular = "llllllrrrrr"
+    empty = "No Pb records with a point."
+    empty_in_latex = True
+    starts_refusal = "has every start already"
+
+    def build(self, records: list[RecordView], starts: str) -> pd.DataFrame:
+        return rows(records)
+
+    def frame(self, model: pd.DataFrame) -> pd.DataFrame:
+        return model
+
+    def caption(self, model: pd.DataFrame) -> str:
+        return CAPTION
+
+    def title(self, model: pd.DataFrame) -> str:
+        return f"**{self.name}.** {CAPTION} (docs/motion.md)."
+
+    def notes(self, model: pd.DataFrame) -> list[str]:
+        return [NOTES, minimum_jerk_note()]
+
+    def blocks(self, model: pd.DataFrame) -> list[Block]:
+        return [Block(None, [_texts(row) for _, row in model.iterrows()])]
+
+    def tex(self, text: str) -> str:
+        """LaTeX, with the jerk's derivative as mathematics."""
+        return latex_text(text.replace("d³H/dt³", "d^3H/dt^3")).replace(
+            r"d\textasciicircum{}3H/dt\textasciicircum{}3", r"$d^3H/dt^3$"
+        )
+
+    def latex_cells(self, texts: list[str]) -> list[str]:
+        """A negative number's minus sign in mathematics."""
+        return [f"$-${cell[1:]}" if cell[:1] == "-" else cell for cell in super().latex_cells(texts)]
 
 
-def _latex_text(text: str) -> str:
-    return latex_text(text.replace("d³H/dt³", "d^3H/dt^3")).replace(
-        r"d\textasciicircum{}3H/dt\textasciicircum{}3", r"$d^3H/dt^3$"
-    )
-
-
-def latex(records: Records) -> str:
-    table = rows(records)
-    out = [
-        *float_head(_latex_text(CAPTION), "tab:aros-motion"),
-    ]
-    if table.empty:
-        return "\n".join([*out, r"No Pb records with a point.", r"\end{table}"]) + "\n"
-    out += [
-        r"\begin{tabular}{llllllrrrrr}",
-        r"\toprule",
-        " & ".join(_latex_text(c) for c in COLUMNS) + r" \\",
-        r"\midrule",
-    ]
-    for _, row in table.iterrows():
-        cells = [_latex_text(t) for t in _texts(row)]
-        out.append(" & ".join(f"$-${c[1:]}" if c[:1] == "-" else c for c in cells) + r" \\")
-    note = _latex_text(NOTES) + r"\par " + _latex_text(minimum_jerk_note())
-    return "\n".join([*out, *float_foot(note)]) + "\n"
-
-
-def csv(records: Records) -> str:
-    return rows(records).to_csv(index=False, lineterminator="\n")
+MOTION = MotionTable()
 
 
 def render_motion_table(records: Records, fmt: str) -> str:
     """The motion table as markdown, csv or latex."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
-    return {"markdown": markdown, "csv": csv, "latex": latex}[fmt](records)
+    return MOTION.render(fmt, rows(records))

@@ -44,6 +44,8 @@ from .lookup import record_instance
 from .margins_plot import margins_caption
 from .pairs import unperturbed
 from .split import cpu_split_markdown
+from .stats import stats_rows
+from .table4 import TABLE4, coin_flips
 from .tables import render
 
 # --------------------------------------------------------------------------------- records → motion
@@ -195,18 +197,15 @@ def _profile_section(records: list[dict], folder: Path, page: Path) -> tuple[lis
 
 
 def _sgm_section(records: list[dict]) -> list[str]:
-    return ["## Shifted geometric mean of CPU time", "", sgm.markdown(records).rstrip(), ""]
+    return ["## Shifted geometric mean of CPU time", "", sgm.render(records).rstrip(), ""]
 
 
 def _verdict_section(records: list[dict]) -> list[str]:
     """Table 4, for a run with several starts or perturbed copies (with one start it says nothing)."""
     if not any(r.start > 0 or not r.unperturbed for r in views(records)):
         return []
-    from . import table4
-    from .stats import stats_rows
-
     frame = stats_rows(records)  # once, for the table and its list of coin-flips
-    flips = table4.coin_flips(records, frame)
+    flips = coin_flips(records, frame)
     said = (
         [f"Coin-flips ({len(flips)}): " + "; ".join(flips) + "."]
         if flips
@@ -215,7 +214,7 @@ def _verdict_section(records: list[dict]) -> list[str]:
     return [
         "## Table 4: how far the verdicts hold",
         "",
-        table4.markdown(records, frame).rstrip(),
+        TABLE4.markdown(frame).rstrip(),
         "",
         *said,
         "",

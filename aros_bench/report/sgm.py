@@ -26,21 +26,24 @@ SGM = exp(mean over pairs of ln(t + s)) − s, over the (instance, start) pairs 
   than a count of failures.
 - Per solver also: the pairs solved in the common set, the common set's size, and, over every pair
   the solver has a record of that is not absent, how many it solved. "× best" = SGM / the lowest SGM.
-Markdown, CSV and LaTeX as table3's, with the shared helpers of report/tables.py.
+`SGM`, a spec of report/spec.py, writes it in Markdown, CSV and LaTeX; its model is the records
+with their `sgm_table`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..judge.record_view import Records, views
 from .cells import highest_jobs, solver_order
-from .format import float_foot, float_head, latex_escape, latex_text, markdown_grid
+from .format import latex_escape
 from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
-from .tables import FORMATS
+from .spec import Block, TableSpec
+
+if TYPE_CHECKING:  # pandas loads for the CSV only
+    import pandas as pd
 
 SHIFT_S = 0.1
 DEFAULT_TIME_LIMIT_S = 60.0  # the harness's default limit (configs' time_limit_s, run --time-limit)
@@ -228,50 +231,56 @@ def _texts(row: SgmRow) -> list[str]:
     ]
 
 
-def frame(records: list[dict], shift_s: float = SHIFT_S) -> pd.DataFrame:
-    """The table as one row per solver, CSV_COLUMNS."""
-    table = sgm_table(records, shift_s)
-    rows = [{**vars(row), "shift_s": table.shift_s} for row in table.rows]
-    return pd.DataFrame(rows, columns=list(CSV_COLUMNS))
+@dataclass(frozen=True)
+class SgmModel:
+    """What the SGM table is made of: the records (the caption counts their pairs) and their SGM."""
+
+    records: list[dict]
+    table: SgmTable
 
 
-def markdown(records: list[dict], shift_s: float = SHIFT_S) -> str:
-    table = sgm_table(records, shift_s)
-    out = [
-        f"**Shifted geometric mean of CPU time** (s = {table.shift_s:g} s, {len(table.common)} "
-        "common pairs).",
-        "",
-    ]
-    if not table.rows:
-        return "\n".join([*out, "No records."]) + "\n"
-    texts = [[t.replace("|", r"\|") for t in _texts(row)] for row in table.rows]
-    out += [*markdown_grid(list(COLUMNS), texts), "", caption(records, table).replace("#", r"\#")]
-    return "\n".join(out) + "\n"
+class SgmSpec(TableSpec[SgmModel]):
+    label = "tab:aros-sgm"
+    columns = COLUMNS
+    tabular = "lrrrrrr"
+    empty = "No records."
+
+    def frame(self, model: SgmModel) -> pd.DataFrame:
+        import pandas as pd
+
+        rows = [{**vars(row), "shift_s": model.table.shift_s} for row in model.table.rows]
+        return pd.DataFrame(rows, columns=list(CSV_COLUMNS))
+
+    def caption(self, model: SgmModel) -> str:
+        return "Shifted geometric mean of CPU time"
+
+    def title(self, model: SgmModel) -> str:
+        table = model.table
+        return (
+            f"**Shifted geometric mean of CPU time** (s = {table.shift_s:g} s, {len(table.common)} "
+            "common pairs)."
+        )
+
+    def caption_tex(self, model: SgmModel) -> str:
+        return rf"Shifted geometric mean of CPU time ($s = {model.table.shift_s:g}$\,s)"
+
+    def notes(self, model: SgmModel) -> list[str]:
+        return [caption(model.records, model.table)]
+
+    def blocks(self, model: SgmModel) -> list[Block]:
+        return [Block(None, [_texts(row) for row in model.table.rows])]
+
+    def latex_cells(self, texts: list[str]) -> list[str]:
+        return [latex_escape(text) for text in texts]
 
 
-def latex(records: list[dict], shift_s: float = SHIFT_S) -> str:
-    table = sgm_table(records, shift_s)
-    note = latex_text(caption(records, table))
-    out = [
-        *float_head(rf"Shifted geometric mean of CPU time ($s = {table.shift_s:g}$\,s)", "tab:aros-sgm"),
-        r"\begin{tabular}{lrrrrrr}",
-        r"\toprule",
-        " & ".join(latex_text(c) for c in COLUMNS) + r" \\",
-        r"\midrule",
-    ]
-    out += [" & ".join(latex_escape(t) for t in _texts(row)) + r" \\" for row in table.rows]
-    out += [
-        *float_foot(note),
-    ]
-    return "\n".join(out) + "\n"
+SGM = SgmSpec()
 
 
 def csv(records: list[dict], shift_s: float = SHIFT_S) -> str:
-    return frame(records, shift_s).to_csv(index=False, lineterminator="\n")
+    return render(records, "csv", shift_s)
 
 
 def render(records: list[dict], fmt: str = "markdown", shift_s: float = SHIFT_S) -> str:
     """The SGM table as markdown, csv or latex."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
-    return {"markdown": markdown, "csv": csv, "latex": latex}[fmt](records, shift_s)
+    return SGM.render(fmt, SgmModel(records, sgm_table(records, shift_s)))

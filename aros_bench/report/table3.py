@@ -6,21 +6,25 @@ CPU (dense check, scans, certificate), the rows the solver saw, collision-free o
 (clearance 0) and certified (the model's clearances, proven on all of [0, 1]; "–" where not asked).
 Start 0 only; CPU is the median over repeats. Problems that share a name but not a scene file
 get rows of their own (`cells.distinguish_scenes`). Markdown and LaTeX print one block per problem;
-CSV is the long table itself.
+CSV is the long table itself (`TABLE3`, a spec of report/spec.py).
 """
 
 from __future__ import annotations
 
 import statistics
 from collections import defaultdict
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..judge.record_view import WITH_NUMBER, Records, RecordView, grid_label
 from ..store.records import number_or_none
 from .cells import MARKS, distinguish_scenes, solver_order
-from .format import float_foot, float_head, latex_text
+from .format import fixed, latex_mark, latex_symbol, missing, yes_no
+from .spec import Block, RecordTable
 
+if TYPE_CHECKING:  # pandas loads when the table is built, not with the registry of tables
+    import pandas as pd
+
+CAPTION = "Pb in continuous time: fixed grids and the adaptive exchange method (start 0)"
 COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
 CSV_COLUMNS = (
     "problem",
@@ -67,6 +71,8 @@ def rows(records: Records) -> pd.DataFrame:
     for record in distinguish_scenes(records):
         if record.part == "b" and record.start == 0 and record.unperturbed:
             groups[(record.problem, record.solver, record.grid, record.n_steps)].append(record)
+    import pandas as pd
+
     problems = sorted({k[0] for k in groups})
     solvers = solver_order({k[1] for k in groups})
     found = []
@@ -97,69 +103,66 @@ def rows(records: Records) -> pd.DataFrame:
     return pd.DataFrame(found, columns=[*CSV_COLUMNS, "_kind"])
 
 
-def _yes_no(value) -> str:
-    return "–" if value is None or pd.isna(value) else ("yes" if value else "no")
-
-
-def _number(value, digits: int) -> str:
-    return "" if value is None or pd.isna(value) else f"{value:.{digits}f}"
-
-
 def _texts(row: pd.Series) -> list[str]:
     grid = grid_label(row["dt"], row["grid"])
-    if row["grid"] == "adaptive" and not pd.isna(row["rounds"]):
+    if row["grid"] == "adaptive" and not missing(row["rounds"]):
         grid += f" ({int(row['rounds'])} rounds)"
     mark = MARKS[int(row["_kind"])]
-    objective = _number(row["objective"], 6)
+    objective = fixed(row["objective"], 6, "")
     obj = objective + mark if objective else mark
     return [
         str(row["solver"]),
         grid,
         obj,
-        _number(row["cpu_s"], 3),
-        _number(row["check_s"], 3),
-        "" if pd.isna(row["rows"]) else str(int(row["rows"])),
-        _yes_no(row["collision_free"]),
-        _yes_no(row["certified"]),
+        fixed(row["cpu_s"], 3, ""),
+        fixed(row["check_s"], 3, ""),
+        "" if missing(row["rows"]) else str(int(row["rows"])),
+        yes_no(row["collision_free"], "–"),
+        yes_no(row["certified"], "–"),
     ]
 
 
-def markdown(records: Records) -> str:
-    from .tables import markdown_blocks
-
-    table = rows(records)
-    blocks = [
-        (str(problem), [_texts(row) for _, row in block.iterrows()])
-        for problem, block in table.groupby("problem", sort=False)
-    ]
-    title = "**Table 3.** Pb in continuous time: fixed grids and the adaptive exchange method (start 0)."
-    return markdown_blocks(title, blocks, list(COLUMNS), NOTES, "No Pb records.")
+OBJECTIVE = COLUMNS.index("Obj.")
+MARKED = {mark for mark in MARKS.values() if mark}
 
 
-def latex(records: Records) -> str:
-    from .tables import LATEX  # the marks of Tables 1–2
+class Table3(RecordTable["pd.DataFrame"]):
+    """The model is `rows(records)`."""
 
-    table = rows(records)
-    out = [
-        *float_head(
-            "Pb in continuous time: fixed grids and the adaptive exchange method (start 0)", "tab:aros-table3"
-        ),
-        r"\begin{tabular}{llrrrrcc}",
-        r"\toprule",
-        " & ".join(latex_text(c) for c in COLUMNS) + r" \\",
-    ]
-    for problem, block in table.groupby("problem", sort=False):
-        out += [r"\midrule", rf"\multicolumn{{8}}{{l}}{{\textit{{{latex_text(str(problem))}}}}} \\"]
-        for _, row in block.iterrows():
-            texts = [latex_text(t) for t in _texts(row)]
-            mark = MARKS[int(row["_kind"])]
-            if mark:
-                plain = _texts(row)[2][: -len(mark)]
-                texts[2] = plain + (LATEX.mark(mark) if plain else LATEX.symbol(mark))
-            out.append(" & ".join(texts) + r" \\")
-    out += float_foot(latex_text(NOTES))
-    return "\n".join(out) + "\n"
+    key = "3"
+    name = "Table 3"
+    label = "tab:aros-table3"
+    columns = COLUMNS
+    tabular = "llrrrrcc"
+    empty = "No Pb records."
+    starts_refusal = "shows start 0 only"
+
+    def build(self, records: list[RecordView], starts: str) -> pd.DataFrame:
+        return rows(records)
+
+    def frame(self, model: pd.DataFrame) -> pd.DataFrame:
+        return model.drop(columns="_kind")
+
+    def caption(self, model: pd.DataFrame) -> str:
+        return CAPTION
+
+    def notes(self, model: pd.DataFrame) -> list[str]:
+        return [NOTES]
+
+    def blocks(self, model: pd.DataFrame) -> list[Block]:
+        return [
+            Block(str(problem), [_texts(row) for _, row in block.iterrows()])
+            for problem, block in model.groupby("problem", sort=False)
+        ]
+
+    def latex_cells(self, texts: list[str]) -> list[str]:
+        """The objective's mark as Tables 1–2 write it: raised after a number, a symbol alone."""
+        cells = super().latex_cells(texts)
+        shown = texts[OBJECTIVE]
+        if shown[-1:] in MARKED:
+            plain, mark = shown[:-1], shown[-1]
+            cells[OBJECTIVE] = plain + (latex_mark(mark) if plain else latex_symbol(mark))
+        return cells
 
 
-def csv(records: Records) -> str:
-    return rows(records).drop(columns="_kind").to_csv(index=False, lineterminator="\n")
+TABLE3 = Table3()

@@ -4,17 +4,22 @@ One block per instance (problem, Δ, grid), one row per solver: start 0 as Table
 success rate over the K starts with its Wilson 95 % interval, how many starts reach the best known
 objective, the median (IQR) CPU of the successful starts, and how many of the P perturbed copies of
 start 0 agree with it — stable (≥ 7/8) or a coin-flip. The numbers are report/stats.py's; CSV is
-its long table, with the columns docs/harness.md names.
+its long table, with the columns docs/harness.md names (`TABLE4`, a spec of report/spec.py).
 """
 
 from __future__ import annotations
 
-import pandas as pd
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
-from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, instance_label
+from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, RecordView, instance_label
 from .cells import MARKS
-from .format import float_foot, float_head, latex_text
+from .format import fixed, missing, share
+from .spec import Block, RecordTable
 from .stats import COIN_FLIP, COLUMNS, stats_rows
+
+if TYPE_CHECKING:  # pandas loads with the statistics, not with the registry of tables
+    import pandas as pd
 
 HEADER = (
     "Solver",
@@ -37,79 +42,77 @@ NOTES = (
 
 
 def _instance(row: pd.Series) -> str:
-    dt = None if pd.isna(row["dt"]) else float(row["dt"])
+    dt = None if missing(row["dt"]) else float(row["dt"])
     return instance_label((str(row["problem"]), dt, str(row["grid"])))
 
 
-def _blocks(frame: pd.DataFrame):
+def _blocks(frame: pd.DataFrame) -> Iterator[tuple[str, pd.DataFrame]]:
     for _, block in frame.groupby(["problem", "dt", "grid"], sort=False, dropna=False):
         best = block["best_objective"].iloc[0]
-        shown = "none" if best is None or pd.isna(best) else f"{best:.6f}"
+        shown = "none" if missing(best) else f"{best:.6f}"
         yield f"{_instance(block.iloc[0])} (f* = {shown})", block
-
-
-def _share(part, whole) -> str:
-    return "" if pd.isna(part) or pd.isna(whole) else f"{int(part)}/{int(whole)}"
 
 
 def start0_text(row: pd.Series) -> str:
     """Start 0 as Tables 1–2 show it: its objective with the tables' mark (° collides, * feasible,
     # local infeasibility), or the mark alone (†, ‡)."""
-    if pd.isna(row["_start0_kind"]):
+    if missing(row["_start0_kind"]):
         return "–"
     kind, f = int(row["_start0_kind"]), row["start0_objective"]
-    if kind in (FAILED, ABSENT) or f is None or pd.isna(f):
+    if kind in (FAILED, ABSENT) or missing(f):
         return MARKS[kind] or str(row["start0_status"])
     return f"{f:.6f}{MARKS[kind]}"
 
 
 def texts(row: pd.Series) -> list[str]:
     """The printed cells of one row: solver, start 0, success, at best, CPU, stability, verdict."""
-    if pd.isna(row["successes"]):
+    if missing(row["successes"]):
         success = MARKS[ABSENT]
     else:
         low, high = row["success_low"], row["success_high"]
-        success = f"{_share(row['successes'], row['starts'])} [{low:.2f}, {high:.2f}]"
-    cpu = "" if pd.isna(row["cpu_median_s"]) else f"{row['cpu_median_s']:.3f}"
-    cpu += "" if pd.isna(row["cpu_iqr_s"]) else f" ({row['cpu_iqr_s']:.3f})"
-    verdict = "" if row["verdict"] is None or pd.isna(row["verdict"]) else str(row["verdict"])
+        success = f"{share(row['successes'], row['starts'], '')} [{low:.2f}, {high:.2f}]"
+    cpu = fixed(row["cpu_median_s"], 3, "")
+    cpu += "" if missing(row["cpu_iqr_s"]) else f" ({row['cpu_iqr_s']:.3f})"
+    verdict = "" if missing(row["verdict"]) else str(row["verdict"])
     return [
         str(row["solver"]),
         start0_text(row),
         success,
-        _share(row["at_best"], row["starts"]),
+        share(row["at_best"], row["starts"], ""),
         cpu,
-        _share(row["agreeing"], row["perturbed"]),
+        share(row["agreeing"], row["perturbed"], ""),
         verdict,
     ]
 
 
-def markdown(records: Records, frame: pd.DataFrame | None = None) -> str:
-    """Table 4 as markdown (`frame`: the records' stats_rows, when the caller has them already)."""
-    from .tables import markdown_blocks
+class Table4(RecordTable["pd.DataFrame"]):
+    """The model is the records' `stats_rows`."""
 
-    frame = stats_rows(records) if frame is None else frame
-    blocks = [(title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(frame)]
-    return markdown_blocks(f"**Table 4.** {TITLE}.", blocks, list(HEADER), NOTES, "No records.")
+    key = "stats"
+    name = "Table 4"
+    label = "tab:aros-table4"
+    columns = HEADER
+    tabular = "llllrll"
+    empty = "No records."
+    starts_refusal = "has every start already"
+
+    def build(self, records: list[RecordView], starts: str) -> pd.DataFrame:
+        return stats_rows(records)
+
+    def frame(self, model: pd.DataFrame) -> pd.DataFrame:
+        return model[list(COLUMNS)]
+
+    def caption(self, model: pd.DataFrame) -> str:
+        return TITLE
+
+    def notes(self, model: pd.DataFrame) -> list[str]:
+        return [NOTES]
+
+    def blocks(self, model: pd.DataFrame) -> list[Block]:
+        return [Block(title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(model)]
 
 
-def latex(records: Records) -> str:
-    frame = stats_rows(records)
-    out = [
-        *float_head(TITLE, "tab:aros-table4"),
-        r"\begin{tabular}{llllrll}",
-        r"\toprule",
-        " & ".join(latex_text(c) for c in HEADER) + r" \\",
-    ]
-    for title, block in _blocks(frame):
-        out += [r"\midrule", rf"\multicolumn{{7}}{{l}}{{\textit{{{latex_text(title)}}}}} \\"]
-        out += [" & ".join(latex_text(t) for t in texts(row)) + r" \\" for _, row in block.iterrows()]
-    out += float_foot(latex_text(NOTES))
-    return "\n".join(out) + "\n"
-
-
-def csv(records: Records) -> str:
-    return stats_rows(records)[list(COLUMNS)].to_csv(index=False, lineterminator="\n")
+TABLE4 = Table4()
 
 
 def coin_flips(records: Records, frame: pd.DataFrame | None = None) -> list[str]:
@@ -126,7 +129,7 @@ def coin_flips(records: Records, frame: pd.DataFrame | None = None) -> list[str]
 
 def start0_status(row: pd.Series) -> str:
     """Start 0's status, with ° for a Pb that collides between grid points ("–": no start 0)."""
-    if pd.isna(row["_start0_kind"]):
+    if missing(row["_start0_kind"]):
         return "–"
     return f"{row['start0_status']}{'°' if int(row['_start0_kind']) == COLLIDES else ''}"
 
@@ -140,19 +143,19 @@ def run_summary(records: Records) -> list[dict]:
     starts at the best known objective and the perturbed copies agreeing (with the verdict)."""
     lines = []
     for _, row in stats_rows(records).iterrows():
-        best = "" if pd.isna(row["own_best_objective"]) else f"{row['own_best_objective']:.6f}"
-        best += "" if pd.isna(row["own_best_start"]) else f" (start {int(row['own_best_start'])})"
+        best = fixed(row["own_best_objective"], 6, "")
+        best += "" if missing(row["own_best_start"]) else f" (start {int(row['own_best_start'])})"
         stability = (
             ""
-            if pd.isna(row["agreeing"])
+            if missing(row["agreeing"])
             else f"{int(row['agreeing'])}/{int(row['perturbed'])} {row['verdict']}"
         )
-        success = "‡" if pd.isna(row["successes"]) else f"{int(row['successes'])}/{int(row['starts'])}"
-        at_best = "" if pd.isna(row["at_best"]) else f"{int(row['at_best'])}/{int(row['starts'])}"
+        success = "‡" if missing(row["successes"]) else f"{int(row['successes'])}/{int(row['starts'])}"
+        at_best = "" if missing(row["at_best"]) else f"{int(row['at_best'])}/{int(row['starts'])}"
         lines.append(
             {
                 "problem": row["problem"],
-                "dt": None if pd.isna(row["dt"]) else f"{row['dt']:g}",
+                "dt": None if missing(row["dt"]) else f"{row['dt']:g}",
                 "grid": row["grid"],
                 "solver": row["solver"],
                 "start 0": start0_status(row),

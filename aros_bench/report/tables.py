@@ -1,313 +1,57 @@
-"""The paper's Tables 1 and 2 (Costa e Silva et al. 2011) as Markdown, LaTeX or CSV, from the
-cells of report/cells.py.
+"""The tables of one run's records, looked up by key (`aros-bench table RUN --table KEY`):
 
-Layout decisions:
-- Headers carry M ("P1a (M=45)", "P1b Δ=0.1 (M=579)"); Table 1 has two columns per problem, Obj.
-  and CPU(sec.); Table 2 cells read "Obj./CPU". Objective with 6 decimals, CPU with 3.
-- Table 2 is split into halves of two problems each, as the paper does (P1b/P2b, then P3b/P4b; with
-  other problems present, consecutive pairs of the problems present). In markdown each half is its own
-  table (the solver rows repeated); in LaTeX the halves are stacked in one tabular, each under its own
-  header rows, separated by a \\midrule, as in the paper. CSV has no halves: it is `cells()`.
-- Marks: in Table 1 the mark follows the Obj. value, and †, ‡ and a bare # sit in the Obj. column with
-  CPU empty; in Table 2 the mark follows the CPU, as in the paper. A missing CPU next to an objective
-  prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after the value. A
-  coin-flip's ? (a run with perturbed copies whose start-0 verdict they do not share, by Table 4's
-  rule) comes last, after the other marks; the legend explains it only when a cell has it.
-- Footnotes (markdown, LaTeX) explain the marks as the paper does; Table 1's leaves out °, which
-  cannot occur for Pa. A line warns when any record behind the table ran under -j > 1.
-- LaTeX is written here (booktabs \\toprule/\\midrule/\\bottomrule, one table float with one tabular
-  per table; needs \\usepackage{booktabs}) rather than by pandas' Styler.to_latex, which needs jinja2:
-  one code path, the same output everywhere, and the multi-row headers and halves the paper uses.
+| key | table | spec |
+|---|---|---|
+| 1-2 (the default) | the paper's Tables 1 and 2, those with records | paper_tables.TABLES_1_2 |
+| 1, 2 | Table 1 (Pa), Table 2 (Pb) | paper_tables.TABLE_1, TABLE_2 |
+| 3 | Pb in continuous time | table3.TABLE3 |
+| stats | the verdicts over starts and perturbed copies (Table 4) | table4.TABLE4 |
+| motion | the motion metrics | motion_table.MOTION |
+
+Every one is a `RecordTable` (report/spec.py): `render` refuses a run with contradictions, looks
+the table up, builds its model from the records (read once) and writes the format asked for.
+`compare` and the shifted geometric mean are tables of the same protocol with other inputs
+(report/compare.py, report/sgm.py).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from typing import Any
 
 from ..judge.record_view import Records, views
-from .cells import (
-    ABSENT,
-    COIN_FLIP_MARK,
-    TABLES,
-    Cell,
-    CellId,
-    Column,
-    Table,
-    build_tables,
-    cells,
-    check_request,
-)
 from .faces import refuse_contradictions
-from .format import float_head, latex_escape, latex_mark, latex_symbol, markdown_grid
-from .stats import COIN_FLIP, stats_rows
+from .motion_table import MOTION
+from .paper_tables import TABLE_1, TABLE_2, TABLES_1_2
+from .spec import RecordTable, check_format
+from .table3 import TABLE3
+from .table4 import TABLE4
 
-FORMATS = ("markdown", "csv", "latex")
-PER_HALF = 2  # Table 2: problems per half, as in the paper
-MARK_NOTES = (
-    ("#", "converged to a point of local infeasibility"),
-    ("*", "feasible, not converged"),
-    ("°", "collides between grid points (dense check)"),
-    ("†", "no feasible solution found"),
-    ("‡", "not available here"),
-)
-COIN_FLIP_NOTE = (
-    f"{COIN_FLIP_MARK} coin-flip: fewer than 7/8 of the perturbed copies of start 0 (±1e-7 rad) "
-    "reach its verdict (Table 4: aros-bench table RUN --table stats)"
-)
-DEFINITIONS = (
-    "M - number of constraints; Obj. - objective function value; CPU - CPU time in seconds "
-    "(median over repeats; solvers driven through Python callbacks include evaluation overhead)"
-)
+TABLES: dict[str, RecordTable[Any]] = {
+    spec.key: spec for spec in (TABLES_1_2, TABLE_1, TABLE_2, TABLE3, TABLE4, MOTION)
+}
+DEFAULT = TABLES_1_2.key
 
 
-# ---------------------------------------------------------------------------------------- cell text
+def table_key(table: int | str | None) -> str:
+    """The registry's key of a table asked for (None: Tables 1 and 2)."""
+    return DEFAULT if table is None else str(table)
 
 
-@dataclass(frozen=True)
-class Style:
-    bold: Callable[[str], str]
-    mark: Callable[[str], str]  # a mark after a number
-    symbol: Callable[[str], str]  # a mark standing alone
-    text: Callable[[str], str]  # escape plain text
-
-
-PLAIN = Style(bold=str, mark=str, symbol=str, text=str)
-MARKDOWN = Style(bold=lambda s: f"**{s}**", mark=str, symbol=str, text=lambda s: s.replace("|", r"\|"))
-
-LATEX = Style(bold=lambda s: rf"\textbf{{{s}}}", mark=latex_mark, symbol=latex_symbol, text=latex_escape)
-
-
-def _count(cell: Cell, style: Style) -> str:
-    """The coin-flip mark and, starts="best", the start count."""
-    flip = style.mark(COIN_FLIP_MARK) if cell.coin_flip else ""
-    if cell.starts_run is None or cell.kind == ABSENT:
-        return flip
-    return f"{flip} ({cell.starts_at_best}/{cell.starts_run})"
-
-
-def _objective_text(cell: Cell, style: Style) -> str:
-    value = f"{cell.objective:.6f}"
-    return style.bold(value) if cell.best else value
-
-
-def _cpu_text(cell: Cell, style: Style) -> str:
-    return style.symbol("‡") if cell.cpu_s is None else f"{cell.cpu_s:.3f}"
-
-
-def table1_texts(cell: Cell, style: Style = PLAIN) -> tuple[str, str]:
-    """(Obj., CPU) texts of a Table 1 cell."""
-    if not cell.has_number:
-        return style.symbol(cell.mark) + _count(cell, style), ""
-    obj = _objective_text(cell, style) + style.mark(cell.mark) + _count(cell, style)
-    return obj, _cpu_text(cell, style)
-
-
-def table2_text(cell: Cell, style: Style = PLAIN) -> str:
-    """The text "Obj./CPU" of a Table 2 cell, the mark after the CPU as in the paper."""
-    if not cell.has_number:
-        return style.symbol(cell.mark) + _count(cell, style)
-    return (
-        f"{_objective_text(cell, style)}/{_cpu_text(cell, style)}{style.mark(cell.mark)}{_count(cell, style)}"
-    )
-
-
-# ------------------------------------------------------------------------------------------- captions
-
-
-def _span(columns: list[Column]) -> str:
-    problems = list(dict.fromkeys(c.problem for c in columns))
-    if not problems:
-        return ""
-    return problems[0] if len(problems) == 1 else f"{problems[0]}–{problems[-1]}"
-
-
-def caption(table: Table) -> str:
-    scale = "small" if table.number == 1 else "large"
-    span = _span(table.columns)
-    which = "start 0" if table.starts == "first" else "each solver's best verified start"
-    layout = ", cells Obj./CPU(sec.)" if table.number == 2 and table.columns else ""
-    return f"Numerical results for the {scale}-scale problems {span}{layout} ({which})".replace("  ", " ")
-
-
-def footnotes(table: Table) -> list[str]:
-    """Plain-text footnote lines: the marks, the definitions, then what applies to this table."""
-    marks = [(m, note) for m, note in MARK_NOTES if table.number == 2 or m != "°"]
-    lines = ["; ".join(f"{m} {note}" for m, note in marks), DEFINITIONS]
-    if any(cell.coin_flip for cell in table.cells.values()):
-        lines.insert(1, COIN_FLIP_NOTE)
-    extra = ["bold - best objective in the column among optimal runs"]
-    if table.number == 2:
-        extra[0] += " that are collision-free on the dense check"
-    if table.starts == "best":
-        extra.append(
-            "(k/n) - k of the solver's n starts reached the best known objective "
-            "(lowest optimal"
-            + (", collision-free" if table.number == 2 else "")
-            + " objective over all solvers and starts)"
-        )
-    if table.jobs > 1:
-        extra.append(f"timings under -j N > 1 are not comparable (these records: -j {table.jobs})")
-    lines.append("; ".join(extra))
-    return lines
-
-
-def _halves(columns: list[Column]) -> list[list[Column]]:
-    problems = list(dict.fromkeys(c.problem for c in columns))
-    chunks = [problems[i : i + PER_HALF] for i in range(0, len(problems), PER_HALF)]
-    return [[c for c in columns if c.problem in chunk] for chunk in chunks] or [[]]
-
-
-# ------------------------------------------------------------------------------------------ markdown
-
-
-def markdown_blocks(
-    title: str, blocks: list[tuple[str, list[list[str]]]], header: list[str], notes: str, empty: str
-) -> str:
-    """A titled markdown table in blocks (an italic name over each grid), then its notes; `empty`
-    when there are no blocks. Cell texts and notes are escaped for markdown here."""
-    out = [title, ""]
-    if not blocks:
-        return "\n".join([*out, empty]) + "\n"
-    for name, rows in blocks:
-        escaped = [[t.replace("|", r"\|") for t in row] for row in rows]
-        shown = name.replace("*", r"\*")  # f* in a heading would end its italics
-        out += [f"*{shown}*", "", *markdown_grid(header, escaped), ""]
-    out.append(notes.replace("#", r"\#"))
-    return "\n".join(out) + "\n"
-
-
-def _markdown(table: Table) -> str:
-    out = [f"**Table {table.number}.** {caption(table)}.", ""]
-    if not table.columns:
-        out.append(f"No {'Pa' if table.number == 1 else 'Pb'} records.")
-        return "\n".join(out) + "\n"
-    text = MARKDOWN.text
-    if table.number == 1:
-        header = ["Solver"]
-        sub = [""]
-        for column in table.columns:
-            header += [text(column.header()), ""]
-            sub += ["Obj.", "CPU(sec.)"]
-        rows = [sub]
-        for solver in table.solvers:
-            row = [text(solver)]
-            for column in table.columns:
-                row += list(table1_texts(table.cell(solver, column), MARKDOWN))
-            rows.append(row)
-        out += markdown_grid(header, rows)
-    else:
-        for i, half in enumerate(_halves(table.columns)):
-            if i:
-                out.append("")
-            header = ["Solver", *(text(c.header()) for c in half)]
-            rows = [
-                [text(s), *(table2_text(table.cell(s, c), MARKDOWN) for c in half)] for s in table.solvers
-            ]
-            out += markdown_grid(header, rows)
-    for note in footnotes(table):
-        # a paragraph each; a leading # would make a heading
-        out += ["", note.replace("#", r"\#", 1) if note.startswith("#") else note]
-    return "\n".join(out) + "\n"
-
-
-# --------------------------------------------------------------------------------------------- LaTeX
-
-
-def _latex_header(column: Column) -> str:
-    return latex_escape(column.problem) + (f" ($M={column.M}$)" if column.M is not None else "")
-
-
-def _latex_dt(column: Column) -> str:
-    dt = rf"$\Delta={column.dt:g}$" if column.dt is not None else ""
-    m = f"($M={column.M}$)" if column.M is not None else ""
-    return " ".join(p for p in (dt, m) if p)
-
-
-def _latex_row(cells: list[str]) -> str:
-    return " & ".join(cells) + r" \\"
-
-
-def _latex_note(line: str) -> str:
-    for mark, latex in (("°", r"$^{\circ}$"), ("†", r"$\dagger$"), ("‡", r"$\ddagger$")):
-        line = line.replace(mark, latex)
-    line = line.replace("±1e-7", r"$\pm 10^{-7}$").replace(f"{COIN_FLIP_MARK} coin-flip", r"$^{?}$ coin-flip")
-    line = line.replace("#", r"\#").replace("(k/n)", "($k/n$)").replace("M - ", "$M$ - ")
-    line = line.replace("; * ", "; $^{*}$ ").replace("-j N > 1", r"\texttt{-j} $N>1$")
-    return line.replace("-j ", r"\texttt{-j} ")
-
-
-def _latex(table: Table) -> str:
-    label = f"tab:aros-table{table.number}"
-    out = [
-        *float_head(latex_escape(caption(table)).replace("–", "--"), label),
-    ]
-    if not table.columns:
-        out += [rf"No {'Pa' if table.number == 1 else 'Pb'} records.", r"\end{table}"]
-        return "\n".join(out) + "\n"
-    if table.number == 1:
-        width = 2 * len(table.columns)
-        out += [rf"\begin{{tabular}}{{l{'r' * width}}}", r"\toprule"]
-        out.append(
-            _latex_row(["", *(rf"\multicolumn{{2}}{{c}}{{{_latex_header(c)}}}" for c in table.columns)])
-        )
-        out.append("".join(rf"\cmidrule(lr){{{2 + 2 * i}-{3 + 2 * i}}}" for i in range(len(table.columns))))
-        out.append(_latex_row(["", *(["Obj.", "CPU(sec.)"] * len(table.columns))]))
-        out.append(r"\midrule")
-        for solver in table.solvers:
-            row = [latex_escape(solver)]
-            for column in table.columns:
-                row += list(table1_texts(table.cell(solver, column), LATEX))
-            out.append(_latex_row(row))
-    else:
-        halves = _halves(table.columns)
-        width = max(len(h) for h in halves)
-        out += [rf"\begin{{tabular}}{{l{'r' * width}}}", r"\toprule"]
-        for i, half in enumerate(halves):
-            if i:
-                out.append(r"\midrule")
-            pad = [""] * (width - len(half))
-            problems = list(dict.fromkeys(c.problem for c in half))
-            spans, rules, first = [], [], 2
-            for problem in problems:
-                n = sum(c.problem == problem for c in half)
-                spans.append(rf"\multicolumn{{{n}}}{{c}}{{{latex_escape(problem)}}}")
-                rules.append(rf"\cmidrule(lr){{{first}-{first + n - 1}}}")
-                first += n
-            out.append(_latex_row(["", *spans, *pad]))
-            out.append("".join(rules))
-            out.append(_latex_row(["", *(_latex_dt(c) for c in half), *pad]))
-            out.append(_latex_row(["", *(["Obj./CPU (sec.)"] * len(half)), *pad]))
-            out.append(r"\midrule")
-            for solver in table.solvers:
-                row = [latex_escape(solver), *(table2_text(table.cell(solver, c), LATEX) for c in half)]
-                out.append(_latex_row(row + pad))
-    out += [r"\bottomrule", r"\end{tabular}", "", r"\smallskip", r"{\footnotesize"]
-    out += [_latex_note(line) + r"\par" for line in footnotes(table)]
-    out += ["}", r"\end{table}"]
-    return "\n".join(out) + "\n"
-
-
-def coin_flips(records: Records) -> frozenset[CellId]:
-    """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip."""
-    records = views(records)
-    if all(r.unperturbed for r in records):
-        return frozenset()
-    rows = stats_rows(records)
-    flips = rows[(rows["verdict"] == COIN_FLIP) & (rows["grid"] == "fixed")]
-    return frozenset(
-        (row.solver, row.problem, None if row.dt is None or row.dt != row.dt else row.dt)
-        for row in flips.itertuples(index=False)
-    )
+def table_spec(table: int | str | None) -> RecordTable[Any]:
+    spec = TABLES.get(table_key(table))
+    if spec is None:
+        known = ", ".join(key for key in TABLES if key != DEFAULT)
+        raise ValueError(f"unknown table {table!r}: use one of {known}, or None (1 and 2)")
+    return spec
 
 
 def starts_refusal(table: int | str | None, starts: str) -> str | None:
     """Why `--starts best` does not go with this table (None when it does): Table 3 is start 0's,
     the statistics and the motion table have every start already."""
-    if str(table) not in ("3", "stats", "motion") or starts == "first":
+    spec = TABLES.get(table_key(table))
+    if spec is None or spec.starts_refusal is None or starts == "first":
         return None
-    what = "shows start 0 only" if str(table) == "3" else "has every start already"
-    return f"--table {table} {what}: leave out --starts best"
+    return f"--table {table} {spec.starts_refusal}: leave out --starts best"
 
 
 def render(
@@ -315,28 +59,11 @@ def render(
 ) -> str:
     """Table 1 and/or Table 2 (None = both, Table 1 first), Table 3 (continuous time), the verdict
     statistics ("stats", Table 4) or the motion metrics ("motion"), as markdown, csv or latex."""
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown table format {fmt!r}: use one of {', '.join(FORMATS)}")
+    check_format(fmt)
     refusal = starts_refusal(table, starts)
     if refusal:
         raise ValueError(refusal)
-    records = views(records)  # read once, for every table below
+    records = views(records)  # read once, for the table below
     refuse_contradictions(records)
-    if str(table) in ("3", "stats", "motion"):
-        if str(table) == "motion":
-            from .motion_table import render_motion_table
-
-            return render_motion_table(records, fmt)
-        from . import table3, table4
-
-        module = table3 if str(table) == "3" else table4
-        return {"markdown": module.markdown, "csv": module.csv, "latex": module.latex}[fmt](records)
-    table = check_request(table, starts)
-    flips = coin_flips(records)
-    if fmt == "csv":
-        return cells(records, starts, table, flips).to_csv(index=False, lineterminator="\n")
-    built = build_tables(records, starts, flips)
-    # both tables by default, but only those with records (a Pa-only run shows Table 1 alone)
-    numbers = tuple(n for n in TABLES if built[n].columns) or TABLES if table is None else (table,)
-    write = _markdown if fmt == "markdown" else _latex
-    return "\n".join(write(built[n]) for n in numbers)
+    spec = table_spec(table)
+    return spec.render(fmt, spec.build(records, starts))
