@@ -281,16 +281,16 @@ def test_scip_runs_on_its_cpu_clock(hs071_nlp, monkeypatch):
 
 def test_bonmin_limits_are_cpu_ones(hs071_nlp, monkeypatch):
     solver = usable("bonmin")
-    from aros_bench.solvers import bonmin
+    import casadi  # the plugin loads it when it builds a solver, and builds with casadi.nlpsol
 
     seen = []
-    real = bonmin.ca.nlpsol
+    real = casadi.nlpsol
 
     def recording(name, plugin, problem, settings):
         seen.append(settings)
         return real(name, plugin, problem, settings)
 
-    monkeypatch.setattr(bonmin.ca, "nlpsol", recording)
+    monkeypatch.setattr(casadi, "nlpsol", recording)
     solver.setup(hs071_nlp, solver.options.merge("bonmin", {}), Limits(time_s=7.25))
     (settings,) = seen
     assert settings["bonmin.time_limit"] == settings["bonmin.max_cpu_time"] == pytest.approx(7.25)
