@@ -2,7 +2,7 @@
 
 Table 1 is Pa (part "a"): one row per solver, one column per Pa problem (natural order: P1a, P2a,
 …), with M in its header. Table 2 is Pb: one column per (problem, Δ), problems in natural order and
-Δ descending (0.1, 0.05, 0.025). How cells read is report/tables.py's job; what they hold is here:
+Δ descending (0.1, 0.05, 0.025). How cells read is report/paper_tables.py's job; what they hold is here:
 - Kinds follow docs/harness.md: optimal → a number; a Pb optimal on its grid whose dense check is not
   collision-free (or missing) → a number marked °; feasible, or time_limit with a feasible point
   (max_violation ≤ feas_tol, objective not null) → *; local_infeasibility → # (with the objective
@@ -144,7 +144,9 @@ class Cell:
 
 
 @dataclass
-class Table:
+class CellGrid:
+    """Table 1 or Table 2 as cells: a row per solver, a column per problem (and Δ)."""
+
     number: int
     starts: str
     solvers: list[str]
@@ -251,7 +253,7 @@ CellId = tuple[str, str, float | None]  # (solver, problem, Δ): a column's cell
 
 def build_tables(
     records: Records, starts: str = "first", coin_flips: frozenset[CellId] = frozenset()
-) -> dict[int, Table]:
+) -> dict[int, CellGrid]:
     """Tables 1 and 2 as cells (see the module docstring for the rules)."""
     check_request(None, starts)
     records = distinguish_scenes(paper_records(records))
@@ -267,7 +269,7 @@ def build_tables(
     return tables
 
 
-def _build(number: int, records: list[RecordView], starts: str) -> Table:
+def _build(number: int, records: list[RecordView], starts: str) -> CellGrid:
     groups: dict[tuple, dict[int, list[RecordView]]] = defaultdict(lambda: defaultdict(list))
     ms: dict[tuple, Counter] = defaultdict(Counter)
     best_known: dict[tuple, float] = {}
@@ -324,7 +326,7 @@ def _build(number: int, records: list[RecordView], starts: str) -> Table:
                 c.best = within_tie(c.shown_if_eligible, low)
 
     jobs = highest_jobs(records)
-    return Table(number, starts, solvers, list(columns.values()), cells, jobs)
+    return CellGrid(number, starts, solvers, list(columns.values()), cells, jobs)
 
 
 def cells(

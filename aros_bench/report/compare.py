@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 from ..judge.record_view import InstanceId
 from .cells import MARKS, solver_order
-from .pairs import Outcome, instance_sort_key, outcomes
+from .pairs import PairOutcome, instance_sort_key, outcomes
 from .spec import Block, TableSpec
 from .tolerance import ABS_TOL, REL_TOL
 
@@ -105,8 +105,8 @@ def moved(f_a: float | None, f_b: float | None) -> bool:
     return f_a is not None and f_b is not None and abs(f_b - f_a) > ABS_TOL + REL_TOL * abs(f_a)
 
 
-def _row(instance: InstanceId, solver: str, a: Outcome | None, b: Outcome | None) -> CompareRow:
-    def cls(o: Outcome | None) -> str | None:
+def _row(instance: InstanceId, solver: str, a: PairOutcome | None, b: PairOutcome | None) -> CompareRow:
+    def cls(o: PairOutcome | None) -> str | None:
         return None if o is None else str(o.status_class)
 
     f_a = None if a is None else a.objective
@@ -218,7 +218,7 @@ class Comparison:
     names: tuple[str, str] = ("A", "B")
 
 
-class CompareTable(TableSpec[Comparison]):
+class CompareSpec(TableSpec[Comparison]):
     name = "Compare"
     label = "tab:aros-compare"
     columns = COLUMNS
@@ -245,7 +245,7 @@ class CompareTable(TableSpec[Comparison]):
         return [Block(None, [_texts(row) for row in model.rows])]
 
 
-COMPARE = CompareTable()
+COMPARE = CompareSpec()
 
 
 def render(rows: list[CompareRow], fmt: str = "markdown", names: tuple[str, str] = ("A", "B")) -> str:

@@ -145,7 +145,7 @@ def _texts(row: pd.Series) -> list[str]:
 CAPTION = "Motion metrics of the Pb solutions: how human-like each reach is"
 
 
-class MotionTable(RecordTable["pd.DataFrame"]):
+class MotionTableSpec(RecordTable["pd.DataFrame"]):
     """The model is `rows(records)`."""
 
     key = "motion"
@@ -186,7 +186,7 @@ class MotionTable(RecordTable["pd.DataFrame"]):
         return [f"$-${cell[1:]}" if cell[:1] == "-" else cell for cell in super().latex_cells(texts)]
 
 
-MOTION = MotionTable()
+MOTION = MotionTableSpec()
 
 
 def render_motion_table(records: Records, fmt: str) -> str:

@@ -34,7 +34,7 @@ PairKey = tuple[InstanceId, int]  # (instance, start)
 
 
 @dataclass(frozen=True)
-class Outcome:
+class PairOutcome:
     """One solver on one (instance, start): its repeats taken together."""
 
     solver: str
@@ -73,12 +73,12 @@ def unperturbed(records: Records) -> list[RecordView]:
 
 def _outcome(
     solver: str, instance: InstanceId, start: int, repeats: list[RecordView], perturbation: int | None = None
-) -> Outcome:
+) -> PairOutcome:
     chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
     kind = chosen.kind
     cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
     limits = [r.time_limit_s for r in repeats if r.time_limit_s is not None]
-    return Outcome(
+    return PairOutcome(
         solver=solver,
         instance=instance,
         start=start,
@@ -106,7 +106,7 @@ def _groups(records: Records) -> tuple[dict[Group, list[RecordView]], dict[str, 
     return groups, rank
 
 
-def outcomes(records: Records, start: int | None = None) -> dict[tuple[str, PairKey], Outcome]:
+def outcomes(records: Records, start: int | None = None) -> dict[tuple[str, PairKey], PairOutcome]:
     """{(solver, (instance, start)): outcome} of every unperturbed record (of one start, if given),
     in pair order, then the tables' solver order."""
     groups, rank = _groups(unperturbed(records))
@@ -115,11 +115,13 @@ def outcomes(records: Records, start: int | None = None) -> dict[tuple[str, Pair
     return {(s, (inst, k)): _outcome(s, inst, k, groups[(s, inst, k, None)]) for s, inst, k, _ in ordered}
 
 
-def every_outcome(records: Records) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]]:
+def every_outcome(
+    records: Records,
+) -> dict[tuple[str, InstanceId], dict[tuple[int, int | None], PairOutcome]]:
     """{(solver, instance): {(start, perturbation): outcome}} of every record, perturbed copies of
     start 0 included (the stability statistic, report/stats.py), in the order of `outcomes`."""
     groups, rank = _groups(records)
-    found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], Outcome]] = {}
+    found: dict[tuple[str, InstanceId], dict[tuple[int, int | None], PairOutcome]] = {}
     for solver, instance, start, copy in sorted(
         groups, key=lambda key: (instance_sort_key(key[1]), rank[key[0]], key[2], key[3] or 0)
     ):

@@ -36,9 +36,9 @@ from .cells import (
     ABSENT,
     COIN_FLIP_MARK,
     Cell,
+    CellGrid,
     CellId,
     Column,
-    Table,
     build_tables,
     cells,
     check_request,
@@ -129,7 +129,7 @@ def _span(columns: list[Column]) -> str:
     return problems[0] if len(problems) == 1 else f"{problems[0]}–{problems[-1]}"
 
 
-def caption(table: Table) -> str:
+def caption(table: CellGrid) -> str:
     scale = "small" if table.number == 1 else "large"
     span = _span(table.columns)
     which = "start 0" if table.starts == "first" else "each solver's best verified start"
@@ -137,7 +137,7 @@ def caption(table: Table) -> str:
     return f"Numerical results for the {scale}-scale problems {span}{layout} ({which})".replace("  ", " ")
 
 
-def footnotes(table: Table) -> list[str]:
+def footnotes(table: CellGrid) -> list[str]:
     """Plain-text footnote lines: the marks, the definitions, then what applies to this table."""
     marks = [(m, note) for m, note in MARK_NOTES if table.number == 2 or m != "°"]
     lines = ["; ".join(f"{m} {note}" for m, note in marks), DEFINITIONS]
@@ -168,7 +168,7 @@ def _halves(columns: list[Column]) -> list[list[Column]]:
 # ------------------------------------------------------------------------------------------ markdown
 
 
-def _markdown(table: Table, title: str, notes: list[str]) -> str:
+def _markdown(table: CellGrid, title: str, notes: list[str]) -> str:
     out = [title, ""]
     if not table.columns:
         out.append(f"No {'Pa' if table.number == 1 else 'Pb'} records.")
@@ -228,7 +228,7 @@ def _latex_note(line: str) -> str:
     return line.replace("-j ", r"\texttt{-j} ")
 
 
-def _latex(table: Table, caption_tex: str, label: str, notes: list[str]) -> str:
+def _latex(table: CellGrid, caption_tex: str, label: str, notes: list[str]) -> str:
     out = float_head(caption_tex, label)
     if not table.columns:
         out += [rf"No {'Pa' if table.number == 1 else 'Pb'} records.", r"\end{table}"]
@@ -276,7 +276,7 @@ def _latex(table: Table, caption_tex: str, label: str, notes: list[str]) -> str:
     return "\n".join(out) + "\n"
 
 
-def coin_flips(records: Records) -> frozenset[CellId]:
+def coin_flip_cells(records: Records) -> frozenset[CellId]:
     """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip."""
     records = views(records)
     if all(r.unperturbed for r in records):
@@ -301,16 +301,16 @@ class PaperModel:
     flips: frozenset[CellId]
 
     @cached_property
-    def tables(self) -> dict[int, Table]:
+    def tables(self) -> dict[int, CellGrid]:
         return build_tables(self.records, self.starts, self.flips)
 
 
 def paper_model(records: list[RecordView], starts: str) -> PaperModel:
     check_request(None, starts)
-    return PaperModel(records, starts, coin_flips(records))
+    return PaperModel(records, starts, coin_flip_cells(records))
 
 
-class PaperTable(RecordTable[PaperModel]):
+class PaperTableSpec(RecordTable[PaperModel]):
     """Table 1 (Pa) or Table 2 (Pb) of the paper."""
 
     def __init__(self, number: int) -> None:
@@ -342,11 +342,11 @@ class PaperTable(RecordTable[PaperModel]):
         return _latex(table, self.caption_tex(model), self.label, self.notes(model))
 
 
-TABLE_1 = PaperTable(1)
-TABLE_2 = PaperTable(2)
+TABLE_1 = PaperTableSpec(1)
+TABLE_2 = PaperTableSpec(2)
 
 
-class PaperTables(RecordTable[PaperModel]):
+class PaperTablesSpec(RecordTable[PaperModel]):
     """Tables 1 and 2: those that have records (Table 1 first), or both when neither has; CSV has
     the cells of both."""
 
@@ -356,7 +356,7 @@ class PaperTables(RecordTable[PaperModel]):
     def build(self, records: list[RecordView], starts: str) -> PaperModel:
         return paper_model(records, starts)
 
-    def shown(self, model: PaperModel) -> tuple[PaperTable, ...]:
+    def shown(self, model: PaperModel) -> tuple[PaperTableSpec, ...]:
         return tuple(part for part in self.parts if model.tables[part.number].columns) or self.parts
 
     def frame(self, model: PaperModel) -> pd.DataFrame:
@@ -369,4 +369,4 @@ class PaperTables(RecordTable[PaperModel]):
         return "\n".join(part.latex(model) for part in self.shown(model))
 
 
-TABLES_1_2 = PaperTables()
+TABLES_1_2 = PaperTablesSpec()

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 from ..judge.record_view import Records, views
 from .cells import highest_jobs, solver_order
 from .format import latex_escape
-from .pairs import Outcome, PairKey, outcomes, pair_sort_key, pairs_summary
+from .pairs import PairKey, PairOutcome, outcomes, pair_sort_key, pairs_summary
 from .spec import Block, TableSpec
 
 if TYPE_CHECKING:  # pandas loads for the CSV only
@@ -110,7 +110,7 @@ def _fallback(records: Records) -> tuple[float, bool]:
     return (max(limits), True) if limits else (DEFAULT_TIME_LIMIT_S, False)
 
 
-def charged_time(outcome: Outcome, pair_limit_s: float | None, fallback_s: float) -> tuple[float, bool]:
+def charged_time(outcome: PairOutcome, pair_limit_s: float | None, fallback_s: float) -> tuple[float, bool]:
     """(the time a pair counts for, whether it was charged at the fallback limit)."""
     if outcome.solved and outcome.cpu_s is not None:
         return max(outcome.cpu_s, 0.0), False

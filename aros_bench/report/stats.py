@@ -30,7 +30,7 @@ import numpy as np
 
 from ..judge.record_view import InstanceId, Records, views
 from .cells import distinguish_scenes, tie_tolerance, within_tie
-from .pairs import Outcome, every_outcome, unperturbed
+from .pairs import PairOutcome, every_outcome, unperturbed
 
 if TYPE_CHECKING:  # pandas loads when the statistics are asked for, not for Tables 1–2
     import pandas as pd
@@ -81,7 +81,7 @@ def same_objective(a: float | None, b: float | None) -> bool:
     return abs(a - b) <= tie_tolerance(b)
 
 
-def agrees(copy: Outcome, start0: Outcome) -> bool:
+def agrees(copy: PairOutcome, start0: PairOutcome) -> bool:
     """A perturbed copy's verdict equals start 0's (see the module docstring)."""
     return (
         copy.status_class == start0.status_class
@@ -101,7 +101,7 @@ def best_known(records: Records) -> dict[InstanceId, float]:
     return best
 
 
-def _successes(row: dict, starts: list[Outcome], best: float | None) -> None:
+def _successes(row: dict, starts: list[PairOutcome], best: float | None) -> None:
     wins = [o for o in starts if o.solved and o.objective is not None]
     row["successes"] = len(wins)
     row["success_rate"] = len(wins) / len(starts)
@@ -117,7 +117,7 @@ def _successes(row: dict, starts: list[Outcome], best: float | None) -> None:
             row["cpu_iqr_s"] = float(np.percentile(cpus, 75) - np.percentile(cpus, 25))
 
 
-def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], Outcome], best) -> dict:
+def _cell(solver: str, instance: InstanceId, mine: dict[tuple[int, int | None], PairOutcome], best) -> dict:
     starts = [o for (_, copy), o in sorted(mine.items(), key=lambda item: item[0][0]) if copy is None]
     copies = [o for (_, copy), o in sorted(mine.items(), key=lambda i: i[0][1] or 0) if copy is not None]
     start0 = mine.get((0, None))

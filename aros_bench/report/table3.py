@@ -126,7 +126,7 @@ OBJECTIVE = COLUMNS.index("Obj.")
 MARKED = {mark for mark in MARKS.values() if mark}
 
 
-class Table3(RecordTable["pd.DataFrame"]):
+class Table3Spec(RecordTable["pd.DataFrame"]):
     """The model is `rows(records)`."""
 
     key = "3"
@@ -165,4 +165,4 @@ class Table3(RecordTable["pd.DataFrame"]):
         return cells
 
 
-TABLE3 = Table3()
+TABLE3 = Table3Spec()

@@ -85,7 +85,7 @@ def texts(row: pd.Series) -> list[str]:
     ]
 
 
-class Table4(RecordTable["pd.DataFrame"]):
+class Table4Spec(RecordTable["pd.DataFrame"]):
     """The model is the records' `stats_rows`."""
 
     key = "stats"
@@ -112,7 +112,7 @@ class Table4(RecordTable["pd.DataFrame"]):
         return [Block(title, [texts(row) for _, row in block.iterrows()]) for title, block in _blocks(model)]
 
 
-TABLE4 = Table4()
+TABLE4 = Table4Spec()
 
 
 def coin_flips(records: Records, frame: pd.DataFrame | None = None) -> list[str]:
