@@ -397,7 +397,7 @@ def test_package_data_lists_configs_and_the_baseline():
 def test_small_ones(p1a_run, tmp_path, capsys):
     record = read_records(p1a_run)[0]
     assert record["scene_file"] == "problems/P1.toml"  # valid on any clone
-    assert record["schema_version"] == SCHEMA_VERSION == 6
+    assert record["schema_version"] == SCHEMA_VERSION == 7
     assert main(["verify", str(p1a_run)]) == 0
     assert "dt=None" not in capsys.readouterr().out
     assert main(["table", str(p1a_run)]) == 0
