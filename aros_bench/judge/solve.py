@@ -210,7 +210,8 @@ def solve_one(
     record.plan_s = record.cpu_s  # on a fixed grid a planner pays the solve alone
     steps = prepared.instance.grid
     certify_from = steps.interior_taus if certify_fixed and steps is not None else None
-    return judge(prepared, record, result, certify_from=certify_from)
+    judged(prepared, record, result, certify_from=certify_from)
+    return record
 
 
 def solve_adaptive(
@@ -329,19 +330,6 @@ def record_verification(record: Record, theta: np.ndarray, check: Verification, 
         record.joint_excursion_rad = list(excursion) if excursion is not None else None
 
 
-def judge(
-    prepared: Prepared,
-    record: Record,
-    result: SolveResult,
-    working: list[RowKey] | None = None,
-    certify_from: np.ndarray | None = None,
-) -> Record:
-    """Fill a record from a solver's result and our own verification of its point (with the rows of
-    an adaptive working set, when there is one, and the certificate, started from `certify_from`)."""
-    judged(prepared, record, result, working, certify_from)
-    return record
-
-
 def judged(
     prepared: Prepared,
     record: Record,
@@ -349,7 +337,9 @@ def judged(
     working: list[RowKey] | None = None,
     certify_from: np.ndarray | None = None,
 ) -> Verification | None:
-    """judge's work: the record filled in, and our verification (None when there was no point)."""
+    """Fill a record from a solver's result and our own verification of its point (with the rows of
+    an adaptive working set, when there is one, and the certificate, started from `certify_from`);
+    our verification, or None when there was no point to verify."""
     record.solver_status = result.solver_status
     record.message = result.message or None
     record.iterations = result.iterations
