@@ -18,6 +18,7 @@ from aros_bench.models import motion_metrics as mm
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.nlp.prepared import prepare
 from aros_bench.problem.motion import posture_at
+from aros_bench.report.format import EMPTY
 from aros_bench.report.motion import motion
 from aros_bench.report.motion_table import render_motion_table
 from aros_bench.robot.kinematics import NUMPY, arm_frames
@@ -267,7 +268,7 @@ def test_motion_table_in_three_formats(run_dir):
     lines = [line for line in text.splitlines() if line.startswith("| P1b")]
     assert len(lines) == 2  # Pa and repeats left out
     assert f"{record['straightness']:.3f}" in lines[0] and "ipopt" in lines[0]
-    assert "–" in lines[1] and "720·D²/T⁵" in text and "Flash & Hogan 1985" in text
+    assert EMPTY in lines[1] and "720·D²/T⁵" in text and "Flash & Hogan 1985" in text
     table = pd.read_csv(io.StringIO(render_motion_table(records, "csv")))
     assert len(table) == 2 and table["straightness"].iloc[0] == pytest.approx(record["straightness"])
     assert table["joint_excursion_rad1"].iloc[0] == pytest.approx(record["joint_excursion_rad"][0])

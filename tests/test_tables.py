@@ -10,6 +10,7 @@ import pytest
 
 from aros_bench.judge.status import STATUSES
 from aros_bench.report.cells import CSV_COLUMNS, SOLVER_ORDER
+from aros_bench.report.format import EMPTY
 from aros_bench.report.tables import render
 from aros_bench.store.records import RECORD_KEYS
 
@@ -150,19 +151,21 @@ CASES = {
     ],
     "time_limit": [
         ({}, "1.234567/0.500*", ("1.234567*", "0.500")),
-        (NOT_FEASIBLE, "†", ("†", "")),
-        ({"objective": None, "max_violation": None}, "†", ("†", "")),
+        (NOT_FEASIBLE, "†", ("†", EMPTY)),
+        ({"objective": None, "max_violation": None}, "†", ("†", EMPTY)),
     ],
     "local_infeasibility": [
         (NOT_FEASIBLE, "1.234567/0.500#", ("1.234567#", "0.500")),
-        ({"objective": None, "max_violation": None}, "#", ("#", "")),
+        ({"objective": None, "max_violation": None}, "#", ("#", EMPTY)),
     ],
-    "infeasible_point": [(NOT_FEASIBLE, "†", ("†", ""))],
-    "iteration_limit": [(NOT_FEASIBLE, "†", ("†", ""))],
-    "failed": [({"objective": None, "max_violation": None, "x": None}, "†", ("†", ""))],
-    "error": [({"objective": None, "cpu_s": None, "max_violation": None, "message": "boom"}, "†", ("†", ""))],
-    "not_installed": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", ""))],
-    "skipped": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", ""))],
+    "infeasible_point": [(NOT_FEASIBLE, "†", ("†", EMPTY))],
+    "iteration_limit": [(NOT_FEASIBLE, "†", ("†", EMPTY))],
+    "failed": [({"objective": None, "max_violation": None, "x": None}, "†", ("†", EMPTY))],
+    "error": [
+        ({"objective": None, "cpu_s": None, "max_violation": None, "message": "boom"}, "†", ("†", EMPTY))
+    ],
+    "not_installed": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", EMPTY))],
+    "skipped": [({"objective": None, "cpu_s": None, "max_violation": None}, "‡", ("‡", EMPTY))],
 }
 
 
@@ -208,7 +211,7 @@ def test_every_status_marks_its_table1_cell():
     cells = table1_cells(render(records, table=1))
     for solver, pair in expected.items():
         assert cells[solver][P1A] == pair, solver
-    assert cells["s-elsewhere"][P1A] == ("‡", "")
+    assert cells["s-elsewhere"][P1A] == ("‡", EMPTY)
     assert all("°" not in obj for by in cells.values() for obj, _ in by.values())
 
 
@@ -451,7 +454,7 @@ def test_tables_1_2_take_fixed_grids_only_and_table_3_shows_both():
     markdown = render([fixed, adaptive], table=3)
     lines = [line for line in markdown.splitlines() if line.startswith("| ipopt")]
     assert len(lines) == 2 and "adaptive from Δ=0.1 (4 rounds)" in lines[1] and "yes" in lines[1]
-    assert lines[0].split("|")[-2].strip() == "–"  # certificate not asked on the fixed grid
+    assert lines[0].split("|")[-2].strip() == EMPTY  # certificate not asked on the fixed grid
     csv_text = render([fixed, adaptive], table=3, fmt="csv")
     assert csv_text.splitlines()[0].startswith("problem,solver,grid,dt,N_T,status,objective")
     assert render([fixed, adaptive], table=3, fmt="latex").count(r"\\") >= 3

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 from ..judge.record_view import InstanceId
 from .cells import MARKS, solver_order
+from .format import EMPTY, fixed
 from .pairs import PairOutcome, instance_sort_key, outcomes
 from .spec import Block, TableSpec
 from .tolerance import ABS_TOL, REL_TOL
@@ -156,7 +157,7 @@ def summary(rows: list[CompareRow]) -> str:
     (and the rows in one run only)."""
     both = [r for r in rows if r.only_in is None]
     ratios = [r.cpu_ratio for r in both if r.cpu_ratio is not None]
-    median = f"{statistics.median(ratios):.2f}" if ratios else "—"
+    median = f"{statistics.median(ratios):.2f}" if ratios else EMPTY
     changed = sum(r.class_changed for r in both)
     marks = sum(r.mark_changed and not r.class_changed for r in both)
     objectives = sum(r.objective_moved for r in both)
@@ -174,26 +175,24 @@ def summary(rows: list[CompareRow]) -> str:
 # ------------------------------------------------------------------------------------------ rendering
 
 
-def _number(value: float | None, digits: int, signed: bool = False) -> str:
-    if value is None:
-        return "—"
-    return f"{value:+.{digits}g}" if signed else f"{value:.{digits}f}"
+def _difference(value: float | None) -> str:
+    return EMPTY if value is None else f"{value:+.3g}"
 
 
 def _texts(row: CompareRow) -> list[str]:
     return [
         row.problem,
-        "" if row.dt is None else f"{row.dt:g}",
+        EMPTY if row.dt is None else f"{row.dt:g}",
         row.grid,
         row.solver,
-        "—" if row.class_a is None else f"{row.class_a}{row.mark_a or ''} ({row.status_a})",
-        "—" if row.class_b is None else f"{row.class_b}{row.mark_b or ''} ({row.status_b})",
-        _number(row.objective_a, 6),
-        _number(row.objective_b, 6),
-        _number(row.objective_diff, 3, signed=True),
-        _number(row.cpu_a, 3),
-        _number(row.cpu_b, 3),
-        _number(row.cpu_ratio, 2),
+        EMPTY if row.class_a is None else f"{row.class_a}{row.mark_a or ''} ({row.status_a})",
+        EMPTY if row.class_b is None else f"{row.class_b}{row.mark_b or ''} ({row.status_b})",
+        fixed(row.objective_a, 6),
+        fixed(row.objective_b, 6),
+        _difference(row.objective_diff),
+        fixed(row.cpu_a, 3),
+        fixed(row.cpu_b, 3),
+        fixed(row.cpu_ratio, 2),
         row.changes(),
     ]
 

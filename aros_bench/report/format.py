@@ -1,6 +1,7 @@
-"""How every table of the report writes its text, once: numbers and missing values, the Markdown
-grid, and LaTeX (its special characters escaped, the Unicode symbols of our tables and notes written
-as LaTeX, the marks after a number or standing alone, the booktabs float around a tabular).
+"""How every table of the report writes its text, once: numbers and missing values (EMPTY, the
+one mark of a cell with nothing to show), the Markdown grid, and LaTeX (its special characters
+escaped, the Unicode symbols of our tables and notes written as LaTeX, the marks after a number or
+standing alone, the booktabs float around a tabular).
 
 The tables themselves (report/spec.py and the table modules) say what a cell holds; this module
 says how it is written, so that a Markdown grid, an escaped % or a missing number reads the same in
@@ -17,6 +18,8 @@ from .cells import COIN_FLIP_MARK
 
 # ------------------------------------------------------------------------------------------ numbers
 
+EMPTY = "—"  # a cell with nothing to show, in every table (LaTeX: ---)
+
 
 def missing(value: object) -> bool:
     """None, NaN, or pandas' NA (a value can be pandas' only once pandas is loaded: the tables that
@@ -29,20 +32,24 @@ def missing(value: object) -> bool:
     return isinstance(value, float) and math.isnan(value)
 
 
-def fixed(value: Any, digits: int, empty: str) -> str:
-    """A number with `digits` decimals, or `empty` when it is missing."""
-    return empty if missing(value) else f"{value:.{digits}f}"
+def fixed(value: Any, digits: int) -> str:
+    """A number with `digits` decimals, or EMPTY when it is missing."""
+    return EMPTY if missing(value) else f"{value:.{digits}f}"
 
 
-def share(part: Any, whole: Any, empty: str) -> str:
-    """k/n of two counts, or `empty` when either is missing."""
+def share(part: Any, whole: Any) -> str:
+    """k/n of two counts, or EMPTY when either is missing."""
     if missing(part) or missing(whole):
-        return empty
+        return EMPTY
     return f"{int(part)}/{int(whole)}"
 
 
-def yes_no(value: object, empty: str) -> str:
-    return empty if missing(value) else ("yes" if value else "no")
+def yes_no(value: object) -> str:
+    return EMPTY if missing(value) else ("yes" if value else "no")
+
+
+def text_or_empty(value: object) -> str:
+    return EMPTY if missing(value) else str(value)
 
 
 # ----------------------------------------------------------------------------------------- markdown

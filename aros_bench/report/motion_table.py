@@ -18,7 +18,7 @@ from ..judge.record_view import Records, RecordView, grid_label
 from ..models.motion_metrics import MM2_PER_M2, minimum_jerk_note
 from ..store.records import number_or_none
 from .cells import distinguish_scenes, solver_order
-from .format import fixed, latex_text, missing, yes_no
+from .format import EMPTY, fixed, latex_text, missing, yes_no
 from .pairs import instance_sort_key
 from .spec import Block, RecordTable
 
@@ -60,7 +60,8 @@ NOTES = (
     "Peak τ - when the hand is fastest (fraction of T); Skew - skewness of the hand-speed profile "
     "read as a distribution over τ (> 0: early peak and a long deceleration, < 0: late peak); "
     "Jerk - ∫‖d³H/dt³‖² dt with T = 1 s; Largest excursion - max − min over the motion of the joint "
-    "that moves most. Repeat 0 only; – not recorded (a record written before the metrics existed)."
+    "that moves most. Repeat 0 only; "
+    f"{EMPTY} not recorded (a record written before the metrics existed)."
 )
 
 
@@ -122,22 +123,22 @@ def _texts(row: pd.Series) -> list[str]:
     start = str(int(row["start"])) if not missing(row["start"]) else ""
     if not missing(row["perturbation"]):
         start += f"p{int(row['perturbation'])}"
-    free = yes_no(row["collision_free"], "–")
+    free = yes_no(row["collision_free"])
     jerk = None if missing(row["jerk_cost"]) else row["jerk_cost"] / MM2_PER_M2
-    largest = "–"
+    largest = EMPTY
     if not missing(row["excursion_max_deg"]):
         largest = f"{row['excursion_max_deg']:.1f}° (θ{int(row['excursion_joint'])})"
     return [
         str(row["problem"]),
         grid,
         str(row["solver"]),
-        start,
+        start or EMPTY,
         str(row["status"]),
         free,
-        fixed(row["straightness"], 3, "–"),
-        fixed(row["speed_peak_tau"], 3, "–"),
-        fixed(row["speed_skew"], 3, "–"),
-        fixed(jerk, 1, "–"),
+        fixed(row["straightness"], 3),
+        fixed(row["speed_peak_tau"], 3),
+        fixed(row["speed_skew"], 3),
+        fixed(jerk, 1),
         largest,
     ]
 
@@ -183,7 +184,7 @@ class MotionTableSpec(RecordTable["pd.DataFrame"]):
 
     def latex_cells(self, texts: list[str]) -> list[str]:
         """A negative number's minus sign in mathematics."""
-        return [f"$-${cell[1:]}" if cell[:1] == "-" else cell for cell in super().latex_cells(texts)]
+        return [f"$-${self.tex(text[1:])}" if text[:1] == "-" else self.tex(text) for text in texts]
 
 
 MOTION = MotionTableSpec()

@@ -9,10 +9,10 @@ Layout decisions:
   table (the solver rows repeated); in LaTeX the halves are stacked in one tabular, each under its own
   header rows, separated by a \\midrule, as in the paper. CSV has no halves: it is `cells()`.
 - Marks: in Table 1 the mark follows the Obj. value, and †, ‡ and a bare # sit in the Obj. column with
-  CPU empty; in Table 2 the mark follows the CPU, as in the paper. A missing CPU next to an objective
-  prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after the value. A
-  coin-flip's ? (a run with perturbed copies whose start-0 verdict they do not share, by Table 4's
-  rule) comes last, after the other marks; the legend explains it only when a cell has it.
+  the CPU empty (format.EMPTY, —); in Table 2 the mark follows the CPU, as in the paper. A missing CPU
+  next to an objective prints as ‡ (the paper's "CPU not reported"). starts="best" adds "(k/n)" after
+  the value. A coin-flip's ? (a run with perturbed copies whose start-0 verdict they do not share, by
+  Table 4's rule) comes last, after the other marks; the legend explains it only when a cell has it.
 - Footnotes (markdown, LaTeX) explain the marks as the paper does; Table 1's leaves out °, which
   cannot occur for Pa. A line warns when any record behind the table ran under -j > 1.
 - LaTeX is written here (booktabs \\toprule/\\midrule/\\bottomrule, one table float with one tabular
@@ -43,7 +43,7 @@ from .cells import (
     cells,
     check_request,
 )
-from .format import float_head, latex_escape, latex_mark, latex_symbol, markdown_grid
+from .format import EMPTY, float_head, latex_escape, latex_mark, latex_symbol, latex_text, markdown_grid
 from .spec import RecordTable
 from .stats import COIN_FLIP, stats_rows
 
@@ -77,12 +77,19 @@ class Style:
     mark: Callable[[str], str]  # a mark after a number
     symbol: Callable[[str], str]  # a mark standing alone
     text: Callable[[str], str]  # escape plain text
+    empty: str = EMPTY  # a cell with nothing to show
 
 
 PLAIN = Style(bold=str, mark=str, symbol=str, text=str)
 MARKDOWN = Style(bold=lambda s: f"**{s}**", mark=str, symbol=str, text=lambda s: s.replace("|", r"\|"))
 
-LATEX = Style(bold=lambda s: rf"\textbf{{{s}}}", mark=latex_mark, symbol=latex_symbol, text=latex_escape)
+LATEX = Style(
+    bold=lambda s: rf"\textbf{{{s}}}",
+    mark=latex_mark,
+    symbol=latex_symbol,
+    text=latex_escape,
+    empty=latex_text(EMPTY),
+)
 
 
 def _count(cell: Cell, style: Style) -> str:
@@ -105,7 +112,7 @@ def _cpu_text(cell: Cell, style: Style) -> str:
 def table1_texts(cell: Cell, style: Style = PLAIN) -> tuple[str, str]:
     """(Obj., CPU) texts of a Table 1 cell."""
     if not cell.has_number:
-        return style.symbol(cell.mark) + _count(cell, style), ""
+        return style.symbol(cell.mark) + _count(cell, style), style.empty
     obj = _objective_text(cell, style) + style.mark(cell.mark) + _count(cell, style)
     return obj, _cpu_text(cell, style)
 

@@ -29,6 +29,7 @@ from ..judge.record_view import RecordView, views
 from ..judge.status import CLASS_OF, CLASS_RANK, StatusClass
 from ..store.files import write_text_atomic
 from ..store.records import number_or_none
+from .format import EMPTY
 from .tolerance import ABS_TOL, REL_TOL
 
 BASELINE_COLUMNS = [
@@ -286,7 +287,7 @@ def _objective_change(ref, row, label: str, result: Comparison) -> list[str]:
 def failure_table(failures: list[dict]) -> str:
     lines = ["| row | baseline | now | f_ref | f_now | why |", "|---|---|---|---|---|---|"]
     for f in failures:
-        f_ref = "" if f["f_ref"] is None else f"{f['f_ref']:.9g}"
-        f_now = "" if f["f_now"] is None else f"{f['f_now']:.9g}"
+        f_ref = EMPTY if f["f_ref"] is None else f"{f['f_ref']:.9g}"
+        f_now = EMPTY if f["f_now"] is None else f"{f['f_now']:.9g}"
         lines.append(f"| {f['row']} | {f['baseline']} | {f['now']} | {f_ref} | {f_now} | {f['why']} |")
     return "\n".join(lines)

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 
 from ..judge.record_view import Records, views
 from .cells import highest_jobs, solver_order
-from .format import latex_escape
+from .format import EMPTY, fixed
 from .pairs import PairKey, PairOutcome, outcomes, pair_sort_key, pairs_summary
 from .spec import Block, TableSpec
 
@@ -215,17 +215,13 @@ def caption(records: list[dict], table: SgmTable) -> str:
 # ------------------------------------------------------------------------------------------ rendering
 
 
-def _number(value: float | None, digits: int) -> str:
-    return "—" if value is None else f"{value:.{digits}f}"
-
-
 def _texts(row: SgmRow) -> list[str]:
     return [
         row.solver,
-        _number(row.sgm_s, 3),
-        _number(row.relative, 2),
-        str(row.solved_common) if row.compared else "—",
-        str(row.common) if row.compared else "—",
+        fixed(row.sgm_s, 3),
+        fixed(row.relative, 2),
+        str(row.solved_common) if row.compared else EMPTY,
+        str(row.common) if row.compared else EMPTY,
         str(row.solved),
         str(row.pairs_run),
     ]
@@ -269,9 +265,6 @@ class SgmSpec(TableSpec[SgmModel]):
 
     def blocks(self, model: SgmModel) -> list[Block]:
         return [Block(None, [_texts(row) for row in model.table.rows])]
-
-    def latex_cells(self, texts: list[str]) -> list[str]:
-        return [latex_escape(text) for text in texts]
 
 
 SGM = SgmSpec()

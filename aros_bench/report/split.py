@@ -7,6 +7,7 @@ from collections import defaultdict
 
 from ..judge.record_view import Records, RecordView, views
 from .cells import solver_order
+from .format import EMPTY, fixed
 
 
 def cpu_split(records: Records) -> list[dict]:
@@ -48,14 +49,10 @@ def cpu_split_markdown(records: Records) -> str:
         "| --- | ---: | ---: | ---: | ---: | ---: | --- |",
     ]
     for row in cpu_split(records):
-
-        def number(value: float | None) -> str:
-            return "—" if value is None else f"{value:.3f}"
-
-        share = "—" if row["callback_share"] is None else f"{100 * row['callback_share']:.0f} %"
-        engines = ", ".join(row["engines"]) or "— (reads a .nl)"
+        share = EMPTY if row["callback_share"] is None else f"{100 * row['callback_share']:.0f} %"
+        engines = ", ".join(row["engines"]) or f"{EMPTY} (reads a .nl)"
         lines.append(
-            f"| {row['solver']} | {row['solves']} | {row['cpu_s']:.3f} | {number(row['eval_s'])} | "
-            f"{number(row['solver_s'])} | {share} | {engines} |"
+            f"| {row['solver']} | {row['solves']} | {row['cpu_s']:.3f} | {fixed(row['eval_s'], 3)} | "
+            f"{fixed(row['solver_s'], 3)} | {share} | {engines} |"
         )
     return "\n".join(lines)

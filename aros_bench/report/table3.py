@@ -3,7 +3,8 @@
 For every Pb problem and solver, one row per grid the records hold: each fixed Δ (coarsest first)
 and the adaptive loop. Columns: objective (marked as in Table 2), the solver's CPU, the checks'
 CPU (dense check, scans, certificate), the rows the solver saw, collision-free on the dense check
-(clearance 0) and certified (the model's clearances, proven on all of [0, 1]; "–" where not asked).
+(clearance 0) and certified (the model's clearances, proven on all of [0, 1]); format.EMPTY
+(—) where not asked or not recorded.
 Start 0 only; CPU is the median over repeats. Problems that share a name but not a scene file
 get rows of their own (`cells.distinguish_scenes`). Markdown and LaTeX print one block per problem;
 CSV is the long table itself (`TABLE3`, a spec of report/spec.py).
@@ -18,7 +19,7 @@ from typing import TYPE_CHECKING
 from ..judge.record_view import WITH_NUMBER, Records, RecordView, grid_label
 from ..store.records import number_or_none
 from .cells import MARKS, distinguish_scenes, solver_order
-from .format import fixed, latex_mark, latex_symbol, missing, yes_no
+from .format import EMPTY, fixed, latex_mark, latex_symbol, missing, yes_no
 from .spec import Block, RecordTable
 
 if TYPE_CHECKING:  # pandas loads when the table is built, not with the registry of tables
@@ -47,7 +48,8 @@ NOTES = (
     "rows wherever the exchange method finds them needed (k rounds). CPU - the solver's calls "
     "(summed over rounds); Check - the dense check, the loop's scans and the certificate. "
     "Collision-free - no sphere inside an object at τ = j/1000 (clearance 0); Certified - every row "
-    "with the model's clearances proven ≥ 1 − 1e−6 on all of [0, 1]; – not asked. "
+    "with the model's clearances proven ≥ 1 − 1e−6 on all of [0, 1]; "
+    f"{EMPTY} not asked or not recorded. "
     "Marks as in Table 2: ° optimal on its grid but colliding between grid points (dense check); "
     "* feasible, not converged (an adaptive loop that ran out of rounds); # local infeasibility; "
     "† no feasible solution; ‡ not available here (adaptive: also a scene whose continuous problem "
@@ -108,17 +110,16 @@ def _texts(row: pd.Series) -> list[str]:
     if row["grid"] == "adaptive" and not missing(row["rounds"]):
         grid += f" ({int(row['rounds'])} rounds)"
     mark = MARKS[int(row["_kind"])]
-    objective = fixed(row["objective"], 6, "")
-    obj = objective + mark if objective else mark
+    obj = mark if missing(row["objective"]) else fixed(row["objective"], 6) + mark
     return [
         str(row["solver"]),
         grid,
-        obj,
-        fixed(row["cpu_s"], 3, ""),
-        fixed(row["check_s"], 3, ""),
-        "" if missing(row["rows"]) else str(int(row["rows"])),
-        yes_no(row["collision_free"], "–"),
-        yes_no(row["certified"], "–"),
+        obj or EMPTY,
+        fixed(row["cpu_s"], 3),
+        fixed(row["check_s"], 3),
+        EMPTY if missing(row["rows"]) else str(int(row["rows"])),
+        yes_no(row["collision_free"]),
+        yes_no(row["certified"]),
     ]
 
 

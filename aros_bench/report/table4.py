@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, RecordView, instance_label
 from .cells import MARKS
-from .format import fixed, missing, share
+from .format import EMPTY, fixed, missing, share, text_or_empty
 from .spec import Block, RecordTable
 from .stats import COIN_FLIP, COLUMNS, stats_rows
 
@@ -57,7 +57,7 @@ def start0_text(row: pd.Series) -> str:
     """Start 0 as Tables 1–2 show it: its objective with the tables' mark (° collides, * feasible,
     # local infeasibility), or the mark alone (†, ‡)."""
     if missing(row["_start0_kind"]):
-        return "–"
+        return EMPTY
     kind, f = int(row["_start0_kind"]), row["start0_objective"]
     if kind in (FAILED, ABSENT) or missing(f):
         return MARKS[kind] or str(row["start0_status"])
@@ -70,18 +70,17 @@ def texts(row: pd.Series) -> list[str]:
         success = MARKS[ABSENT]
     else:
         low, high = row["success_low"], row["success_high"]
-        success = f"{share(row['successes'], row['starts'], '')} [{low:.2f}, {high:.2f}]"
-    cpu = fixed(row["cpu_median_s"], 3, "")
+        success = f"{share(row['successes'], row['starts'])} [{low:.2f}, {high:.2f}]"
+    cpu = fixed(row["cpu_median_s"], 3)
     cpu += "" if missing(row["cpu_iqr_s"]) else f" ({row['cpu_iqr_s']:.3f})"
-    verdict = "" if missing(row["verdict"]) else str(row["verdict"])
     return [
         str(row["solver"]),
         start0_text(row),
         success,
-        share(row["at_best"], row["starts"], ""),
+        share(row["at_best"], row["starts"]),
         cpu,
-        share(row["agreeing"], row["perturbed"], ""),
-        verdict,
+        share(row["agreeing"], row["perturbed"]),
+        text_or_empty(row["verdict"]),
     ]
 
 
@@ -128,9 +127,9 @@ def coin_flips(records: Records, frame: pd.DataFrame | None = None) -> list[str]
 
 
 def start0_status(row: pd.Series) -> str:
-    """Start 0's status, with ° for a Pb that collides between grid points ("–": no start 0)."""
+    """Start 0's status, with ° for a Pb that collides between grid points (EMPTY: no start 0)."""
     if missing(row["_start0_kind"]):
-        return "–"
+        return EMPTY
     return f"{row['start0_status']}{'°' if int(row['_start0_kind']) == COLLIDES else ''}"
 
 
@@ -143,7 +142,7 @@ def run_summary(records: Records) -> list[dict]:
     starts at the best known objective and the perturbed copies agreeing (with the verdict)."""
     lines = []
     for _, row in stats_rows(records).iterrows():
-        best = fixed(row["own_best_objective"], 6, "")
+        best = "" if missing(row["own_best_objective"]) else f"{row['own_best_objective']:.6f}"
         best += "" if missing(row["own_best_start"]) else f" (start {int(row['own_best_start'])})"
         stability = (
             ""
