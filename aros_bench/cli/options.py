@@ -49,11 +49,13 @@ def kept_records(records: list[dict], problems: tuple[str, ...], solvers: tuple[
     return kept
 
 
-def path_option(*names: str, help: str, required: bool = False):
-    """A file or folder flag (a Path, None when not given; a required one missing is bad input)."""
+def path_option(*names: str, help: str, required: bool = False, default: Path | None = None):
+    """A file or folder flag (a Path; `default`, shown in --help, or None when not given; a required
+    one missing is bad input)."""
     if required:  # click 8.5 does not enforce required=True on an option with default=None
         return click.option(*names, type=click.Path(path_type=Path), required=True, help=help)
-    return click.option(*names, type=click.Path(path_type=Path), default=None, help=help)
+    kind = click.Path(path_type=Path)
+    return click.option(*names, type=kind, default=default, show_default=default is not None, help=help)
 
 
 def problem_options(func):

@@ -13,20 +13,8 @@ UPDATE_PERTURBED = 4  # regress --update: perturbed copies of start 0 a pinned r
 
 
 @click.command("regress")
-@click.option(
-    "--baseline",
-    "baseline_file",
-    type=click.Path(path_type=Path),
-    default=Path("results/baseline.csv"),
-    show_default=True,
-)
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(path_type=Path),
-    default=Path("configs/ci.toml"),
-    show_default=True,
-)
+@path_option("--baseline", "baseline_file", default=Path("results/baseline.csv"), help="The pinned rows.")
+@path_option("--config", "config_file", default=Path("configs/ci.toml"), help="The sweep to re-run.")
 @path_option("--out", help="Where the re-run's records go (default results/runs/<UTC timestamp>).")
 @click.option(
     "--update",

@@ -12,6 +12,7 @@ statistic, compare and regress shares:
 
 from __future__ import annotations
 
+import statistics
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -100,3 +101,11 @@ Records = Iterable[dict[str, Any] | StoredRecord]  # record dicts as read, or th
 
 def views(records: Records) -> list[RecordView]:
     return [RecordView.of(r) for r in records]
+
+
+def shown_repeat(repeats: list[RecordView]) -> tuple[RecordView, float | None]:
+    """What a table shows for one start's repeats: the first repeat of the best cell kind, and the
+    median CPU of the repeats that have one (None when none has)."""
+    chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
+    cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
+    return chosen, statistics.median(cpus) if cpus else None

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 import re
-import statistics
 from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -46,6 +45,7 @@ from ..judge.record_view import (
     WITH_NUMBER,
     Records,
     RecordView,
+    shown_repeat,
     views,
 )
 from ..solvers.registry import table_order
@@ -189,16 +189,15 @@ def solver_order(solvers: Iterable[str]) -> list[str]:
 
 def _aggregate(solver: str, column: Column, repeats: list[RecordView]) -> Cell:
     """One start's repeats → one cell: the first repeat of the best kind, the median CPU."""
-    chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
+    chosen, cpu_s = shown_repeat(repeats)
     kind = chosen.kind
-    cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
     return Cell(
         solver=solver,
         column=column,
         kind=kind,
         status=chosen.status,
         objective=chosen.verifiable_objective if kind in WITH_NUMBER else None,
-        cpu_s=statistics.median(cpus) if cpus else None,
+        cpu_s=cpu_s,
         start=chosen.start,
         repeats=len(repeats),
     )

@@ -22,11 +22,18 @@ Decisions (docs/harness.md, "Profiles, SGM and compare"):
 from __future__ import annotations
 
 import re
-import statistics
 from collections import defaultdict
 from dataclasses import dataclass
 
-from ..judge.record_view import WITH_NUMBER, InstanceId, Records, RecordView, instance_label, views
+from ..judge.record_view import (
+    WITH_NUMBER,
+    InstanceId,
+    Records,
+    RecordView,
+    instance_label,
+    shown_repeat,
+    views,
+)
 from ..store.records import CLASS_OF, StatusClass
 from .cells import distinguish_scenes, solver_order
 
@@ -74,9 +81,8 @@ def unperturbed(records: Records) -> list[RecordView]:
 def _outcome(
     solver: str, instance: InstanceId, start: int, repeats: list[RecordView], perturbation: int | None = None
 ) -> PairOutcome:
-    chosen = min(repeats, key=lambda r: (r.kind, r.repeat))  # min is stable
+    chosen, cpu_s = shown_repeat(repeats)
     kind = chosen.kind
-    cpus = [r.cpu_s for r in repeats if r.cpu_s is not None]
     limits = [r.time_limit_s for r in repeats if r.time_limit_s is not None]
     return PairOutcome(
         solver=solver,
@@ -85,7 +91,7 @@ def _outcome(
         status=chosen.status,
         kind=kind,
         objective=chosen.verifiable_objective if kind in WITH_NUMBER else None,
-        cpu_s=statistics.median(cpus) if cpus else None,
+        cpu_s=cpu_s,
         time_limit_s=max(limits) if limits else None,
         repeats=len(repeats),
         shown=chosen,

@@ -9,7 +9,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import fnmatch
-import importlib
 import numbers
 import os
 import sys
@@ -253,15 +252,6 @@ def solver_output_to(path: Path | None) -> Iterator[None]:
         os.dup2(saved[1], 2)
         for descriptor in (*saved, fd):
             os.close(descriptor)
-
-
-def importable(module: str, hint: str = "") -> tuple[bool, str]:
-    """available() for a plugin whose solver is a Python module: (True, "") or (False, why not)."""
-    try:
-        importlib.import_module(module)
-    except Exception as error:  # an ImportError, or a broken binary that fails as it loads
-        return False, f"{module} is not importable: {error}{hint}"
-    return True, ""
 
 
 def finite_bounds(values: np.ndarray, big: float = 1e20) -> np.ndarray:

@@ -27,9 +27,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Limits, Solver, SolveResult, finite_bounds, importable, solver_output_to
+from .base import Limits, Solver, SolveResult, finite_bounds, solver_output_to
 from .describe import module_doc
 from .ipopt import OPTIONS, OTHERS, PROBE_TIME_S, REFUSED, STATUS, complaint
+from .modules import importable
 from .options import OptionSpec
 
 if TYPE_CHECKING:

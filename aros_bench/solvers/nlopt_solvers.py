@@ -22,6 +22,7 @@ import numpy as np
 
 from .base import Claim, CpuBudget, KnownFailure, Limits, Solver, SolveResult, StatusMap, solver_output_to
 from .describe import module_doc
+from .modules import importable, module_version
 from .options import Option, OptionSpec
 
 if TYPE_CHECKING:
@@ -74,22 +75,22 @@ class _Problem:
         self.upper = np.isfinite(nlp.ubg) & ~self.eq
         self.counts = {"f": 0, "g": 0, "jac": 0}
         self.best: tuple[float, float, np.ndarray] | None = None  # (violation, f, x)
-        self._g: tuple[bytes, np.ndarray] | None = None
-        self._jac: tuple[bytes, np.ndarray] | None = None
+        self._last: dict[str, tuple[bytes, np.ndarray]] = {}  # the last x and value, per function
 
     def g(self, x: np.ndarray) -> np.ndarray:
-        key = x.tobytes()
-        if self._g is None or self._g[0] != key:
-            self.counts["g"] += 1
-            self._g = key, self.nlp.g(x)
-        return self._g[1]
+        return self._at("g", x, self.nlp.g)
 
     def jac(self, x: np.ndarray) -> np.ndarray:
+        return self._at("jac", x, self.nlp.jac_dense)
+
+    def _at(self, what: str, x: np.ndarray, compute: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """The function at x, computed once for the x nlopt asks about several times in a row."""
         key = x.tobytes()
-        if self._jac is None or self._jac[0] != key:
-            self.counts["jac"] += 1
-            self._jac = key, self.nlp.jac_dense(x)
-        return self._jac[1]
+        last = self._last.get(what)
+        if last is None or last[0] != key:
+            self.counts[what] += 1
+            last = self._last[what] = key, compute(x)
+        return last[1]
 
     def objective(self, x: np.ndarray, grad: np.ndarray) -> float:
         if self.budget.spent():
@@ -135,18 +136,10 @@ class NloptSolver(Solver):
         }
 
     def available(self) -> tuple[bool, str]:
-        try:
-            import nlopt  # noqa: F401
-        except ImportError as error:
-            return False, f"nlopt not importable: {error}"
-        return True, ""
+        return importable("nlopt")
 
     def version(self) -> str | None:
-        try:
-            import nlopt
-        except ImportError:
-            return None
-        return str(nlopt.__version__)
+        return module_version("nlopt")
 
     def _optimizer(self, nlp: CompiledNLP, options: dict[str, Any]) -> Any:
         import nlopt

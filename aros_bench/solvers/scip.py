@@ -41,11 +41,11 @@ from .base import (
     Solver,
     SolveResult,
     StatusMap,
-    importable,
     in_worker,
     solver_output_to,
 )
 from .describe import module_doc
+from .modules import importable
 from .options import KIND_NAMES, Option, OptionSpec, fits
 
 if TYPE_CHECKING:

@@ -31,6 +31,7 @@ import numpy as np
 
 from .base import Claim, CpuBudget, KnownFailure, Limits, Solver, SolveResult, StatusMap, solver_output_to
 from .describe import module_doc
+from .modules import importable, module_version
 from .options import Option, OptionSpec
 
 if TYPE_CHECKING:  # scipy loads when a solve or a probe needs it, not to read this plugin's facts
@@ -181,18 +182,10 @@ class ScipySolver(Solver):
             self.check_options = {"hs071_solved_and_verified": HS071_SETTINGS}
 
     def available(self) -> tuple[bool, str]:
-        try:
-            import scipy.optimize  # noqa: F401
-        except ImportError as error:
-            return False, f"scipy not importable: {error}"
-        return True, ""
+        return importable("scipy.optimize")
 
     def version(self) -> str | None:
-        try:
-            import scipy
-        except ImportError:
-            return None
-        return str(scipy.__version__)
+        return module_version("scipy")
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         from scipy.optimize import Bounds, NonlinearConstraint, minimize

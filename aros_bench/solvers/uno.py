@@ -27,8 +27,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import Claim, CpuBudget, Limits, Solver, SolveResult, StatusMap, importable, solver_output_to
+from .base import Claim, CpuBudget, Limits, Solver, SolveResult, StatusMap, solver_output_to
 from .describe import module_doc
+from .modules import importable
 from .options import Option, OptionSpec
 
 if TYPE_CHECKING:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +27,7 @@ from ..problem.instance import Instance
 from ..solvers import registry
 from ..solvers.base import Solver, cpu_kill_s
 from ..store.records import OPTIONS_FIELD, Record, provenance, resume_key
-from .worker import ChildExit, Worker, backstop_words, in_child, worker_memory_cap
+from .worker import ChildExit, Interrupts, Worker, backstop_words, in_child, worker_memory_cap
 
 
 def job_key(
@@ -106,6 +107,14 @@ class SweepContext:
     def memory_cap(self) -> int:
         """Bytes of address space one solve may take: the host's memory shared by its workers + 1."""
         return worker_memory_cap(self.workers_on_host or self.jobs)
+
+
+@dataclass(frozen=True)
+class Hooks:
+    """What a backend calls back while it runs a sweep's jobs."""
+
+    finished: Callable[[Job, Record], None]  # each job's record, as the job ends
+    interrupts: Interrupts  # checked between jobs: Ctrl-C and SIGTERM stop the sweep
 
 
 def solve_job(job: Job, context: SweepContext) -> Record:

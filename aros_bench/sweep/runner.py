@@ -26,7 +26,7 @@ from ..store.records import RECORDS_JSONL, Record, append_record, write_csv
 from ..store.view import record_key
 from .backends.local import LocalBackend
 from .config import SweepConfig
-from .jobs import Job, SweepContext, job_key, without_options
+from .jobs import Hooks, Job, SweepContext, job_key, without_options
 from .planning import Skipped, planned_instances
 from .prep_bound import describe, prepared_within
 from .prep_cost import NOTE_S, instance_cost, prepare_bound_s
@@ -48,13 +48,7 @@ class Backend(Protocol):
         """What the progress display says about it (-j N; the Dask dashboard's address)."""
         ...
 
-    def execute(
-        self,
-        jobs: list[Job],
-        context: SweepContext,
-        finished: Callable[[Job, Record], None],
-        interrupts: Interrupts,
-    ) -> None: ...
+    def execute(self, jobs: list[Job], context: SweepContext, hooks: Hooks) -> None: ...
 
 
 class Sweep:
@@ -198,7 +192,7 @@ class Sweep:
                 jobs = self.plan()
                 self.total = len(jobs)
                 self.progress(0, self.total, "", "")
-                self.backend.execute(jobs, self.context, self._finished, interrupts)
+                self.backend.execute(jobs, self.context, Hooks(self._finished, interrupts))
         finally:
             if (self.out_dir / RECORDS_JSONL).is_file():
                 write_csv(self.out_dir)  # once, from every line (also after Ctrl-C)

@@ -25,7 +25,7 @@ from ...judge.status import Status
 from ...problem.scene import scene_file_label
 from ...store.files import write_bytes_atomic
 from ...store.records import Record, provenance
-from ..jobs import Job, SweepContext, unsolved_record
+from ..jobs import Hooks, Job, SweepContext, unsolved_record
 from ..worker import Interrupts
 from .dask_task import ATTEMPTS, OtherVersion, TaskResult, attempts_topic, solve_task, worker_identity
 
@@ -51,16 +51,10 @@ class DaskBackend:
         board = f", dashboard {self.dashboard}" if self.dashboard else ""
         return f"dask, {self.jobs} worker{'' if self.jobs == 1 else 's'}{board}"
 
-    def execute(
-        self,
-        jobs: list[Job],
-        context: SweepContext,
-        finished: Callable[[Job, Record], None],
-        interrupts: Interrupts,
-    ) -> None:
-        run = _Run(self.client, context, finished)
+    def execute(self, jobs: list[Job], context: SweepContext, hooks: Hooks) -> None:
+        run = _Run(self.client, context, hooks.finished)
         try:
-            run.loop(deque(enumerate(jobs)), interrupts)
+            run.loop(deque(enumerate(jobs)), hooks.interrupts)
         finally:  # Ctrl-C included: nothing of this sweep stays queued on the cluster
             if run.running and self.client.status == "running":
                 self.client.cancel(list(run.running), force=True)

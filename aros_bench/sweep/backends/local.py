@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 from ...nlp.prepared import instance_key
 from ...store.records import Record
-from ..jobs import Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
+from ..jobs import Hooks, Job, SweepContext, job_record, prepares, share_preparation, start_job, warm
 from ..prep_bound import prepared_within
 from ..prep_cost import instance_cost, prepare_bound_s
 from ..worker import Interrupts, Worker, wait_any
@@ -29,14 +29,8 @@ class LocalBackend:
     def description(self) -> str:
         return f"-j {self.jobs}"
 
-    def execute(
-        self,
-        jobs: list[Job],
-        context: SweepContext,
-        finished: Callable[[Job, Record], None],
-        interrupts: Interrupts,
-    ) -> None:
-        """Run every job; `finished(job, record)` for each as it ends. On any exception (Ctrl-C
+    def execute(self, jobs: list[Job], context: SweepContext, hooks: Hooks) -> None:
+        """Run every job; `hooks.finished(job, record)` for each as it ends. On any exception (Ctrl-C
         included) every running worker is killed before it propagates."""
         by_instance: dict[tuple, list[Job]] = {}
         for job in jobs:
@@ -48,7 +42,7 @@ class LocalBackend:
         _share(jobs)
         running: list[tuple[Worker, Job]] = []
         try:
-            _loop(deque(jobs), running, context, finished, interrupts)
+            _loop(deque(jobs), running, context, hooks.finished, hooks.interrupts)
         except BaseException:  # Ctrl-C, SIGTERM/SIGHUP, a full disk: no worker outlives the sweep
             for worker, _ in running:
                 worker.abandon()
