@@ -35,7 +35,7 @@ from pathlib import Path
 from markdown_it import MarkdownIt
 
 from ..errors import UserError
-from ..judge.record_view import COLLIDES, OPTIMAL, Records, RecordView, views
+from ..judge.record_view import COLLIDES, OPTIMAL, Records, RecordView, grid_label, views
 from ..store.files import write_text_atomic
 from ..store.reading import read_run_records
 from . import figures, profiles, sgm
@@ -130,11 +130,9 @@ MOTION_FIGURES = (
 
 def _motion_heading(record: dict) -> str:
     start = f", start {record['start']}" if record.get("start") else ""
-    if RecordView.of(record).grid == "adaptive":
-        grid = f"adaptive from Δ = {float(record['dt']):g} ({record.get('rounds')} rounds)"
-    else:
-        grid = f"Δ = {float(record['dt']):g}"
-    return f"{record['problem']}, {grid} — {record['solver']}{start}"
+    view = RecordView.of(record)
+    rounds = f" ({record.get('rounds')} rounds)" if view.grid == "adaptive" else ""
+    return f"{view.problem}, {grid_label(float(record['dt']), view.grid)}{rounds} — {view.solver}{start}"
 
 
 def _motion_text(record: dict) -> str:
