@@ -105,3 +105,25 @@ def test_a_view_is_read_once_and_frozen():
         view.grid = "adaptive"  # type: ignore[misc]
     renamed = view.with_problem("P1b (P1.toml 00000000)")
     assert renamed.problem != view.problem and renamed.raw is record and record["problem"] == "P1b"
+
+
+def test_the_clock_split_of_an_old_record_follows_from_its_grid():
+    """plan_s and judge_s (schema 7): on a fixed grid a planner pays the solve alone and every check
+    was judgement, so an older fixed record reads plan_s = cpu_s and judge_s = check_s; an older
+    adaptive record mixed the loop's checks into check_s, so its split is unknown, never guessed."""
+    fixed = RecordView.of(old_pb(check_s=0.04))
+    assert (fixed.plan_s, fixed.judge_s) == (0.25, 0.04)
+    adaptive = RecordView.of(old_pb(check_s=0.04, grid="adaptive", schema_version=6))
+    assert (adaptive.plan_s, adaptive.judge_s) == (None, None)
+    new = RecordView.of(old_pb(check_s=0.04, grid="adaptive", plan_s=0.3, judge_s=0.01, schema_version=7))
+    assert (new.plan_s, new.judge_s) == (0.3, 0.01)
+
+
+def test_table_3_shows_what_planning_costs_not_the_checks():
+    from aros_bench.report.tables import render
+
+    record = old_pb(grid="adaptive", rounds=3, check_s=9.0, plan_s=0.5, judge_s=0.125, certified=True)
+    text = render([record], "3", "markdown")
+    assert "Plan (s)" in text and "Judge (s)" in text and "Check (s)" not in text
+    row = next(line for line in text.splitlines() if line.startswith("| ipopt"))
+    assert "0.500" in row and "0.125" in row and "9.000" not in row

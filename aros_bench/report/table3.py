@@ -1,8 +1,9 @@
 """Table 3: the continuous-time view of Pb (docs/continuous.md §4), beside the paper's two.
 
 For every Pb problem and solver, one row per grid the records hold: each fixed Δ (coarsest first)
-and the adaptive loop. Columns: objective (marked as in Table 2), the solver's CPU, the checks'
-CPU (dense check, scans, certificate), the rows the solver saw, collision-free on the dense check
+and the adaptive loop. Columns: objective (marked as in Table 2), the solver's CPU, what planning
+costs (plan_s: the solver and the method's own scans and certificates) and what our independent
+judgement costs (judge_s), the rows the solver saw, collision-free on the dense check
 (clearance 0) and certified (the model's clearances, proven on all of [0, 1]); format.EMPTY
 (—) where not asked or not recorded.
 Start 0 only; CPU is the median over repeats. Problems that share a name but not a scene file
@@ -26,7 +27,8 @@ if TYPE_CHECKING:  # pandas loads when the table is built, not with the registry
     import pandas as pd
 
 CAPTION = "Pb in continuous time: fixed grids and the adaptive exchange method (start 0)"
-COLUMNS = ("Solver", "Grid", "Obj.", "CPU (s)", "Check (s)", "Rows", "Collision-free", "Certified")
+COLUMNS: tuple[str, ...] = ("Solver", "Grid", "Obj.", "CPU (s)", "Plan (s)", "Judge (s)", "Rows")
+COLUMNS += ("Collision-free", "Certified")
 CSV_COLUMNS = (
     "problem",
     "solver",
@@ -37,6 +39,8 @@ CSV_COLUMNS = (
     "objective",
     "cpu_s",
     "check_s",
+    "plan_s",
+    "judge_s",
     "rows",
     "collision_free",
     "certified",
@@ -46,7 +50,9 @@ CSV_COLUMNS = (
 NOTES = (
     "Grid: fixed Δ imposes the rows at the grid's instants; adaptive starts from the Δ shown and adds "
     "rows wherever the exchange method finds them needed (k rounds). CPU - the solver's calls "
-    "(summed over rounds); Check - the dense check, the loop's scans and the certificate. "
+    "(summed over rounds); Plan - what a planner pays: CPU and the exchange method's own scans and "
+    "certificates (= CPU on a fixed grid); Judge - our independent judgement of the answer: every "
+    "row re-checked, the dense check and the certificate (not part of planning). "
     "Collision-free - no sphere inside an object at τ = j/1000 (clearance 0); Certified - every row "
     "with the model's clearances proven ≥ 1 − 1e−6 on all of [0, 1]; "
     f"{EMPTY} not asked or not recorded. "
@@ -58,8 +64,11 @@ NOTES = (
 
 
 def _median(records: list[RecordView], key: str) -> float | None:
-    values = [v for v in (number_or_none(r.get(key)) for r in records) if v is not None]
-    return statistics.median(values) if values else None
+    """The median over repeats of a typed field of the view if it has one, else of the raw key."""
+    typed = key in RecordView.__dataclass_fields__
+    values = [number_or_none(getattr(r, key) if typed else r.get(key)) for r in records]
+    found = [v for v in values if v is not None]
+    return statistics.median(found) if found else None
 
 
 def _grid_key(record: RecordView) -> tuple:
@@ -94,6 +103,8 @@ def rows(records: Records) -> pd.DataFrame:
                         "objective": first.verifiable_objective if first.kind in WITH_NUMBER else None,
                         "cpu_s": _median(group, "cpu_s"),
                         "check_s": _median(group, "check_s"),
+                        "plan_s": _median(group, "plan_s"),
+                        "judge_s": _median(group, "judge_s"),
                         "rows": first.get("rows_to_solver"),
                         "collision_free": first.get("collision_free"),
                         "certified": first.get("certified"),
@@ -116,7 +127,8 @@ def _texts(row: pd.Series) -> list[str]:
         grid,
         obj or EMPTY,
         fixed(row["cpu_s"], 3),
-        fixed(row["check_s"], 3),
+        fixed(row["plan_s"], 3),
+        fixed(row["judge_s"], 3),
         EMPTY if missing(row["rows"]) else str(int(row["rows"])),
         yes_no(row["collision_free"]),
         yes_no(row["certified"]),
@@ -134,7 +146,7 @@ class Table3Spec(RecordTable["pd.DataFrame"]):
     name = "Table 3"
     label = "tab:aros-table3"
     columns = COLUMNS
-    tabular = "llrrrrcc"
+    tabular = "llrrrrrcc"
     empty = "No Pb records."
     starts_refusal = "shows start 0 only"
 

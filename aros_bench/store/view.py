@@ -48,6 +48,8 @@ class StoredRecord:
     status: str
     objective: float | None  # as recorded (see verifiable_objective)
     cpu_s: float | None
+    plan_s: float | None  # older records: cpu_s on a fixed grid (the definition), else unknown
+    judge_s: float | None  # older records: check_s on a fixed grid (all of it was judgement), else unknown
     time_limit_s: float | None
     max_violation: float | None
     feas_tol: float
@@ -72,20 +74,26 @@ class StoredRecord:
         sha = record.get("scene_sha256")
         scene_file = record.get("scene_file")
         tol = number_or_none(record.get("feas_tol"))
+        grid = str(record.get("grid") or "fixed")  # the one default older records need
+        cpu_s, plan_s, judge_s = (number_or_none(record.get(k)) for k in ("cpu_s", "plan_s", "judge_s"))
+        if "plan_s" not in record and grid == "fixed":  # schema < 7: the split follows from the grid
+            plan_s, judge_s = cpu_s, number_or_none(record.get("check_s"))
         return cls(
             raw=record,
             problem=str(record.get("problem")),
             part=part,
             dt=number_or_none(record.get("dt")) if part == "b" else None,
             n_steps=record.get("N_T"),
-            grid=str(record.get("grid") or "fixed"),  # the one default older records need
+            grid=grid,
             solver=str(record.get("solver")),
             start=_whole(record.get("start")),
             repeat=_whole(record.get("repeat")),
             perturbation=None if copy is None else _whole(copy),
             status=str(record.get("status")),
             objective=number_or_none(record.get("objective")),
-            cpu_s=number_or_none(record.get("cpu_s")),
+            cpu_s=cpu_s,
+            plan_s=plan_s,
+            judge_s=judge_s,
             time_limit_s=number_or_none(record.get("time_limit_s")),
             max_violation=number_or_none(record.get("max_violation")),
             feas_tol=FEAS_TOL if tol is None else tol,
