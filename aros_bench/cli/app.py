@@ -129,19 +129,30 @@ def list_command(what: str, as_json: bool, fmt: str, under: Path) -> None:
 @cli.command("export")
 @problem_options
 @click.option("--format", "fmt", type=click.Choice(["nl", "gms"]), required=True)
+@click.option(
+    "--form",
+    type=click.Choice(["trig", "poly"]),
+    default="trig",
+    show_default=True,
+    help="poly: Pa lifted into a QCQP (sin, cos and the kinematics' products as variables; docs/global.md).",
+)
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Output file.")
 @click.option("--force", is_flag=True, help="Overwrite existing files.")
-def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, out, force) -> None:
+def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, form, out, force) -> None:
     """Write the full model as AMPL .nl (with .row/.col) or GAMS .gms, for NEOS as the paper did."""
     from ..judge.reference import problem_instance
     from ..models.catalog import resolve_scene
     from ..models.export import default_export_name, write_model
+    from ..models.lifted import build_poly_model
     from ..models.pyomo_model import build_model
 
     scene, part = resolve_scene(problem, scene_file, part)
+    if form == "poly" and part != "a":
+        raise UserError("--form poly is the lifted form of Pa only (--part a); Pb stays in the trig form")
     instance = problem_instance(scene, part, dt, parse_angles(theta_f_deg))
-    target = out or Path(default_export_name(instance.name, dt, fmt))
-    problem_model = build_model(instance)
+    name = instance.name if form == "trig" else f"{instance.name}_poly"
+    target = out or Path(default_export_name(name, dt, fmt))
+    problem_model = build_model(instance) if form == "trig" else build_poly_model(instance)
     from ..store.targets import check_target
 
     check_target(target, force=force)

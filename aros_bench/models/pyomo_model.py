@@ -82,7 +82,7 @@ def _relation(row: Row):
     return pyo.inequality(row.lower, row.body, row.upper)
 
 
-def _add_rows(model: pyo.ConcreteModel, rows: list[Row]) -> None:
+def add_rows(model: pyo.ConcreteModel, rows: list[Row]) -> None:
     blocks: OrderedDict[str, list[Row]] = OrderedDict()
     for row in rows:
         blocks.setdefault(row.block, []).append(row)
@@ -111,7 +111,7 @@ def build_model(instance: Instance) -> ProblemModel:
     for component in KEPT.values():
         model.add_component(component, pyo.Expression(pyo.Any))
     theta = [variable[j] for j in JOINTS]
-    _add_rows(model, model_rows(instance, theta, PyomoOps(model)))
+    add_rows(model, model_rows(instance, theta, PyomoOps(model)))
     theta0 = instance.scene.robot.theta_home_rad
     model.objective = pyo.Objective(
         expr=sum((float(theta0[j - 1]) - variable[j]) ** 2 for j in JOINTS), sense=pyo.minimize
@@ -126,5 +126,5 @@ def with_working_rows(problem: ProblemModel, keys: list[tuple[float, int, str]])
         model = problem.model.clone()
     variable = model.component(problem.variable.local_name)
     theta = [variable[j] for j in JOINTS]
-    _add_rows(model, working_rows(problem.instance, keys, theta, PyomoOps(model)))
+    add_rows(model, working_rows(problem.instance, keys, theta, PyomoOps(model)))
     return model

@@ -1,0 +1,156 @@
+"""Pa in its second algebraic form, `poly`: the same rows (models/rows.py), lifted into a QCQP.
+
+The trig model's rows are trigonometric in θ and nest the kinematic chain many levels deep, which
+leaves a spatial branch-and-bound little to bound. The lifted form builds the very same rows with
+another number type (`LiftedOps`), so the kinematics are not written twice:
+
+- each free joint j gets variables s_j, c_j with the trig-defining rows s_j = sin θ_j, c_j = cos θ_j
+  and the valid row s_j² + c_j² = 1; their bounds are the ranges of sin and cos over the joint's
+  limits;
+- every intermediate the kinematics name (frame entries, frame origins, sphere centres) that is
+  quadratic becomes a variable with a defining row `lifted[key] = its expression`, bounded:
+  rotation entries in [−1, 1], points within the chain's total length of the base (the triangle
+  inequality); an affine one stays an expression of the variables already made;
+- joint limits stay rows (M counts them) and become the θ variables' bounds too.
+
+Every defining row is then at most bilinear (an entry of the parent frame times s_j, c_j or a
+constant), and so is every model row (palm position, orientation, ellipsoid margins). Joints that
+Pa fixes (the fingers) stay numbers. docs/global.md says why this helps and what a bound is.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pyomo.environ as pyo
+
+from ..errors import UserError
+from ..problem.instance import JOINTS, Instance
+from ..robot.frames import Scalar, is_number
+from .pyomo_model import ProblemModel, add_rows
+from .rows import model_rows
+
+FORMS = ("trig", "poly")
+AXES = ("x", "y", "z")
+
+
+def sin_range(low: float, high: float) -> tuple[float, float]:
+    """min and max of sin over [low, high] (rad): the ends and every crest or trough inside."""
+    values = [math.sin(low), math.sin(high)]
+    k = math.ceil((low - math.pi / 2) / math.pi)
+    while math.pi / 2 + k * math.pi <= high:
+        values.append(1.0 if k % 2 == 0 else -1.0)
+        k += 1
+    return min(values), max(values)
+
+
+def cos_range(low: float, high: float) -> tuple[float, float]:
+    """min and max of cos over [low, high] (rad)."""
+    return sin_range(low + math.pi / 2, high + math.pi / 2)
+
+
+def point_bound_mm(instance: Instance) -> float:
+    """Every point of the chain (frame origins, finger points, sphere centres) lies within this
+    distance of the base origin: the sum of every link length of the arm and the fingers."""
+    robot = instance.scene.robot
+    arm = sum(abs(v) for v in robot.a_mm) + sum(abs(v) for v in robot.d_mm)
+    finger = abs(robot.Aw_mm) + abs(robot.A1_mm) + abs(robot.A2_mm) + abs(robot.A3_mm) + abs(robot.D3_mm)
+    return float(arm + finger)
+
+
+class LiftedOps:
+    """The kinematics' number type for the poly form: sin and cos of a free joint are its lifted
+    variables; every named intermediate becomes a bounded variable with its defining row."""
+
+    def __init__(self, model: pyo.ConcreteModel, theta: pyo.Var, instance: Instance):
+        self.model, self.theta = model, theta
+        self.origin = tuple(float(v) for v in instance.scene.robot.base_origin_mm)
+        self.reach = point_bound_mm(instance)
+        self.index = {id(theta[j]): j for j in JOINTS if not theta[j].fixed}
+        model.lifted = pyo.Var(pyo.Any, dense=False)
+        model.lifted_def = pyo.Constraint(pyo.Any)
+
+    def _joint(self, angle: Scalar) -> int:
+        joint = self.index.get(id(angle))
+        if joint is None:
+            raise UserError("the poly form lifts sin and cos of a free joint only")
+        return joint
+
+    def sin(self, angle: Scalar) -> Scalar:
+        if is_number(angle) or angle.is_fixed():
+            return math.sin(pyo.value(angle))
+        return self.model.sin_theta[self._joint(angle)]
+
+    def cos(self, angle: Scalar) -> Scalar:
+        if is_number(angle) or angle.is_fixed():
+            return math.cos(pyo.value(angle))
+        return self.model.cos_theta[self._joint(angle)]
+
+    def keep(self, kind: str, key: tuple, value: Scalar) -> Scalar:
+        if is_number(value) or value.polynomial_degree() <= 1:
+            return value  # a number or affine in variables already made: a product of two stays quadratic
+        index = (kind, *key)
+        variable = self.model.lifted[index]
+        if kind == "frame" and str(key[-1]).startswith("R"):
+            variable.setlb(-1.0), variable.setub(1.0)
+        else:  # a point: frame origin, finger point or sphere centre, mm
+            axis = AXES.index(str(key[-1]))
+            variable.setlb(self.origin[axis] - self.reach), variable.setub(self.origin[axis] + self.reach)
+        self.model.lifted_def[index] = variable == value
+        return variable
+
+    def at(self, prefix: tuple) -> LiftedOps:
+        return self  # Pa has no time points
+
+
+def build_poly_model(instance: Instance) -> ProblemModel:
+    """The ConcreteModel of a Pa in the poly form: the trig model's rows and objective over the
+    lifted variables (module docstring), rows in docs/model.md's order, then the lifting rows."""
+    if instance.part != "a":
+        raise UserError("the poly form is of Pa only (--part a); Pb stays in the trig form")
+    model = pyo.ConcreteModel(name=f"{instance.name}_poly")
+    robot = instance.scene.robot
+    start = instance.start_rad
+    theta = pyo.Var(JOINTS, initialize={j: float(start[j - 1]) for j in JOINTS})
+    model.add_component("theta_f", theta)
+    for joint, value in instance.fixed.items():
+        theta[joint].fix(value)
+    free = [j for j in JOINTS if not theta[j].fixed]
+    for j in free:
+        theta[j].setlb(float(robot.theta_min_rad[j - 1])), theta[j].setub(float(robot.theta_max_rad[j - 1]))
+    limits = {j: (float(robot.theta_min_rad[j - 1]), float(robot.theta_max_rad[j - 1])) for j in free}
+    model.sin_theta = pyo.Var(free, bounds=lambda m, j: sin_range(*limits[j]))
+    model.cos_theta = pyo.Var(free, bounds=lambda m, j: cos_range(*limits[j]))
+    for j in free:
+        model.sin_theta[j].value = math.sin(float(start[j - 1]))
+        model.cos_theta[j].value = math.cos(float(start[j - 1]))
+    model.trig_sin = pyo.Constraint(free, rule=lambda m, j: m.sin_theta[j] == pyo.sin(theta[j]))
+    model.trig_cos = pyo.Constraint(free, rule=lambda m, j: m.cos_theta[j] == pyo.cos(theta[j]))
+    model.trig_circle = pyo.Constraint(free, rule=lambda m, j: m.sin_theta[j] ** 2 + m.cos_theta[j] ** 2 == 1)
+    ops = LiftedOps(model, theta, instance)
+    add_rows(model, model_rows(instance, [theta[j] for j in JOINTS], ops))
+    theta0 = robot.theta_home_rad
+    model.objective = pyo.Objective(
+        expr=sum((float(theta0[j - 1]) - theta[j]) ** 2 for j in JOINTS), sense=pyo.minimize
+    )
+    return ProblemModel(instance=instance, model=model, variable=theta)
+
+
+def lift_point(model: pyo.ConcreteModel, theta_rad: list[float]) -> None:
+    """Set every variable of a poly model from the 11 joint angles (rad): θ, their sines and
+    cosines, then each lifted variable from its defining row, in the order they were made."""
+    for j in JOINTS:
+        if not model.theta_f[j].fixed:
+            model.theta_f[j].value = float(theta_rad[j - 1])
+    for j in model.sin_theta:
+        model.sin_theta[j].value = math.sin(float(theta_rad[j - 1]))
+        model.cos_theta[j].value = math.cos(float(theta_rad[j - 1]))
+    for index in model.lifted_def:
+        row = model.lifted_def[index]
+        model.lifted[index].value = pyo.value(_defining_expression(row, model.lifted[index]))
+
+
+def _defining_expression(row, variable):
+    """The expression a lifted variable stands for, from its row `variable == expression`."""
+    left, right = row.expr.args
+    return right if left is variable else left
