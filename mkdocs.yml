@@ -37,6 +37,7 @@ nav:
       - Pb in continuous time: continuous.md
       - Human-likeness: motion.md
       - Sweeps on Dask: distributed.md
+      - Global optima of Pa: global.md
   - Results:
       - Tables 1–2: results.md
       - Table 3, continuous time: continuous-results.md
