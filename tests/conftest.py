@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from aros_bench.models.catalog import resolve_scene
@@ -12,8 +11,3 @@ def scenes():
 @pytest.fixture(scope="session")
 def robot(scenes):
     return scenes["P1"].robot
-
-
-def random_postures(robot, count, seed=0):
-    rng = np.random.default_rng(seed)
-    return rng.uniform(robot.theta_min_rad, robot.theta_max_rad, size=(count, 11))

@@ -1,7 +1,7 @@
 import json
 
 from click.testing import CliRunner
-from test_models import PAPER_M
+from support.paper import PAPER_M
 
 from aros_bench.cli.app import cli
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pyomo.environ as pyo
 import pytest
-from hs071 import hs071
 from pyomo.core.expr.calculus.derivatives import Modes, differentiate
+from support.hs071 import hs071
 
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance
@@ -117,7 +117,7 @@ def test_constant_row_that_fails_is_user_error():
 
 
 def test_hs071_compiles():
-    nlp = compile_model(hs071())
+    nlp = hs071()
     assert (nlp.n, nlp.m) == (4, 2)
     assert nlp.f(np.array([1.0, 5, 5, 1])) == pytest.approx(16.0)
     assert list(nlp.lbx) == [1.0] * 4

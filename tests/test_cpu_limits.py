@@ -19,12 +19,12 @@ import time
 from pathlib import Path
 
 import pytest
-from fake_solvers import FakeSolver
-from hs071 import hs071
+from support.fake_solvers import FakeSolver
+from support.hs071 import hs071
 
 from aros_bench.errors import UserError
 from aros_bench.judge.cpu_limit import cpu_limited, soft_limit_s, used_cpu_s
-from aros_bench.nlp.compiled import CompiledNLP, compile_model
+from aros_bench.nlp.compiled import CompiledNLP
 from aros_bench.solvers import base, registry
 from aros_bench.solvers.ampl import AmplSolver
 from aros_bench.solvers.base import WORKER_ENV, Claim, Limits, cpu_kill_s, wall_backstop_s
@@ -186,7 +186,7 @@ def test_setup_is_not_charged_to_the_solve(fakes, tmp_path, monkeypatch):
 # --- each plugin's own clock ------------------------------------------------------------------------
 @pytest.fixture
 def hs071_nlp() -> CompiledNLP:
-    return compile_model(hs071())
+    return hs071()
 
 
 def slowed(nlp: CompiledNLP, pause) -> CompiledNLP:

@@ -15,9 +15,9 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from dask_preload import KILLER
-from dask_preload import register as register_killer
-from interruptible import WAIT_S, finish, sigint_default, wait_for
+from support.dask_preload import KILLER
+from support.dask_preload import register as register_killer
+from support.interruptible import WAIT_S, finish, sigint_default, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.solvers import registry
@@ -84,7 +84,7 @@ class Cluster:
         for _ in range(count):
             command = [DASK_SCRIPT, "worker", self.address, "--nthreads", "1", "--host", "127.0.0.1"]
             command += [*LOOPBACK_DASHBOARD, "--nanny" if nanny else "--no-nanny"]
-            command += ["--preload", "dask_preload"]
+            command += ["--preload", "support.dask_preload"]
             self.workers.append(self._start(command, env))
 
     def wait_for_workers(self, count: int) -> None:

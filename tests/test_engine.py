@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from interruptible import children, finish, sigint_default, wait_for
+from support.interruptible import children, finish, sigint_default, wait_for
 
 from aros_bench.models.catalog import resolve_instance
 from aros_bench.models.pyomo_model import build_model

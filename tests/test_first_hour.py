@@ -8,7 +8,7 @@ import signal
 
 import numpy as np
 import pytest
-from fake_solvers import FakeSolver
+from support.fake_solvers import FakeSolver
 
 from aros_bench.cli.progress import plain_lines
 from aros_bench.solvers import registry

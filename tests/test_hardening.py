@@ -5,7 +5,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from interruptible import Process, finish, process, sigint_default, wait_for
+from support.interruptible import Process, finish, process, sigint_default, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.store.reading import read_records

@@ -7,8 +7,8 @@ import sys
 import time
 
 import pytest
-from fake_solvers import FakeSolver
-from interruptible import Process, finish, sigint_default, solve_workers, wait_for
+from support.fake_solvers import FakeSolver
+from support.interruptible import Process, finish, sigint_default, solve_workers, wait_for
 
 from aros_bench.judge.solve import solve_one
 from aros_bench.nlp.prepared import prepare

@@ -2,10 +2,10 @@ import math
 
 import numpy as np
 import pytest
-import reference_fk
-from conftest import random_postures
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import reference_fk
+from support.postures import random_postures
 
 from aros_bench.models.geometry import ellipsoid_margin
 from aros_bench.problem.grip import grip_geometry

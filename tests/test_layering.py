@@ -223,3 +223,57 @@ def test_the_circle_check_sees_a_planted_one():
     assert graph["aros_bench.report.probe_c"] == {"aros_bench.report.probe_a"}
     names = ["aros_bench.report.probe_a", "aros_bench.report.probe_b", "aros_bench.report.probe_c"]
     assert import_cycles(graph) == [names]
+
+
+# ------------------------------------------------------------------------------------------- tests/
+TESTS = Path(__file__).resolve().parent
+SUPPORT = "support"  # tests/support: what test modules share besides conftest.py's fixtures
+
+
+def names_of_test_modules(root: Path = TESTS) -> set[str]:
+    """The names a test module or a conftest.py would be imported by (tests/ has no packages but
+    support/, so each is known by its file's stem)."""
+    return {p.stem for p in root.rglob("*.py") if p.stem == "conftest" or p.stem.startswith("test_")}
+
+
+def imported_test_modules(path: Path, known: set[str], source: str | None = None) -> list[str]:
+    """The test modules (or conftest.py) a file under tests/ imports, lazy imports included;
+    `source` stands in for the file's text."""
+    text = path.read_text(encoding="utf-8") if source is None else source
+    found = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            names = [node.module.split(".")[0]]
+        elif isinstance(node, ast.Import):
+            names = [alias.name.split(".")[0] for alias in node.names]
+        else:
+            continue
+        found += [name for name in names if name in known]
+    return found
+
+
+def test_no_test_module_imports_another():
+    """A test module takes what it shares from tests/support or a fixture, never from another test
+    module: each stays runnable alone, and moving one breaks no other."""
+    known = names_of_test_modules()
+    wrong = [
+        f"{p.relative_to(TESTS)}: imports {name}"
+        for p in sorted(TESTS.rglob("*.py"))
+        for name in imported_test_modules(p, known)
+    ]
+    assert not wrong
+    assert (TESTS / SUPPORT / "__init__.py").is_file()
+
+
+def test_the_test_import_check_sees_a_planted_one():
+    source = (
+        "from test_tables import record\nimport conftest, json\n"
+        "def f():\n    from test_models import PAPER_M\n"
+        "from support.records import record\nfrom . import helper\n"
+    )
+    known = {"test_tables", "test_models", "conftest"}
+    assert imported_test_modules(TESTS / "probe.py", known, source) == [
+        "test_tables",
+        "conftest",
+        "test_models",
+    ]

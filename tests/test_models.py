@@ -1,7 +1,8 @@
 import numpy as np
 import pyomo.environ as pyo
 import pytest
-from conftest import random_postures
+from support.paper import PAPER_M
+from support.postures import random_postures
 
 from aros_bench.models.catalog import PAPER_DTS
 from aros_bench.models.pyomo_model import build_model
@@ -9,25 +10,6 @@ from aros_bench.models.rows import model_rows, model_size
 from aros_bench.problem.instance import bounce_posture_instance, final_posture_instance
 from aros_bench.problem.motion import time_grid
 from aros_bench.robot.kinematics import NUMPY
-
-PAPER_M = {  # Tables 1 and 2 of the paper
-    ("P1", None): 45,
-    ("P2", None): 66,
-    ("P3", None): 45,
-    ("P4", None): 66,
-    ("P1", 0.1): 579,
-    ("P1", 0.05): 1199,
-    ("P1", 0.025): 2439,
-    ("P2", 0.1): 768,
-    ("P2", 0.05): 1598,
-    ("P2", 0.025): 3258,
-    ("P3", 0.1): 579,
-    ("P3", 0.05): 1199,
-    ("P3", 0.025): 2439,
-    ("P4", 0.1): 768,
-    ("P4", 0.05): 1598,
-    ("P4", 0.025): 3258,
-}
 
 
 def instance_of(scene, dt):

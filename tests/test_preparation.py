@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from interruptible import finish, process, sigint_default, wait_for
+from support.interruptible import finish, process, sigint_default, wait_for
 
 from aros_bench import problems_dir
 from aros_bench.models.catalog import resolve_instance

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from test_tables import record
+from support.records import record
 
 from aros_bench.cli.app import main
 from aros_bench.report import compare, pairs, profiles, sgm

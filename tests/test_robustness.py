@@ -9,10 +9,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import reference_fk
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from interruptible import WAIT_S, finish, sigint_default, solve_workers, wait_for
+from support import reference_fk
+from support.interruptible import WAIT_S, finish, sigint_default, solve_workers, wait_for
 
 from aros_bench.cli.app import main
 from aros_bench.judge.status import STATUSES

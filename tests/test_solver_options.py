@@ -8,11 +8,10 @@ import math
 import re
 
 import pytest
-from hs071 import F_STAR, hs071
+from support.hs071 import F_STAR, hs071
 
 from aros_bench.cli.app import main
 from aros_bench.errors import UserError
-from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import registry
 from aros_bench.solvers.ampl import AmplSolver
 from aros_bench.solvers.base import Claim, Limits, OptionSpec
@@ -209,7 +208,7 @@ def test_solver_judges_undeclared_options(name, capfd):
 def test_cyipopt_solves_with_an_integer_tolerance(tmp_path):
     """cyipopt picks IPOPT's setter by the Python type: tol = 1 (a TOML integer) failed in the solve."""
     solver = usable("cyipopt")
-    nlp = compile_model(hs071())
+    nlp = hs071()
     options = solver_options("cyipopt", {"tol": 1, "acceptable_tol": 1})
     result = solver.solve(nlp, options, Limits(time_s=30.0, log_path=tmp_path / "cyipopt.log"))
     assert result.claim in (Claim.CONVERGED, Claim.ACCEPTABLE), result.solver_status
@@ -238,7 +237,7 @@ REACHES = {
 def test_undeclared_option_reaches_the_solver(name, tmp_path):
     solver = usable(name)
     options, acted = REACHES[name]
-    nlp = compile_model(hs071())
+    nlp = hs071()
     log = tmp_path / "solver.log"
     result = solver.solve(nlp, solver_options(name, options), Limits(time_s=30.0, log_path=log))
     text = log.read_text(errors="replace") if log.exists() else ""

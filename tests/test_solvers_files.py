@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hs071 import F_STAR, hs071
-from interruptible import wait_for
+from support.hs071 import F_STAR, hs071
+from support.interruptible import wait_for
 
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -24,7 +24,7 @@ X_STAR = np.array([1.0, 4.7429994, 3.8211503, 1.3794082])
 
 @pytest.fixture(scope="module")
 def nlp():
-    return compile_model(hs071())
+    return hs071()
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hs071 import F_STAR, hs071
+from support.hs071 import F_STAR, hs071, infeasible_hs071
 
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -55,7 +55,7 @@ def test_registered_names():
 
 
 def test_hs071(plugin, tmp_path):
-    nlp = compile_model(hs071())
+    nlp = hs071()
     result = solve(plugin, nlp, tmp_path)
     assert result.claim == Claim.CONVERGED, result.solver_status
     assert abs(nlp.f(result.x) - F_STAR) <= TOL * F_STAR
@@ -72,9 +72,7 @@ def test_p1a(plugin, p1a, tmp_path):
 
 
 def test_infeasible_hs071_is_not_converged(plugin, tmp_path):
-    model = hs071()
-    model.sphere.set_value(sum(model.x[i] ** 2 for i in model.x) == 200.0)
-    nlp = compile_model(model)
+    nlp = infeasible_hs071()
     result = solve(plugin, nlp, tmp_path)
     assert not (result.claim == Claim.CONVERGED and feasible(nlp, result.x))
 

@@ -3,10 +3,10 @@ tiny time limit."""
 
 import numpy as np
 import pytest
-from hs071 import F_STAR, hs071
+from support.hs071 import F_STAR, hs071, infeasible_hs071
 
 from aros_bench.errors import UserError
-from aros_bench.nlp.compiled import CompiledNLP, compile_model
+from aros_bench.nlp.compiled import CompiledNLP
 from aros_bench.solvers import nlopt_solvers, scipy_solvers
 from aros_bench.solvers.base import Claim, Limits, Solver
 
@@ -34,14 +34,12 @@ def violation(nlp: CompiledNLP, x: np.ndarray) -> float:
 
 @pytest.fixture(scope="module")
 def nlp() -> CompiledNLP:
-    return compile_model(hs071())
+    return hs071()
 
 
 @pytest.fixture(scope="module")
 def infeasible() -> CompiledNLP:
-    model = hs071()
-    model.sphere.set_value(sum(model.x[i] ** 2 for i in model.x) == 200.0)  # at most 100 on [1, 5]⁴
-    return compile_model(model)
+    return infeasible_hs071()  # Σ x² = 200: at most 100 on [1, 5]⁴
 
 
 def test_all_registered() -> None:

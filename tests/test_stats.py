@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from test_tables import record
+from support.records import record
 
 from aros_bench.cli.app import main
 from aros_bench.models.catalog import resolve_instance, resolve_scene

@@ -6,7 +6,7 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from fake_solvers import FakeSolver
+from support.fake_solvers import FakeSolver
 
 from aros_bench.errors import UserError
 from aros_bench.solvers import registry

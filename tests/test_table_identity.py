@@ -6,7 +6,7 @@ from __future__ import annotations
 import io
 
 import pandas as pd
-from test_tables import record
+from support.records import record
 
 from aros_bench.report import motion_table, table3
 from aros_bench.report.tables import render

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from fake_solvers import FakeSolver
+from support.fake_solvers import FakeSolver
 
 from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import dense_check, posture_at_many, verify_point

@@ -1,12 +1,11 @@
-"""Loaded by the test Dask workers (`dask worker --preload dask_preload`, tests/ on PYTHONPATH):
+"""Loaded by the test Dask workers (`dask worker --preload support.dask_preload`, tests/ on PYTHONPATH):
 its dask_setup registers the test-only solver that kills the Dask worker running it."""
 
 import os
 import signal
 
-from fake_solvers import FakeSolver
-
 from aros_bench.solvers import registry
+from support.fake_solvers import FakeSolver
 
 KILLER = "kills-its-dask-worker"
 
