@@ -26,8 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .interruptible import WAIT_S, sigint_default
+from .paths import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 ERROR = "aros-bench: error: "
 
 

@@ -2,12 +2,12 @@ import contextlib
 import dataclasses
 import io
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 from support.fake_solvers import FakeSolver
+from support.paths import REPO
 
 from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import dense_check, posture_at_many, verify_point
@@ -245,7 +245,7 @@ def test_run_bad_input_one_line_exit_2_nothing_written(tmp_path, args):
 
 
 def _scene_without_reference(tmp_path, enclosed: bool):
-    text = (Path(__file__).parents[1] / "problems" / "P3.toml").read_text()
+    text = (REPO / "problems" / "P3.toml").read_text()
     text = text[: text.index("[reference]")]
     if enclosed:  # a box around the wheel: no final posture exists
         text += (

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 from support.interruptible import Process, finish, process, sigint_default, wait_for
+from support.paths import REPO
 
 from aros_bench.cli.app import main
 from aros_bench.store.reading import read_records
@@ -385,7 +386,7 @@ def test_configs_and_baseline_are_found_outside_a_checkout(tmp_path, monkeypatch
 def test_package_data_lists_configs_and_the_baseline():
     import tomllib
 
-    data = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    data = tomllib.loads((REPO / "pyproject.toml").read_text())
     setuptools = data["tool"]["setuptools"]
     assert setuptools["package-dir"]["aros_bench.configs"] == "configs"
     assert setuptools["package-dir"]["aros_bench.results"] == "results"
@@ -403,7 +404,7 @@ def test_small_ones(p1a_run, tmp_path, capsys):
     assert main(["table", str(p1a_run)]) == 0
     table = capsys.readouterr().out
     assert "Table 1." in table and "No Pb records" not in table  # a Pa-only run shows Table 1 alone
-    baseline = (Path(__file__).resolve().parents[1] / "results" / "baseline.csv").read_text()
+    baseline = (REPO / "results" / "baseline.csv").read_text()
     assert "0.10000000000000001" not in baseline and ",0.1," in baseline
 
 

@@ -3,7 +3,9 @@
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "aros_bench"
+from support.paths import REPO, TESTS
+
+PACKAGE = REPO / "aros_bench"
 # A folder may import only folders of a lower rank (and itself); the top level is the ground floor.
 RANK = {"": 0, "robot": 1, "problem": 2, "models": 3, "nlp": 4, "solvers": 5, "store": 5}
 RANK |= {"continuous": 6, "judge": 7, "sweep": 8, "report": 8, "cli": 9}
@@ -226,7 +228,6 @@ def test_the_circle_check_sees_a_planted_one():
 
 
 # ------------------------------------------------------------------------------------------- tests/
-TESTS = Path(__file__).resolve().parent
 SUPPORT = "support"  # tests/support: what test modules share besides conftest.py's fixtures
 
 

@@ -5,7 +5,6 @@ which and which curves are out of view; the objective figure's log ticks are pla
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -14,6 +13,7 @@ import pytest
 matplotlib.use("Agg")
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from support.paths import REPO
 
 from aros_bench.models.geometry import ellipsoid_margin
 from aros_bench.models.margins import margins_at, object_names, theta_at
@@ -23,7 +23,7 @@ from aros_bench.report.page import _motion_text
 from aros_bench.report.ticks import plain_log_ticks
 from aros_bench.robot.kinematics import NUMPY, posture
 
-PAPER = Path(__file__).resolve().parents[1] / "results" / "paper" / "records.jsonl"
+PAPER = REPO / "results" / "paper" / "records.jsonl"
 
 
 def drawn(monkeypatch, module, make):

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.paths import REPO
 
 from aros_bench import problems_dir
 from aros_bench.cli.app import main
@@ -23,7 +24,6 @@ from aros_bench.problem.motion import time_grid
 from aros_bench.sweep import suite as suite_module
 from aros_bench.sweep.config import load_config
 
-REPO = Path(__file__).resolve().parents[1]
 SUITE = problems_dir() / "suite"
 
 

@@ -6,9 +6,9 @@ Each check runs in a fresh interpreter: in this one, other tests have loaded eve
 import json
 import subprocess
 import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import REPO
+
 SOLVING = ("casadi", "pyomo", "scipy")  # the model and the compiled NLP
 HEAVY = (*SOLVING, "pandas", "matplotlib", "dask")
 
@@ -28,7 +28,7 @@ for argv in {[list(c) for c in commands]!r}:
 print(json.dumps(found))
 """
     command = [sys.executable, "-c", script]
-    done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, check=True)
+    done = subprocess.run(command, capture_output=True, text=True, cwd=REPO, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 

@@ -18,6 +18,7 @@ import pytest
 from support.dask_preload import KILLER
 from support.dask_preload import register as register_killer
 from support.interruptible import WAIT_S, finish, sigint_default, wait_for
+from support.paths import REPO
 
 from aros_bench.cli.app import main
 from aros_bench.solvers import registry
@@ -29,8 +30,7 @@ from aros_bench.sweep.runner import Sweep
 
 pytest.importorskip("distributed")
 
-ROOT = Path(__file__).resolve().parents[1]
-CI_CONFIG = ROOT / "configs" / "ci.toml"
+CI_CONFIG = REPO / "configs" / "ci.toml"
 DASK_SCRIPT = str(Path(sys.executable).with_name("dask"))
 LOOPBACK_DASHBOARD = ["--dashboard-address", "127.0.0.1:0"]  # --no-dashboard still binds 0.0.0.0
 # Twelve solves of about a second each: enough for a worker to die in the middle of one.
@@ -75,12 +75,12 @@ class Cluster:
 
     def _start(self, command: list[str], env: dict[str, str]) -> subprocess.Popen:
         log = open(self.tmp_path / f"dask-{len(self.processes)}.log", "w")  # noqa: SIM115
-        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT / "tests")
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=REPO / "tests")
         self.processes.append(process)
         return process
 
     def add_workers(self, count: int, nanny: bool = False) -> None:
-        env = {**os.environ, "DASK_LOGGING__DISTRIBUTED": "critical", "PYTHONPATH": str(ROOT / "tests")}
+        env = {**os.environ, "DASK_LOGGING__DISTRIBUTED": "critical", "PYTHONPATH": str(REPO / "tests")}
         for _ in range(count):
             command = [DASK_SCRIPT, "worker", self.address, "--nthreads", "1", "--host", "127.0.0.1"]
             command += [*LOOPBACK_DASHBOARD, "--nanny" if nanny else "--no-nanny"]

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import re
 import sys
-from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from support.paths import REPO
 
 from aros_bench.cli.app import cli, main
 from aros_bench.report import cells
@@ -19,7 +19,7 @@ from aros_bench.solvers.describe import option_table, shown, status_table
 from aros_bench.store.records import provenance
 
 NAMES = registry.names()
-HARNESS_MD = Path(__file__).resolve().parents[1] / "docs" / "harness.md"
+HARNESS_MD = REPO / "docs" / "harness.md"
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -4,10 +4,10 @@ scene whose continuous problem has no solution, resume across grids."""
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from support.paths import REPO
 
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.certificate import CERTIFY_TOL
@@ -15,8 +15,6 @@ from aros_bench.models.margins import RowKey, margins_at, row_values
 from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.store.reading import read_records
 from aros_bench.sweep.config import load_config
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:

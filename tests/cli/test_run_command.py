@@ -9,6 +9,7 @@ import signal
 import numpy as np
 import pytest
 from support.fake_solvers import FakeSolver
+from support.paths import REPO
 
 from aros_bench.cli.progress import plain_lines
 from aros_bench.solvers import registry
@@ -77,11 +78,10 @@ def test_table_4_is_the_verdict_statistics(capsys):
 
 def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path, capsys):
     """Item 5: with the target moved, [reference] no longer holds, but Pa does not use it."""
-    from pathlib import Path
 
     from aros_bench.cli.app import main
 
-    text = (Path(__file__).parents[1] / "problems" / "P1.toml").read_text()
+    text = (REPO / "problems" / "P1.toml").read_text()
     moved = tmp_path / "moved.toml"
     moved.write_text(text.replace("position = [-600.0, 500.0, 1075.0]", "position = [-600.0, 450.0, 1075.0]"))
     assert main(["run", "--scene", str(moved), "--part", "a", "--out", str(tmp_path / "a")]) == 0
@@ -172,9 +172,8 @@ def test_dry_run_estimates_from_a_past_run_of_the_same_cells(capsys):
 def _quick_start(page: str, heading: str) -> list[list[str]]:
     """The `aros-bench` lines of the first sh block after `heading` in `page`."""
     import shlex
-    from pathlib import Path
 
-    text = (Path(__file__).parents[1] / page).read_text()
+    text = (REPO / page).read_text()
     block = text.split(heading, 1)[1].split("```sh", 1)[1].split("```", 1)[0]
     lines = [line.split(" #", 1)[0].strip() for line in block.splitlines()]
     return [shlex.split(line)[1:] for line in lines if line.startswith("aros-bench ")]

@@ -1,13 +1,11 @@
 """Each committed run's README.md is the page `aros-bench report RUN --no-figures` makes from its
 records (`make results-pages` writes them), so a results page never drifts from its records."""
 
-from pathlib import Path
-
 import pytest
+from support.paths import REPO
 
 from aros_bench.cli.app import main
 
-REPO = Path(__file__).resolve().parents[1]
 RUNS = ("paper", "continuous", "robustness", "suite")
 
 

@@ -14,13 +14,14 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from support.paths import REPO
 from support.records import record
 
 from aros_bench.cli.app import main
 from aros_bench.report import compare, pairs, profiles, sgm
 from aros_bench.store.reading import read_records
 
-CONTINUOUS = Path(__file__).resolve().parents[1] / "results" / "continuous"
+CONTINUOUS = REPO / "results" / "continuous"
 P1A = (("P1a", None, "fixed"), 0)
 P1B = (("P1b", 0.1, "fixed"), 0)
 
