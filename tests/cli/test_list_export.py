@@ -1,9 +1,12 @@
+from __future__ import annotations
+
 import json
+from pathlib import Path
 
 from click.testing import CliRunner
 from support.paper import PAPER_M
 
-from aros_bench.cli.app import cli
+from aros_bench.cli.app import cli, main
 
 THETA_F_DEG = "0,0,0,0,0,0,0,0,70.945236464,70.945236464,70.945236464"
 
@@ -30,3 +33,42 @@ def test_export_nl_header_counts(tmp_path):
     assert _nl_header(out) == (7, 66)
     assert (tmp_path / "p2a.row").read_text().splitlines()[0] == "position[x]"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_every_export_format_offered_writes_its_file(tmp_path, capsys):
+    from aros_bench.cli.app import export_command
+
+    offered = next(p for p in export_command.params if p.name == "fmt").type.choices
+    assert set(offered) == {"nl", "gms"}
+    for fmt in offered:
+        target = tmp_path / f"P2a.{fmt}"
+        assert main(["export", "--problem", "P2a", "--format", fmt, "--out", str(target)]) == 0
+        text = target.read_text()
+        assert text.strip()
+        if fmt == "gms":
+            assert "SOLVE GAMS_MODEL USING nlp minimizing" in text
+
+
+def test_list_runs_finds_every_run_under_a_folder(tmp_path, capsys):
+    """Item 13: `list runs` shows each run with its date, record count and status summary."""
+    import json
+
+    from aros_bench.cli.app import main
+
+    held = [json.loads(line) for line in Path("results/paper/records.jsonl").read_text().splitlines()[:3]]
+    statuses = ("optimal", "optimal", "time_limit")
+    for name in ("a", "deeper/b"):
+        folder = tmp_path / name
+        folder.mkdir(parents=True)
+        records = [
+            r | {"timestamp": "2026-12-21T08:00:00+00:00", "status": s}
+            for r, s in zip(held, statuses, strict=True)
+        ]
+        (folder / "records.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    (tmp_path / "empty").mkdir()
+    assert main(["list", "runs", "--under", str(tmp_path), "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["run"] for r in rows] == [str(tmp_path / "a"), str(tmp_path / "deeper/b")]
+    assert rows[0]["records"] == 3 and rows[0]["statuses"] == "optimal 2, time_limit 1"
+    assert rows[0]["date"] == "2026-12-21"
+    assert main(["list", "runs", "--under", str(tmp_path / "nowhere")]) == 2

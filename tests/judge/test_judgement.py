@@ -1,3 +1,7 @@
+"""The judgement of a solve (judge/status.py, judge/independent.py, judge/solve.py): a status from
+the solver's claim and our own check, the dense check between grid points, the start set, and the
+records `run` writes."""
+
 import contextlib
 import dataclasses
 import io
@@ -7,11 +11,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from support.fake_solvers import FakeSolver
-from support.paths import REPO
 
 from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import dense_check, posture_at_many, verify_point
-from aros_bench.judge.reference import reference_final_posture
 from aros_bench.judge.solve import solve_one
 from aros_bench.judge.status import Status, classify, uncertified, without_point, worker_lost
 from aros_bench.models.catalog import resolve_instance
@@ -25,8 +27,6 @@ from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
 from aros_bench.store.reading import read_records
 from aros_bench.store.records import RECORD_KEYS
-
-BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # docs/model.md §12
 
 
 class ClaimsSuccessAtStart(FakeSolver):
@@ -159,24 +159,6 @@ def test_footnote_4_with_the_best_known_final_posture(scenes):
     assert fine.collision_free is True
 
 
-@pytest.mark.parametrize("name", ["P1", "P2", "P3", "P4"])
-def test_stored_reference_is_a_verified_optimal_final_posture(scenes, name):
-    scene = scenes[name]
-    instance = final_posture_instance(scene)
-    check = verify_point(instance, scene.reference.theta_f_rad)
-    assert check.feasible, check.worst_row
-    assert check.objective <= BEST_KNOWN_PA[name] + 1e-6
-
-
-@pytest.mark.parametrize("name", ["P1", "P3"])
-def test_re_solving_reproduces_the_reference(scenes, name):
-    scene = scenes[name]
-    solve = reference_final_posture(scene, f"--problem {name}a")
-    assert solve.theta_f_rad is not None
-    np.testing.assert_allclose(solve.theta_f_rad, scene.reference.theta_f_rad, atol=1e-6)
-    assert scene.reference.obtained.startswith(f"aros-bench run --problem {name}a --solver ipopt --starts 16")
-
-
 def test_start_set_is_deterministic(scenes):
     prepared = prepare(final_posture_instance(scenes["P2"]))
     first, second = start_points(prepared, 5), start_points(prepared, 5)
@@ -244,54 +226,19 @@ def test_run_bad_input_one_line_exit_2_nothing_written(tmp_path, args):
     assert not out.exists()
 
 
-def _scene_without_reference(tmp_path, enclosed: bool):
-    text = (REPO / "problems" / "P3.toml").read_text()
-    text = text[: text.index("[reference]")]
-    if enclosed:  # a box around the wheel: no final posture exists
-        text += (
-            '\n[[obstacles]]\nname = "box"\nposition = [-560.0, 420.0, 1020.0]\n'
-            "half_size = [150.0, 150.0, 150.0]\n"
-        )
-    path = tmp_path / ("enclosed.toml" if enclosed else "free.toml")
-    path.write_text(text)
-    return path
+def test_a_row_that_is_not_a_number_is_violated(scenes):
+    import numpy as np
+
+    from aros_bench.problem.instance import final_posture_instance
+
+    x = np.full(11, np.nan)
+    check = verify_point(final_posture_instance(scenes["P1"]), x)
+    assert not check.feasible and check.max_violation == float("inf")
 
 
-@pytest.mark.parametrize("command", ["run", "bench"])
-def test_pb_of_a_scene_without_reference(tmp_path, command):
-    free, enclosed = _scene_without_reference(tmp_path, False), _scene_without_reference(tmp_path, True)
-    for scene, expect_skipped in ((free, False), (enclosed, True)):
-        out = tmp_path / f"{command}-{scene.stem}"
-        if command == "run":
-            args = [
-                "run",
-                "--scene",
-                str(scene),
-                "--part",
-                "b",
-                "--dt",
-                "0.25",
-                "--solver",
-                "ipopt",
-                "--solver",
-                "uno-filtersqp",
-                "--out",
-                str(out),
-            ]
-        else:
-            config = tmp_path / f"{scene.stem}.toml.sweep"
-            config.write_text(
-                f'problems = ["{scene}:b"]\ndts = [0.5, 0.25]\nsolvers = ["ipopt", "uno-filtersqp"]\n'
-            )
-            args = ["bench", "--config", str(config), "--out", str(out)]
-        result = CliRunner().invoke(cli, args)
-        assert result.exit_code == (1 if expect_skipped else 0), result.output  # 1: nothing was solved
-        records = read_records(out)
-        assert len(records) == (2 if command == "run" else 4)
-        if expect_skipped:
-            assert "reference Pa solve" in result.output and "nothing was solved" in result.output
-            assert {r["status"] for r in records} == {"skipped"}
-            assert all("reference Pa solve" in r["message"] and r["theta_f"] is None for r in records)
-        else:
-            assert all(r["status"] != "skipped" and len(r["theta_f"]) == 11 for r in records)
-            assert all(r["M"] == 21 + (r["N_T"] - 1) * (20 + 21 * 2) for r in records)
+def test_log_names_never_collide():
+    from aros_bench.judge.solve import log_file_name
+
+    names = {log_file_name("P1a", None, s, 0, 0) for s in ("ampl:/a/b_c", "ampl:/a_b/c", "ampl:a/b/c")}
+    assert len(names) == 3
+    assert len(log_file_name("P1b", 0.1, "ampl:/" + "x" * 400, 0, 0)) < 120

@@ -1,3 +1,6 @@
+"""`aros-bench verify` (judge/verify_run.py) re-checks a run from its records alone: an untouched run
+agrees, a tampered point, status or certificate row is named."""
+
 import json
 
 from click.testing import CliRunner

@@ -1,6 +1,8 @@
 """The project's own reference: every link resolves inside the repository, the docs ship with the
 package and `aros-bench docs` prints them, and `python -m aros_bench` reaches every command."""
 
+from __future__ import annotations
+
 import re
 import subprocess
 import sys
@@ -124,3 +126,46 @@ def test_the_site_lists_every_page_and_only_the_pages():
     assert sorted(nav) == sorted(p.name for p in (REPO / "docs").glob("*.md"))
     assert re.search(r"^docs_dir: docs$", config, re.MULTILINE)
     assert re.search(r"^exclude_docs: \|\n(?:  .*\n)*?  __init__\.py$", config, re.MULTILINE)
+
+
+def _quick_start(page: str, heading: str) -> list[list[str]]:
+    """The `aros-bench` lines of the first sh block after `heading` in `page`."""
+    import shlex
+
+    text = (REPO / page).read_text()
+    block = text.split(heading, 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    lines = [line.split(" #", 1)[0].strip() for line in block.splitlines()]
+    return [shlex.split(line)[1:] for line in lines if line.startswith("aros-bench ")]
+
+
+@pytest.mark.parametrize(
+    ("page", "heading", "at_least"),
+    [("docs/quickstart.md", "# Quick start", 21), ("README.md", "## Quick start", 8)],
+    ids=["docs-quickstart-every-command", "readme-ten-commands"],
+)
+def test_the_quick_start_parses_and_writes_only_under_the_users_folders(page, heading, at_least):
+    """Item 1: every quick-start line is a command line the CLI takes (click parses it), every sweep
+    has its own --out under results/mine/, and the configs it names exist: in docs/quickstart.md,
+    which lists every command (more than 20), and in the README's short list."""
+    from pathlib import Path
+
+    import click
+
+    from aros_bench.cli.app import cli
+
+    commands = _quick_start(page, heading)
+    assert len(commands) >= at_least
+    outs = []
+    for args in commands:
+        command = cli.get_command(click.Context(cli), args[0])
+        assert command is not None, args
+        if isinstance(command, click.Group):
+            command, args = command.get_command(click.Context(command), args[1]), args[1:]
+        command.make_context(args[0], list(args[1:]))  # raises on an unknown flag or a bad choice
+        if "--out" in args:
+            outs.append(args[args.index("--out") + 1])
+        if "--config" in args:
+            assert Path(args[args.index("--config") + 1]).is_file()
+    assert all(out.startswith("results/mine/") for out in outs), outs
+    sweeps = [args[args.index("--out") + 1] for args in commands if args[0] == "bench" and "--out" in args]
+    assert len(sweeps) == len(set(sweeps)), "two sweeps into one folder"

@@ -6,9 +6,11 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
+from support.scenes import p1_text
 
 from aros_bench import problems_dir
-from aros_bench.cli.app import cli
+from aros_bench.cli.app import cli, main
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.problem.motion import time_grid
@@ -189,3 +191,39 @@ def test_an_exported_scene_file_is_named_with_the_separator(tmp_path, monkeypatc
     result = CliRunner().invoke(cli, ["export", "--scene", str(path), "--part", "a", "--format", "nl"])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "mine_a.nl").is_file() and not (tmp_path / "minea.nl").exists()
+
+
+def test_scene_values_must_be_in_a_sane_range(tmp_path, capsys):
+    scene = tmp_path / "far.toml"
+    scene.write_text(p1_text("[1e308, 330.0, 1060.0]"))
+    assert_one_line_exit_2(
+        aros(*["run", "--scene", str(scene), "--part", "a"]), "obstacles[0].position[0]", "10000"
+    )
+
+
+def test_an_obstacle_on_the_target_is_warned_about(tmp_path, capsys):
+    scene = tmp_path / "on.toml"
+    scene.write_text(p1_text("[-600.0, 500.0, 1075.0]"))  # the column's own centre
+    capsys.readouterr()
+    main(["export", "--scene", str(scene), "--part", "a", "--format", "nl", "--out", str(tmp_path / "a.nl")])
+    err = capsys.readouterr().err
+    assert "aros-bench: warning: " in err and "obstacle O1 overlaps the target column" in err
+
+
+def test_coordinates_in_metres_are_warned_about(tmp_path, capsys):
+    scene = tmp_path / "m.toml"
+    text = p1_text().replace("[-600.0, 500.0, 1075.0]", "[-0.6, 0.5, 1.075]")
+    text = text.replace("[25.0, 25.0, 75.0]", "[0.025, 0.025, 0.075]").replace(
+        "[40.0, 40.0, 60.0]", "[0.04, 0.04, 0.06]"
+    )
+    scene.write_text(text.replace("[-430.0, 330.0, 1060.0]", "[-0.43, 0.33, 1.06]"))
+    capsys.readouterr()
+    args = ["export", "--scene", str(scene), "--part", "a", "--format", "nl", "--out", str(tmp_path / "m.nl")]
+    assert_one_line_exit_2(aros(*args), "out of reach", "look like metres")
+
+
+def test_messages_name_a_scene_file_as_it_was_given(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    Path("s.toml").write_text(p1_text().replace("[25.0, 25.0, 75.0]", "[250.0, 250.0, 75.0]"))
+    err = assert_one_line_exit_2(aros(*["run", "--scene", "s.toml", "--part", "a"]), "does not fit the hand")
+    assert err.startswith("aros-bench: error: s.toml: target.half_size") and str(tmp_path) not in err

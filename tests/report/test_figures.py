@@ -1,7 +1,5 @@
 """Figures, performance profiles and the report page (aros_bench.report.figures / profiles / page)."""
 
-from __future__ import annotations
-
 import math
 import re
 
@@ -12,9 +10,10 @@ from click.testing import CliRunner
 
 matplotlib.use("Agg")
 
+
 import matplotlib.image as mpimg
 
-from aros_bench.cli.app import cli
+from aros_bench.cli.app import cli, main
 from aros_bench.cli.report import plot_command, report_command
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -286,3 +285,23 @@ def test_markdown_to_html_subset():
     assert '<td><strong>1</strong></td>\n<td style="text-align:right">2|3</td>' in html
     assert "<p># note <code>x&lt;y</code></p>" in html
     assert '<img src="f.png" alt="alt" />' in html
+
+
+def test_report_without_figures_keeps_the_tables_and_draws_nothing(tmp_path):
+    """Item 13: `report --no-figures`: the page in seconds, every section but the figures."""
+
+    page = tmp_path / "r.md"
+    assert main(["report", "results/paper", "--out", str(page), "--no-figures"]) == 0
+    text = page.read_text()
+    assert "## Tables 1–2" in text and "Shifted geometric mean" in text
+    assert "![" not in text and "Not drawn (`report --no-figures`)" in text
+    assert not (tmp_path / "r-figures").exists() or not any((tmp_path / "r-figures").iterdir())
+    # item 13: a contents line whose links reach the page's sections, in Markdown and HTML alike
+    from aros_bench.report.page import heading_slug
+
+    contents = next(line for line in text.splitlines() if line.startswith("**Contents:**"))
+    sections = [line[3:] for line in text.splitlines() if line.startswith("## ")]
+    assert contents.count("](#") == len(sections) > 3
+    html = page.with_suffix(".html").read_text()
+    assert all(f'<h2 id="{heading_slug(title)}"' in html for title in sections)
+    assert heading_slug("Tables 1–2") == "tables-12" and heading_slug("Motions (Pb)") == "motions-pb"

@@ -418,3 +418,13 @@ def test_every_latex_table_is_plain_ascii_and_markdown_headings_stay_italic(caps
     assert main(["table", "results/robustness", "--table", "stats"]) == 0
     html = MarkdownIt().render(capsys.readouterr().out)
     assert "<em>P1a (f* = 1.025086)</em>" in html
+
+
+def test_table_4_is_the_verdict_statistics(capsys):
+    """Item 11: the docs call it Table 4, so `--table 4` prints what `--table stats` does."""
+    from aros_bench.cli.app import main
+
+    assert main(["table", "results/robustness", "--table", "4"]) == 0
+    four = capsys.readouterr().out
+    assert main(["table", "results/robustness", "--table", "stats"]) == 0
+    assert four == capsys.readouterr().out and "Verdicts over K starts" in four

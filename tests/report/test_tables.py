@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 from support.records import record
 
+from aros_bench.cli.app import main
 from aros_bench.judge.status import STATUSES
 from aros_bench.report.cells import CSV_COLUMNS, SOLVER_ORDER
 from aros_bench.report.format import EMPTY
@@ -391,3 +392,12 @@ def test_a_start0_cell_its_perturbed_copies_disagree_with_is_marked_a_coin_flip(
     assert frame.set_index("solver")["coin_flip"].to_dict() == {"ipopt": False, "scipy-slsqp": True}
     plain = render([r for r in records if r["perturbation"] is None], table=2)
     assert "?" not in plain and "coin-flip" not in plain  # no copies: no verdict to mark
+
+
+def test_starts_best_on_a_one_start_run_says_so(capsys):
+    """Item 12: --starts best on a run of start 0 alone says it has one start."""
+
+    assert main(["table", "results/paper", "--starts", "best"]) == 0
+    assert "has one start per solve" in capsys.readouterr().err
+    assert main(["table", "results/robustness", "--starts", "best"]) == 0
+    assert "one start" not in capsys.readouterr().err

@@ -10,6 +10,7 @@ import pytest
 from support.hs071 import F_STAR, hs071
 from support.interruptible import wait_for
 
+from aros_bench.cli.app import main
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.pyomo_model import build_model
@@ -17,6 +18,7 @@ from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import ampl, scip
 from aros_bench.solvers.ampl import AmplSolver, ampl_solver, read_sol
 from aros_bench.solvers.base import Claim, Limits
+from aros_bench.store.reading import read_records
 
 TOL = 1e-6
 X_STAR = np.array([1.0, 4.7429994, 3.8211503, 1.3794082])
@@ -207,3 +209,23 @@ def test_read_sol_what_pyomo_refuses(tmp_path):
     garbage.write_text("this is not a sol file\n")
     with pytest.raises(ValueError):
         read_sol(garbage)
+
+
+def test_ampl_solver_given_by_path_runs_and_logs(tmp_path, capsys):
+    exe = tmp_path / "bin dir" / "fake-solver"
+    exe.parent.mkdir()
+    # an AMPL-protocol solver that hands the start back as its answer: one .sol, solve_result_num 0
+    exe.write_text(
+        "#!/bin/sh\n[ \"$1\" = problem.nl ] || { echo 'fake 1.0'; exit 0; }\n"
+        "n=$(sed -n 2p problem.nl | awk '{print $1}')\n"
+        "{ printf 'fake: done\\n\\nOptions\\n3\\n1\\n1\\n0\\n0\\n0\\n%s\\n%s\\n' $n $n\n"
+        "  i=0; while [ $i -lt $n ]; do echo 0; i=$((i+1)); done; echo 'objno 0 0'; } > problem.sol\n"
+    )
+    exe.chmod(0o755)
+    out = tmp_path / "out"
+    assert main(["run", "--problem", "P1a", "--solver", f"ampl:{exe}", "--out", str(out), "--json"]) == 0
+    (record,) = read_records(out)
+    assert record["status"] != "error", record["message"]
+    assert record["solver_status"].startswith("fake: done") and record["solver_version"] == "fake 1.0"
+    logs = list((out / "logs").iterdir())
+    assert len(logs) == 1 and logs[0].parent == out / "logs"

@@ -1,3 +1,6 @@
+"""A sweep end to end (sweep/runner.py): records, resume without duplicates, crashing and hanging
+solvers contained, -j, a run folder never appended to, and bad configs refused in one line."""
+
 import json
 import os
 import signal
@@ -6,8 +9,10 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 from support.fake_solvers import FakeSolver
 
+from aros_bench.cli.app import main
 from aros_bench.errors import UserError
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
@@ -144,3 +149,72 @@ time_limit_s = 1
 def test_bad_config_is_one_line_user_error(tmp_path, text, message):
     with pytest.raises(UserError, match=message):
         load_config(write_config(tmp_path, text))
+
+
+def test_bench_never_appends_a_second_sweep(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
+    out = tmp_path / "out"
+    assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
+    assert_one_line_exit_2(
+        aros(*["bench", "--config", str(config), "--out", str(out)]), "--resume", "--force"
+    )
+    assert len(read_records(out)) == 1
+    assert main(["bench", "--config", str(config), "--out", str(out), "--resume"]) == 0
+    assert len(read_records(out)) == 1  # nothing left to run
+    assert main(["bench", "--config", str(config), "--out", str(out), "--force"]) == 0
+    assert len(read_records(out)) == 1  # started over, not appended
+    assert_one_line_exit_2(
+        aros(*["bench", "--config", str(config), "--out", str(out), "--resume", "--force"]), "one"
+    )
+
+
+def test_run_and_regress_never_append_to_a_run(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["run", "--problem", "P1a", "--out", str(out)]) == 0
+    assert_one_line_exit_2(
+        aros(*["run", "--problem", "P1a", "--out", str(out)]), "already holds records", "--force"
+    )
+    assert main(["run", "--problem", "P1a", "--out", str(out), "--force"]) == 0
+    assert len(read_records(out)) == 1
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
+    args = ["regress", "--config", str(config), "--out", str(out)]
+    assert_one_line_exit_2(aros(*args), "already holds records")
+
+
+def test_resume_with_other_options_is_refused(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
+    out = tmp_path / "o"
+    assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
+    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n[options.ipopt]\nmax_iter = 2\n')
+    assert_one_line_exit_2(
+        aros(*["bench", "--config", str(config), "--out", str(out), "--resume"]), "other options"
+    )
+    assert len(read_records(out)) == 1
+
+
+def test_a_full_disk_says_how_to_go_on(monkeypatch, capsys, tmp_path):
+    import errno
+
+    import aros_bench.sweep.request as run_module
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(run_module, "execute", full)
+    assert_one_line_exit_2(
+        aros(*["run", "--problem", "P1a", "--out", str(tmp_path / "o")]), "No space left", "--resume"
+    )
+
+
+def test_run_takes_jobs(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert (
+        main(["run", "--problem", "P1a", "--solver", "ipopt", "--starts", "2", "-j", "2", "--out", str(out)])
+        == 0
+    )
+    records = read_records(out)
+    assert sorted(r["start"] for r in records) == [0, 1] and {r["jobs"] for r in records} == {2}
+    assert_one_line_exit_2(aros(*["run", "--problem", "P1a", "-j", "0", "--out", str(tmp_path / "o2")]), "-j")

@@ -1,50 +1,23 @@
-"""cpu_s is the solver call alone; interrupts and SIGTERM stop workers and leave no partial record."""
+"""The solve workers (sweep/worker.py): an interrupt or SIGTERM stops them and leaves no partial record,
+nor a solver process or its files; a worker that raises, exits without a record or was reaped
+already is reported as such."""
+
+from __future__ import annotations
 
 import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from support.fake_solvers import FakeSolver
-from support.interruptible import Process, finish, sigint_default, solve_workers, wait_for
+from support.interruptible import Process, finish, process, sigint_default, solve_workers, wait_for
 
-from aros_bench.judge.solve import solve_one
-from aros_bench.nlp.prepared import prepare
-from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
-from aros_bench.solvers.base import Claim, SolveResult
 from aros_bench.store.reading import read_records
+from aros_bench.sweep.config import load_config
+from aros_bench.sweep.runner import Sweep
 from aros_bench.sweep.worker import Interrupts
-
-
-class SlowSetup(FakeSolver):
-    """Test plugin: 0.3 s of CPU in setup (as casadi generating derivative code), a quick solve."""
-
-    name = "test-slow-setup"
-
-    def setup(self, nlp, options, limits):
-        began = time.process_time()
-        while time.process_time() - began < 0.3:
-            pass
-
-    def solve(self, nlp, options, limits):
-        return SolveResult(x=nlp.x0.copy(), claim=Claim.CONVERGED, solver_status="done")
-
-
-@pytest.fixture
-def slow_setup():
-    registry.register("test-slow-setup", SlowSetup)
-    yield "test-slow-setup"
-    registry.unregister("test-slow-setup")
-
-
-def test_setup_is_booked_under_build_s_not_cpu_s(scenes, slow_setup):
-    prepared = prepare(final_posture_instance(scenes["P1"]))
-    record = solve_one(prepared, slow_setup, None, 10.0, "t")
-    assert record.cpu_s < 0.1
-    assert record.build_s >= prepared.build_s + 0.29
 
 
 @pytest.mark.parametrize(
@@ -122,3 +95,97 @@ def test_an_interrupt_inside_a_finalizer_stops_the_sweep_without_a_traceback(sig
         signal.signal(signal.SIGTERM, previous)
         sys.unraisablehook = hook
     assert [type(u.exc_value) for u in reported] == [ValueError]  # other errors are still reported
+
+
+def test_a_worker_that_raises_reports_the_exception():
+    from aros_bench.sweep.worker import in_child
+
+    def work() -> str:
+        raise ValueError("the kinematics overflowed")
+
+    outcome = in_child(work, limit_s=10.0, memory_cap=4 << 30)
+    assert outcome.error == "ValueError: the kinematics overflowed"
+    assert outcome.payload == "" and not outcome.timed_out
+
+
+def test_abandoning_a_worker_already_reaped_is_harmless():
+    from aros_bench.sweep.worker import Worker
+
+    worker = Worker.start(lambda: "done", limit_s=10.0, memory_cap=4 << 30)
+    outcome = wait_for("the worker to end", worker.poll)
+    assert outcome.payload == "done"
+    worker.abandon()  # the interrupt came after the worker was reaped: no ECHILD, no double close
+
+
+def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    pids = tmp_path / "pids"
+    exe = tmp_path / "sleeper"
+    # an AMPL-protocol solver that starts a child and waits on it, as a real one computing would
+    exe.write_text(
+        '#!/bin/sh\n[ "$1" = problem.nl ] || { echo sleeper; exit 0; }\n'
+        f'echo $$ >> "{pids}"\nsleep 120 &\necho $! >> "{pids}"\nwait\n'
+    )
+    exe.chmod(0o755)
+    config = tmp_path / "c.toml"
+    config.write_text(f'problems = ["P1a"]\nsolvers = ["ampl:{exe}"]\ntime_limit_s = 100\n')
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = {**os.environ, "TMPDIR": str(scratch)}
+    out = tmp_path / "o"
+    command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
+    proc = subprocess.Popen(
+        command,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=sigint_default,
+    )
+
+    def both_started() -> list[Process]:
+        text = pids.read_text() if pids.exists() else ""
+        found = text.split()
+        return [process(int(pid)) for pid in found] if len(found) == 2 and text.endswith("\n") else []
+
+    started = wait_for("the solver and its child to write their pids", both_started, proc)
+    assert all(p.alive for p in started)
+    assert any(scratch.iterdir()), "the worker's scratch folder (holding problem.nl) should exist"
+    proc.send_signal(signal.SIGINT)
+    err = finish(proc, "the sweep to exit after SIGINT")
+    assert proc.returncode == 130, err
+    wait_for(
+        "every process the solve started to die with it",
+        lambda: not any(p.alive for p in started),
+        timeout_s=60,
+    )
+    assert not list(scratch.iterdir()), "and its temporary files go"
+    assert not read_records(out), "an interrupted solve leaves no record"
+
+
+class ExitsQuietly(FakeSolver):
+    """Ends its worker as a solver does that outgrows the address-space cap inside C code."""
+
+    name = "test-exits"
+
+    def solve(self, nlp, options, limits):
+        os._exit(1)
+
+
+def test_a_worker_that_exits_without_a_record_names_the_memory_cap(tmp_path):
+    """Item 29: "exited with status 1 and no record" alone did not say a cap was in force."""
+    from aros_bench.store.reading import read_records
+
+    registry.register(ExitsQuietly.name, ExitsQuietly)
+    try:
+        config = tmp_path / "c.toml"
+        config.write_text('problems = ["P1a"]\nsolvers = ["test-exits"]\n')
+        Sweep(load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False).execute()
+    finally:
+        registry.unregister(ExitsQuietly.name)
+    (record,) = read_records(tmp_path / "run")
+    assert record["status"] == "error" and "memory cap is" in record["message"]

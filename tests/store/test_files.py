@@ -1,5 +1,6 @@
-"""One writer per run folder (issue 22, item 17): a second bench, --resume or --force on a folder
-that another aros-bench is writing gets one line and exit 2, and touches none of its records."""
+"""A run folder's files (store/files.py): one writer per run folder (issue 22, item 17) — a second
+bench, --resume or --force on a folder another aros-bench is writing gets one line and exit 2 and
+touches none of its records — and files are written with the usual mode."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from aros_bench.cli.app import main
 from aros_bench.store.files import LOCK_FILE, hold_folder_lock
 
 WAIT_S = 300.0  # a loaded machine takes seconds to import the package; a passing test never waits so long
@@ -55,3 +57,16 @@ def test_the_lock_goes_with_its_process(tmp_path):
     hold_folder_lock(folder)  # the first process has ended: free (LOCK_NB would raise otherwise)
     assert (folder / LOCK_FILE).is_file()
     hold_folder_lock(folder)  # this process again: still its own
+
+
+def test_files_are_written_with_the_usual_mode(p1a_run, tmp_path):
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    expected = 0o666 & ~mask
+    for name in ("records.jsonl", "records.csv"):
+        assert (p1a_run / name).stat().st_mode & 0o777 == expected, name
+    assert main(["report", str(p1a_run), "--out", str(tmp_path / "r.md")]) == 0
+    for name in ("r.md", "r.html"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == expected, name
