@@ -2,11 +2,10 @@
 scene whose continuous problem has no solution, resume across grids."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -17,48 +16,35 @@ from aros_bench.store.reading import read_records
 from aros_bench.sweep.config import load_config
 
 
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "aros_bench", *args], capture_output=True, text=True, timeout=timeout, cwd=REPO
-    )
+BAD_RUNS = [
+    (["--problem", "P1b", "--grid", "wavy"], "--grid must be fixed or adaptive"),
+    (["--problem", "P1a", "--grid", "adaptive"], "--grid adaptive is for a Pb"),
+    (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "0"], "--max-rounds"),
+    (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "1000000"], "--max-rounds"),
+    (["--problem", "P1a", "--certify"], "--certify is for a Pb"),
+]
 
 
-def one_line_error(result: subprocess.CompletedProcess, words: str) -> None:
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
-    assert words in lines[0], lines[0]
-
-
-@pytest.mark.parametrize(
-    ("args", "words"),
-    [
-        (["--problem", "P1b", "--grid", "wavy"], "--grid must be fixed or adaptive"),
-        (["--problem", "P1a", "--grid", "adaptive"], "--grid adaptive is for a Pb"),
-        (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "0"], "--max-rounds"),
-        (["--problem", "P1b", "--grid", "adaptive", "--max-rounds", "1000000"], "--max-rounds"),
-        (["--problem", "P1a", "--certify"], "--certify is for a Pb"),
-    ],
-)
+@pytest.mark.parametrize(("args", "words"), BAD_RUNS, ids=[" ".join(args) for args, _ in BAD_RUNS])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
-    one_line_error(cli("run", *args, "--out", str(tmp_path / "out")), words)
+    assert_one_line_exit_2(aros("run", *args, "--out", tmp_path / "out"), words)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize(
-    ("text", "words"),
-    [
-        ('grids = ["fixed", "curvy"]', "'curvy' is not a grid"),
-        ('grids = ["adaptive"]\nmax_rounds = 0', "max_rounds"),
-        ('grids = ["adaptive"]\nmax_rounds = 5000', "max_rounds"),
-        ('grids = ["adaptive"]\nadaptive_dt = 0.3', "adaptive_dt"),
-        ('grids = ["adaptive"]\ncertify = "yes"', "certify"),
-    ],
-)
+BAD_KEYS = [
+    ('grids = ["fixed", "curvy"]', "'curvy' is not a grid"),
+    ('grids = ["adaptive"]\nmax_rounds = 0', "max_rounds"),
+    ('grids = ["adaptive"]\nmax_rounds = 5000', "max_rounds"),
+    ('grids = ["adaptive"]\nadaptive_dt = 0.3', "adaptive_dt"),
+    ('grids = ["adaptive"]\ncertify = "yes"', "certify"),
+]
+
+
+@pytest.mark.parametrize(("text", "words"), BAD_KEYS, ids=[text.split("\n")[-1] for text, _ in BAD_KEYS])
 def test_bad_config_keys_are_one_line_and_exit_2(tmp_path, text, words):
     config = tmp_path / "c.toml"
     config.write_text(f'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\n{text}\n')
-    one_line_error(cli("bench", "--config", str(config), "--out", str(tmp_path / "out")), words)
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", tmp_path / "out"), words)
 
 
 def test_config_plans_fixed_at_every_dt_and_adaptive_once(tmp_path):
@@ -75,10 +61,8 @@ def test_config_plans_fixed_at_every_dt_and_adaptive_once(tmp_path):
 
 def test_run_adaptive_writes_the_records_the_spec_names(tmp_path):
     out = tmp_path / "run"
-    result = cli(
-        "run", "--problem", "P2b", "--grid", "adaptive", "--solver", "nlopt-slsqp", "--out", str(out)
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr
+    result = aros("run", "--problem", "P2b", "--grid", "adaptive", "--solver", "nlopt-slsqp", "--out", out)
+    assert result.code == 0, result.err
     (record,) = read_records(out)
     assert record["grid"] == "adaptive" and record["dt"] == 0.1 and record["N_T"] == 10
     assert record["status"] == "optimal" and record["certified"] is True
@@ -99,7 +83,7 @@ def test_run_adaptive_writes_the_records_the_spec_names(tmp_path):
     values = row_values(instance, keys, np.array(record["x"]))
     clear = np.array([not k.is_joint for k in keys])
     assert np.all(values[clear] >= 1 - 1e-6) and np.all(values[~clear] >= -1e-6)
-    assert "certified" in result.stdout.splitlines()[0]  # the table shows the verdict
+    assert "certified" in result.out.splitlines()[0]  # the table shows the verdict
 
 
 def test_a_scene_whose_start_posture_touches_an_obstacle_gets_a_clear_status(tmp_path):
@@ -122,11 +106,11 @@ def test_a_scene_whose_start_posture_touches_an_obstacle_gets_a_clear_status(tmp
     touching = resolve_instance(resolve_scene(None, scene_file, "b")[0], "b", 0.1)
     assert margins_at(touching, np.array([0.0]), instance.final_posture_rad).min() < 1 - CERTIFY_TOL
     out = tmp_path / "run"
-    result = cli(
-        "run", "--scene", str(scene_file), "--part", "b", "--grid", "adaptive", "--solver", "uno-filtersqp",
-        "--out", str(out),
+    result = aros(
+        "run", "--scene", scene_file, "--part", "b", "--grid", "adaptive", "--solver", "uno-filtersqp",
+        "--out", out,
     )  # fmt: skip
-    assert result.returncode == 1  # nothing was solved
+    assert result.code == 1  # nothing was solved
     (record,) = read_records(out)
     assert record["status"] == "skipped" and record["certified"] is False
     assert "no solution" in record["message"] and "τ = 0" in record["message"]
@@ -136,12 +120,12 @@ def test_a_sweep_resumes_across_grids_without_duplicates(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\ngrids = ["fixed"]\n')
     out = tmp_path / "sweep"
-    assert cli("bench", "--config", str(config), "--out", str(out)).returncode == 0
+    assert aros("bench", "--config", config, "--out", out).code == 0
     config.write_text(
         'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\ngrids = ["fixed", "adaptive"]\n'
     )
-    result = cli("bench", "--config", str(config), "--out", str(out), "--resume")
-    assert result.returncode == 0, result.stderr
+    result = aros("bench", "--config", config, "--out", out, "--resume")
+    assert result.code == 0, result.err
     records = read_records(out)
     assert sorted(r["grid"] for r in records) == ["adaptive", "fixed"]
     fixed = next(r for r in records if r["grid"] == "fixed")
@@ -152,46 +136,31 @@ def test_a_sweep_resumes_across_grids_without_duplicates(tmp_path):
 
 def test_plot_and_report_show_an_adaptive_record(tmp_path):
     out = tmp_path / "run"
-    assert (
-        cli(
-            "run", "--problem", "P1b", "--grid", "adaptive", "--solver", "uno-filtersqp", "--out", str(out)
-        ).returncode
-        == 0
-    )
+    adaptive = ["--problem", "P1b", "--grid", "adaptive", "--solver", "uno-filtersqp"]
+    assert aros("run", *adaptive, "--out", out).code == 0
     figs = tmp_path / "figs"
-    result = cli(
-        "plot",
-        "--problem",
-        "P1b",
-        "--grid",
-        "adaptive",
-        "--solver",
-        "uno-filtersqp",
-        "--run",
-        str(out),
-        "--out",
-        str(figs),
-    )
-    assert result.returncode == 0, result.stderr
+    args = [*adaptive, "--run", out, "--out", figs]
+    result = aros("plot", *args)
+    assert result.code == 0, result.err
     names = sorted(p.name for p in figs.glob("*.png"))
     assert names == [
         f"P1b_dt0.1_adaptive_uno-filtersqp_{k}.png" for k in ("joints", "margins", "scene", "speed")
     ]
-    assert cli("report", str(out)).returncode == 0
+    assert aros("report", out).code == 0
     page = (out / "report.md").read_text()
     assert "## Table 3: Pb in continuous time" in page and "adaptive from Δ=0.1" in page
     assert "No Pb records." in page  # Tables 1–2 take fixed grids only; this run has none
-    one_line_error(cli("table", str(out), "--table", "3", "--starts", "best"), "start 0 only")
+    assert_one_line_exit_2(aros("table", out, "--table", "3", "--starts", "best"), "start 0 only")
     assert "report-figures/P1b_dt0.1_adaptive_uno-filtersqp_margins.png" in page
     # verify recomputes the working set's rows and the certificate from the record alone
-    verified = cli("verify", str(out))
-    assert verified.returncode == 0, verified.stdout + verified.stderr
+    verified = aros("verify", out)
+    assert verified.code == 0, verified.output
     lines = (out / "records.jsonl").read_text().splitlines()
     tampered = json.loads(lines[0])
     tampered["certified"] = False
     (out / "records.jsonl").write_text(json.dumps(tampered) + "\n")
-    verified = cli("verify", str(out))
-    assert verified.returncode == 1 and "certified False → True" in verified.stdout + verified.stderr
+    verified = aros("verify", out)
+    assert verified.code == 1 and "certified False → True" in verified.output
 
 
 @pytest.mark.parametrize("problem", ["P1b", "P3b", "P4b"])
