@@ -15,7 +15,6 @@ from aros_bench.robot.kinematics import NUMPY, posture
 from aros_bench.store.reading import read_records
 from aros_bench.sweep.config import load_config
 
-
 BAD_RUNS = [
     (["--problem", "P1b", "--grid", "wavy"], "--grid must be fixed or adaptive"),
     (["--problem", "P1a", "--grid", "adaptive"], "--grid adaptive is for a Pb"),

@@ -3,17 +3,18 @@ package and `aros-bench docs` prints them, and `python -m aros_bench` reaches ev
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
+from support.interruptible import WAIT_S
 from support.paths import REPO
 
 from aros_bench import docs_dir
-from aros_bench.cli.app import cli, main
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 
@@ -63,28 +64,47 @@ def test_no_file_points_at_the_specs_outside_the_repository():
 def test_docs_ship_with_the_package_and_print():
     topics = sorted(p.stem for p in docs_dir().glob("*.md"))
     assert {"model", "harness"} <= set(topics)
-    runner = CliRunner()
-    listed = runner.invoke(cli, ["docs"])
-    assert listed.exit_code == 0 and listed.output.split() == topics
+    listed = aros("docs")
+    assert listed.code == 0 and listed.err == "" and listed.out.split() == topics
     for topic in ("model", "harness"):
-        shown = runner.invoke(cli, ["docs", topic])
-        assert shown.exit_code == 0
-        assert shown.output == (docs_dir() / f"{topic}.md").read_text(encoding="utf-8")
+        shown = aros("docs", topic)
+        assert shown.code == 0 and shown.err == ""
+        assert shown.out == (docs_dir() / f"{topic}.md").read_text(encoding="utf-8")
 
 
-def test_an_unknown_docs_topic_is_one_line_and_exit_2(capsys):
-    assert main(["docs", "no-such-topic"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no-such-topic" in err and "model" in err
+def test_an_unknown_docs_topic_is_one_line_and_exit_2():
+    assert_one_line_exit_2(aros("docs", "no-such-topic"), "no-such-topic", "model")
+
+
+# Each command's --help through `python -m aros_bench`, in one interpreter: runpy runs the package's
+# __main__ as `-m` does (a fresh __main__ module each time), and its sys.exit is caught here.
+DASH_M = """
+import contextlib, io, json, runpy, sys
+found = {}
+for name in sys.argv[1:]:
+    sys.argv, out, err, code = ["aros_bench", name, "--help"], io.StringIO(), io.StringIO(), None
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            runpy.run_module("aros_bench", run_name="__main__", alter_sys=True)
+        except SystemExit as exc:
+            code = exc.code
+    found[name] = [code, out.getvalue(), err.getvalue()]
+print(json.dumps(found))
+"""
 
 
 def test_python_dash_m_reaches_every_command():
-    for name in cli.commands:
-        done = subprocess.run(
-            [sys.executable, "-m", "aros_bench", name, "--help"], capture_output=True, text=True, timeout=120
-        )
-        assert done.returncode == 0, (name, done.stderr)
-        assert "Usage: aros-bench " + name in done.stdout
+    from aros_bench.cli.app import cli
+
+    names = sorted(cli.commands)
+    done = subprocess.run(
+        [sys.executable, "-c", DASH_M, *names], capture_output=True, text=True, timeout=WAIT_S, check=True
+    )
+    found = json.loads(done.stdout.strip().splitlines()[-1])
+    assert sorted(found) == names
+    for name, (code, out, err) in found.items():
+        assert code == 0, (name, err)
+        assert "Usage: aros-bench " + name in out
 
 
 HEADING = re.compile(r"^#{1,6} ")
