@@ -164,8 +164,40 @@ def recheck_run(out_dir: Path, on_start: Callable[[int], None] = lambda count: N
     """(records checked, disagreements); on_start(count) is called once the records are read."""
     records = read_run_records(Path(out_dir))
     on_start(len(records))
-    disagreements = [line for record in records for line in _guarded(record)]
-    return len(records), disagreements
+    found = {id(record): _guarded(record) for record in records}
+    verified = [r for r in records if not found[id(r)]]  # the records today's checks agree with
+    disagreements = [line for record in records for line in found[id(record)]]
+    return len(records), disagreements + contradicted_bounds(records, verified)
+
+
+BOUND_REL_TOL = (
+    1e-6  # a dual bound may exceed a verified objective by this much (relative) before it contradicts
+)
+
+
+def contradicted_bounds(records: list[dict], verified: list[dict]) -> list[str]:
+    """A dual bound is the solver's word: one above the objective of a verified feasible point of
+    the same instance (same scene file and contents) in the run, beyond BOUND_REL_TOL, is a
+    contradiction, never a proof. One line per such bound, naming the point that refutes it."""
+    best: dict[tuple, RecordView] = {}
+    for view in (RecordView.of(r) for r in verified):
+        if view.feasible_point and view.verifiable_objective is not None:
+            key = (view.instance, view.scene_sha256)
+            if key not in best or view.verifiable_objective < (best[key].verifiable_objective or 0.0):
+                best[key] = view
+    lines = []
+    for view in (RecordView.of(r) for r in records):
+        bound = number_or_none(view.get("dual_bound"))
+        point = best.get((view.instance, view.scene_sha256))
+        if bound is None or point is None or point.verifiable_objective is None:
+            continue
+        f = point.verifiable_objective
+        if bound > f + BOUND_REL_TOL * max(1.0, abs(f)):
+            lines.append(
+                f"{view.name}: dual bound {bound:.9g} is above the verified objective {f:.9g} of "
+                f"{point.name}: the bound is contradicted, not proven"
+            )
+    return lines
 
 
 def _guarded(record: dict) -> list[str]:
