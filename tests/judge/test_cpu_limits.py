@@ -26,8 +26,6 @@ from aros_bench.errors import UserError
 from aros_bench.judge.cpu_limit import cpu_limited, soft_limit_s, used_cpu_s
 from aros_bench.judge.solve import solve_one
 from aros_bench.nlp.compiled import CompiledNLP
-from aros_bench.nlp.prepared import prepare
-from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import base, registry
 from aros_bench.solvers.ampl import AmplSolver
 from aros_bench.solvers.base import WORKER_ENV, Claim, Limits, SolveResult, cpu_kill_s, wall_backstop_s
@@ -332,7 +330,7 @@ def test_sigxcpu_is_a_time_limit_outcome():
     assert not worker.ChildExit("", None, True, "SIGKILL", None, 1.0, 14.0).over_cpu
 
 
-class SlowSetup(FakeSolver):
+class SetupThenAtOnce(FakeSolver):
     """Test plugin: 0.3 s of CPU in setup (as casadi generating derivative code), a quick solve."""
 
     name = "test-slow-setup"
@@ -348,13 +346,12 @@ class SlowSetup(FakeSolver):
 
 @pytest.fixture
 def slow_setup():
-    registry.register("test-slow-setup", SlowSetup)
+    registry.register("test-slow-setup", SetupThenAtOnce)
     yield "test-slow-setup"
     registry.unregister("test-slow-setup")
 
 
-def test_setup_is_booked_under_build_s_not_cpu_s(scenes, slow_setup):
-    prepared = prepare(final_posture_instance(scenes["P1"]))
-    record = solve_one(prepared, slow_setup, None, 10.0, "t")
+def test_setup_is_booked_under_build_s_not_cpu_s(p1a_prepared, slow_setup):
+    record = solve_one(p1a_prepared, slow_setup, None, 10.0, "t")
     assert record.cpu_s < 0.1
-    assert record.build_s >= prepared.build_s + 0.29
+    assert record.build_s >= p1a_prepared.build_s + 0.29

@@ -2,17 +2,14 @@
 the solver's claim and our own check, the dense check between grid points, the start set, and the
 records `run` writes."""
 
-import contextlib
 import dataclasses
-import io
 import json
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
 from support.fake_solvers import FakeSolver
 
-from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import dense_check, posture_at_many, verify_point
 from aros_bench.judge.solve import solve_one
 from aros_bench.judge.status import Status, classify, uncertified, without_point, worker_lost
@@ -45,9 +42,8 @@ def liar():
     registry.unregister("liar")
 
 
-def test_wrong_success_claim_is_infeasible_point(scenes, liar):
-    prepared = prepare(final_posture_instance(scenes["P1"]))
-    record = solve_one(prepared, liar, None, 10.0, "t")
+def test_wrong_success_claim_is_infeasible_point(p1a_prepared, liar):
+    record = solve_one(p1a_prepared, liar, None, 10.0, "t")
     assert record.solver_status == "I am done"
     assert record.status == "infeasible_point"  # θ0 does not grasp the column
     assert record.max_violation > 1e-6
@@ -170,25 +166,10 @@ def test_start_set_is_deterministic(scenes):
 
 def test_run_json_records(tmp_path):
     out = tmp_path / "run"
-    result = CliRunner().invoke(
-        cli,
-        [
-            "run",
-            "--problem",
-            "P1b",
-            "--dt",
-            "0.1",
-            "--solver",
-            "ipopt",
-            "--starts",
-            "2",
-            "--json",
-            "--out",
-            str(out),
-        ],
-    )
-    assert result.exit_code == 0, result.output
-    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    args = ["--problem", "P1b", "--dt", "0.1", "--solver", "ipopt", "--starts", "2", "--json"]
+    result = aros("run", *args, "--out", out)
+    assert result.code == 0, result.output
+    lines = [json.loads(line) for line in result.out.splitlines()]
     assert len(lines) == 2
     for record in lines:
         assert tuple(record) == RECORD_KEYS
@@ -202,35 +183,27 @@ def test_run_json_records(tmp_path):
     assert "x11" in header and "theta_f1" in header
 
 
-@pytest.mark.parametrize(
-    "args",
-    [
-        ["--problem", "P1a", "--solver", "nosuch"],
-        ["--problem", "P1a", "--option", "ipopt.no_such_key=1"],
-        ["--problem", "P1a", "--option", "ipopt-lbfgs.tol=1"],
-        ["--problem", "P1a", "--dt", "0.1"],
-        ["--problem", "P1b"],
-        ["--problem", "P1b", "--dt", "0.3"],
-        ["--problem", "P9a"],
-        ["--problem", "P1a", "--starts", "0"],
-        ["--problem", "P1b", "--dt", "0.1", "--theta-f-deg", "1,2,3"],
-    ],
-)
+BAD_RUNS = [
+    ["--problem", "P1a", "--solver", "nosuch"],
+    ["--problem", "P1a", "--option", "ipopt.no_such_key=1"],
+    ["--problem", "P1a", "--option", "ipopt-lbfgs.tol=1"],
+    ["--problem", "P1a", "--dt", "0.1"],
+    ["--problem", "P1b"],
+    ["--problem", "P1b", "--dt", "0.3"],
+    ["--problem", "P9a"],
+    ["--problem", "P1a", "--starts", "0"],
+    ["--problem", "P1b", "--dt", "0.1", "--theta-f-deg", "1,2,3"],
+]
+
+
+@pytest.mark.parametrize("args", BAD_RUNS, ids=" ".join)
 def test_run_bad_input_one_line_exit_2_nothing_written(tmp_path, args):
     out = tmp_path / "never"
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err):
-        code = main(["run", *args, "--out", str(out)])
-    assert code == 2
-    assert len(err.getvalue().strip().splitlines()) == 1
+    assert_one_line_exit_2(aros("run", *args, "--out", out))
     assert not out.exists()
 
 
 def test_a_row_that_is_not_a_number_is_violated(scenes):
-    import numpy as np
-
-    from aros_bench.problem.instance import final_posture_instance
-
     x = np.full(11, np.nan)
     check = verify_point(final_posture_instance(scenes["P1"]), x)
     assert not check.feasible and check.max_violation == float("inf")

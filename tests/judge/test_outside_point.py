@@ -1,17 +1,13 @@
 """`aros-bench verify-point`: an outside solution judged with the checks of every solve (issue 10,
-item 18). Points come from real ipopt runs, a .sol is written by hand for the exported .nl."""
+item 18). Points come from real ipopt runs (conftest.py's shared P1a and P1b), a .sol is written by
+hand for the exported .nl."""
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
-import click
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import cli, main
-from aros_bench.cli.verify_point import verify_point_command
-from aros_bench.errors import UserError
 from aros_bench.judge.verify_run import recheck_record
 from aros_bench.store.records import RECORD_KEYS
 
@@ -19,28 +15,10 @@ P1A_FREE = [0, 1, 2, 3, 4, 5, 6]  # joint indices (0-based) of Pa's free joints
 P1B_FREE = [0, 1, 2, 3, 4, 5, 6, 8, 9, 10]
 
 
-def _standalone(args: list[str]) -> int:
-    """aros_bench.cli.app.main's error handling around the command alone (before it is registered)."""
-    try:
-        verify_point_command.main(args, prog_name="aros-bench verify-point", standalone_mode=False)
-    except UserError as exc:
-        click.echo(f"aros-bench: error: {exc}", err=True)
-        return exc.exit_code
-    except click.ClickException as exc:
-        click.echo(f"aros-bench: error: {exc.format_message()}", err=True)
-        return 2
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 1
-    return 0
-
-
 def verify(*args: str) -> tuple[int, str, str]:
     """(exit status, stdout, stderr) of `aros-bench verify-point ARGS`."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        registered = "verify-point" in cli.commands  # once app.py registers it: the real entry point
-        code = main(["verify-point", *args]) if registered else _standalone(list(args))
-    return code, out.getvalue(), err.getvalue()
+    ran = aros("verify-point", *args)
+    return ran.code, ran.out, ran.err
 
 
 def verify_json(*args: str) -> tuple[int, dict]:
@@ -50,12 +28,9 @@ def verify_json(*args: str) -> tuple[int, dict]:
     return code, json.loads(lines[0])
 
 
-def solved(tmp: Path, *problem: str) -> dict:
-    """The record of one ipopt solve, made by `aros-bench run`."""
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        code = main(["run", *problem, "--solver", "ipopt", "--out", str(tmp), "--json"])
-    assert code == 0
-    (record,) = [json.loads(line) for line in (tmp / "records.jsonl").read_text().splitlines()]
+def record_of(run: Path) -> dict:
+    """The one record of a shared ipopt run (conftest.py)."""
+    (record,) = [json.loads(line) for line in (run / "records.jsonl").read_text().splitlines()]
     return record
 
 
@@ -74,21 +49,19 @@ def write_sol(path: Path, names: list[str], x: list[float], code: int = 0, messa
 
 
 @pytest.fixture(scope="module")
-def p1a(tmp_path_factory) -> dict:
-    return solved(tmp_path_factory.mktemp("p1a"), "--problem", "P1a")
+def p1a(p1a_run) -> dict:
+    return record_of(p1a_run)
 
 
 @pytest.fixture(scope="module")
-def p1b(tmp_path_factory) -> dict:
-    return solved(tmp_path_factory.mktemp("p1b"), "--problem", "P1b", "--dt", "0.1")
+def p1b(p1b_run) -> dict:
+    return record_of(p1b_run)
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("nl")
-    with contextlib.redirect_stderr(io.StringIO()):
-        code = main(["export", "--problem", "P1a", "--format", "nl", "--out", str(folder / "P1a.nl")])
-    assert code == 0
+    assert aros("export", "--problem", "P1a", "--format", "nl", "--out", folder / "P1a.nl").code == 0
     return folder
 
 
@@ -253,8 +226,7 @@ def test_bad_input_is_one_line_and_exit_2(p1a, exported, tmp_path, monkeypatch, 
     args = BAD_CASES[case].format(tmp=tmp_path).split()
     monkeypatch.chdir(tmp_path)
     before = set(tmp_path.rglob("*"))
-    code, out, err = verify(*args)
-    assert code == 2, (case, out, err)
-    assert err.startswith("aros-bench: error: ") and err.count("\n") == 1, (case, err)
-    assert "Traceback" not in err and out == ""
+    ran = aros("verify-point", *args)
+    assert_one_line_exit_2(ran)
+    assert ran.out == ""
     assert set(tmp_path.rglob("*")) == before

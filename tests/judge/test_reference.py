@@ -8,15 +8,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 from support.scenes import p1_text
 
-from aros_bench.cli.app import cli, main
 from aros_bench.judge.independent import verify_point
 from aros_bench.judge.reference import reference_final_posture
 from aros_bench.problem.instance import final_posture_instance
 from aros_bench.store.reading import read_records
+
+BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # docs/model.md §12
 
 
 @pytest.fixture(scope="module")
@@ -29,16 +30,16 @@ def scene_without_reference(tmp_path_factory) -> Path:
 def test_export_and_plot_take_the_reference_path_as_run_does(scene_without_reference, tmp_path):
     target = tmp_path / "mine_b.nl"
     args = ["--scene", str(scene_without_reference), "--part", "b", "--dt", "0.1"]
-    assert main(["export", *args, "--format", "nl", "--out", str(target)]) == 0
+    assert aros("export", *args, "--format", "nl", "--out", target).code == 0
     assert target.is_file()
-    assert main(["plot", *args, "--out", str(tmp_path / "fig")]) == 0
+    assert aros("plot", *args, "--out", tmp_path / "fig").code == 0
     assert len(list((tmp_path / "fig").glob("*.png"))) == 4  # scene, joints, speed, margins
 
 
-def test_reference_command_writes_the_table(scene_without_reference, tmp_path, capsys):
+def test_reference_command_writes_the_table(scene_without_reference, tmp_path):
     scene = tmp_path / scene_without_reference.name
     shutil.copy(scene_without_reference, scene)
-    assert main(["reference", str(scene)]) == 0
+    assert aros("reference", scene).code == 0
     text = scene.read_text()
     assert "[reference]" in text and "theta_f_deg" in text
     from aros_bench.problem.scene import load_scene
@@ -50,43 +51,32 @@ def test_reference_replaces_a_commented_header(scene_without_reference, tmp_path
     scene = tmp_path / "c.toml"
     text = scene_without_reference.read_text()
     scene.write_text(text + "\n[reference]  # from an older solve\ntheta_f_deg = [0,0,0,0,0,0,0,0,0,0,0]\n")
-    assert main(["reference", str(scene)]) == 0
+    assert aros("reference", scene).code == 0
     from aros_bench.problem.scene import load_scene
 
     assert scene.read_text().count("[reference]") == 1 and load_scene(scene).reference is not None
 
 
-def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path, capsys):
+def test_a_stale_reference_blocks_only_the_pb_and_names_the_fix(tmp_path):
     """Item 5: with the target moved, [reference] no longer holds, but Pa does not use it."""
-
-    from aros_bench.cli.app import main
-
     text = (REPO / "problems" / "P1.toml").read_text()
     moved = tmp_path / "moved.toml"
     moved.write_text(text.replace("position = [-600.0, 500.0, 1075.0]", "position = [-600.0, 450.0, 1075.0]"))
-    assert main(["run", "--scene", str(moved), "--part", "a", "--out", str(tmp_path / "a")]) == 0
-    capsys.readouterr()
-    args = ["run", "--scene", str(moved), "--part", "b", "--dt", "0.1", "--out", str(tmp_path / "b")]
-    assert main(args) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1
-    assert "not a feasible final posture" in err and f"aros-bench reference {moved}" in err
+    assert aros("run", "--scene", moved, "--part", "a", "--out", tmp_path / "a").code == 0
+    refused = aros("run", "--scene", moved, "--part", "b", "--dt", "0.1", "--out", tmp_path / "b")
+    assert_one_line_exit_2(refused, "not a feasible final posture", f"aros-bench reference {moved}")
 
 
-def test_reference_takes_its_solver_starts_and_limit(tmp_path, capsys):
+def test_reference_takes_its_solver_starts_and_limit(tmp_path):
     """Item 13: `reference --solver --starts --time-limit`; the file says how θf was obtained."""
-    import shutil
-
-    from aros_bench.cli.app import main
-
     scene = tmp_path / "mine.toml"
     shutil.copy("problems/P2.toml", scene)
     args = ["reference", str(scene), "--solver", "uno-filtersqp", "--starts", "2", "--time-limit", "10"]
-    assert main(args) == 0
+    assert aros(*args).code == 0
     assert "--solver uno-filtersqp --starts 2" in scene.read_text()
     before = scene.read_text()
-    assert main(["reference", str(scene), "--solver", "nosuch"]) == 2
-    assert main(["reference", str(scene), "--time-limit", "-1"]) == 2
+    assert aros("reference", scene, "--solver", "nosuch").code == 2
+    assert aros("reference", scene, "--time-limit", "-1").code == 2
     assert scene.read_text() == before
 
 
@@ -148,8 +138,8 @@ def test_pb_of_a_scene_without_reference(tmp_path, command):
                 f'problems = ["{scene}:b"]\ndts = [0.5, 0.25]\nsolvers = ["ipopt", "uno-filtersqp"]\n'
             )
             args = ["bench", "--config", str(config), "--out", str(out)]
-        result = CliRunner().invoke(cli, args)
-        assert result.exit_code == (1 if expect_skipped else 0), result.output  # 1: nothing was solved
+        result = aros(*args)
+        assert result.code == (1 if expect_skipped else 0), result.output  # 1: nothing was solved
         records = read_records(out)
         assert len(records) == (2 if command == "run" else 4)
         if expect_skipped:
@@ -159,6 +149,3 @@ def test_pb_of_a_scene_without_reference(tmp_path, command):
         else:
             assert all(r["status"] != "skipped" and len(r["theta_f"]) == 11 for r in records)
             assert all(r["M"] == 21 + (r["N_T"] - 1) * (20 + 21 * 2) for r in records)
-
-
-BEST_KNOWN_PA = {"P1": 1.025086, "P2": 1.321356, "P3": 6.815423, "P4": 6.815423}  # docs/model.md §12

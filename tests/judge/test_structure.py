@@ -4,14 +4,12 @@ a copy of one record of a small run made here; the committed results/ are never 
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from pathlib import Path
 
 import pytest
+from support.cli import Ran, aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import main
 from aros_bench.judge.verify_run import recheck_run
 from aros_bench.store.records import SCHEMA_VERSION
 
@@ -30,9 +28,7 @@ time_limit_s = 30
 def records(tmp_path_factory) -> list[dict]:
     folder = tmp_path_factory.mktemp("structure")
     (folder / "tiny.toml").write_text(CONFIG)
-    with contextlib.redirect_stderr(io.StringIO()):
-        code = main(["bench", "--config", str(folder / "tiny.toml"), "--out", str(folder / "run"), "-j", "1"])
-    assert code == 0
+    assert aros("bench", "--config", folder / "tiny.toml", "--out", folder / "run", "-j", "1").code == 0
     lines = (folder / "run" / "records.jsonl").read_text().splitlines()
     return [json.loads(line) for line in lines]
 
@@ -143,12 +139,12 @@ def test_an_unknown_schema_version_is_one_line(records, tmp_path, version):
     ]
 
 
-def test_a_schema_version_that_is_not_an_integer_is_refused(records, tmp_path, capsys):
+def test_a_schema_version_that_is_not_an_integer_is_refused(records, tmp_path):
     record = _one(records, "a", "fixed")
     record["schema_version"] = "5"
-    assert main(["verify", str(_run_of(tmp_path, record))]) == 2  # malformed: read as bad input
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "schema_version" in err[0]
+    assert_one_line_exit_2(
+        aros("verify", _run_of(tmp_path, record)), "schema_version"
+    )  # malformed: bad input
 
 
 @pytest.mark.parametrize(
@@ -161,12 +157,12 @@ def test_a_schema_version_that_is_not_an_integer_is_refused(records, tmp_path, c
     ],
     ids=["unknown-object", "sphere-out-of-range", "sphere-0", "tau"],
 )
-def test_a_bad_working_set_row_is_one_line_not_a_traceback(records, tmp_path, capsys, row, what):
+def test_a_bad_working_set_row_is_one_line_not_a_traceback(records, tmp_path, row, what):
     record = _one(records, "b", "adaptive")
     record["working_set"].append(row(record["working_set"][0]))
-    out = _run_of(tmp_path, record)
-    assert main(["verify", str(out)]) == 1
-    lines = capsys.readouterr().out.splitlines()
+    verified = aros("verify", _run_of(tmp_path, record))
+    assert verified.code == 1 and "Traceback" not in verified.err
+    lines = verified.out.splitlines()
     assert _named(lines, ADAPTIVE, f"working_set[{len(record['working_set']) - 1}] {what}"), lines
     assert len(lines) == 1  # the row is named once; the rest of the record still agrees
 
@@ -181,42 +177,38 @@ def test_a_joint_row_out_of_range_is_named(records, tmp_path):
 # ------------------------------------------------------------------------- item 27: the tables
 
 
-def _table(tmp_path: Path, capsys, *records: dict, table: str = "2") -> tuple[int, str]:
-    code = main(["table", str(_run_of(tmp_path, *records)), "--table", table])
-    return code, capsys.readouterr().err
+def _table(tmp_path: Path, *records: dict, table: str = "2") -> Ran:
+    return aros("table", _run_of(tmp_path, *records), "--table", table)
 
 
 @pytest.mark.parametrize("table", ["2", "3", "stats", "motion"])
-def test_certified_but_not_collision_free_is_refused(records, tmp_path, capsys, table):
+def test_certified_but_not_collision_free_is_refused(records, tmp_path, table):
     record = _one(records, "b", "fixed")
     record.update(certified=True, collision_free=False)
-    code, err = _table(tmp_path, capsys, record, table=table)
-    assert code == 2
-    (line,) = err.strip().splitlines()
-    assert "P1b Δ=0.1 ipopt start 0 repeat 0" in line and "certified true but collision_free false" in line
+    shown = _table(tmp_path, record, table=table)
+    assert_one_line_exit_2(
+        shown, "P1b Δ=0.1 ipopt start 0 repeat 0", "certified true but collision_free false"
+    )
 
 
-def test_optimal_pb_without_its_dense_check_is_refused(records, tmp_path, capsys):
+def test_optimal_pb_without_its_dense_check_is_refused(records, tmp_path):
     record = _one(records, "b", "fixed")
     assert record["status"] == "optimal"
     record["collision_free"] = None
-    code, err = _table(tmp_path, capsys, record)
-    assert code == 2 and "without collision_free" in err
+    assert_one_line_exit_2(_table(tmp_path, record), "without collision_free")
 
 
-def test_an_adaptive_record_relabelled_fixed_is_refused(records, tmp_path, capsys):
+def test_an_adaptive_record_relabelled_fixed_is_refused(records, tmp_path):
     record = _one(records, "b", "adaptive")
     record["grid"] = "fixed"
-    code, err = _table(tmp_path, capsys, record)
-    assert code == 2 and "grid fixed but the adaptive loop's" in err
+    assert_one_line_exit_2(_table(tmp_path, record), "grid fixed but the adaptive loop's")
 
 
-def test_an_m_unlike_its_columns_is_refused(records, tmp_path, capsys):
+def test_an_m_unlike_its_columns_is_refused(records, tmp_path):
     fixed = [r for r in records if r["grid"] == "fixed" and r["perturbation"] is None]
-    code, err = _table(tmp_path, capsys, *fixed, table="1")
-    assert code == 0 and err == ""
+    shown = _table(tmp_path, *fixed, table="1")
+    assert shown.code == 0 and shown.err == ""
     tampered = _one(records, "a", "fixed", start=1)  # its column: P1a, start 0 (M 45) first
     tampered["M"] = 1
-    code, err = _table(tmp_path, capsys, _one(records, "a", "fixed"), tampered, table="1")
-    assert code == 2
-    assert "P1a ipopt start 1 repeat 0: M 1 in a column whose records have M 45" in err
+    shown = _table(tmp_path, _one(records, "a", "fixed"), tampered, table="1")
+    assert_one_line_exit_2(shown, "P1a ipopt start 1 repeat 0: M 1 in a column whose records have M 45")
