@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import main
 from aros_bench.store.files import LOCK_FILE, hold_folder_lock
 
 WAIT_S = 300.0  # a loaded machine takes seconds to import the package; a passing test never waits so long
@@ -39,14 +39,13 @@ def held(tmp_path) -> Path:
         holder.wait(timeout=60)
 
 
-@pytest.mark.parametrize("extra", [[], ["--resume"], ["--force"]])
+@pytest.mark.parametrize("extra", [[], ["--resume"], ["--force"]], ids=["bench", "--resume", "--force"])
 def test_a_second_writer_is_refused_in_one_line(held, tmp_path, extra):
+    """The second writer runs in this process: the lock it meets is the holder's, another process's."""
     config = tmp_path / "c.toml"
     config.write_text(CONFIG)
-    args = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(held), *extra]
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 2, done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1 and "being written by another aros-bench" in done.stderr
+    refused = aros("bench", "--config", config, "--out", held, *extra)
+    assert_one_line_exit_2(refused, "being written by another aros-bench")
     assert (held / "records.jsonl").read_text() == '{"kept": true}\n'
 
 
@@ -67,6 +66,6 @@ def test_files_are_written_with_the_usual_mode(p1a_run, tmp_path):
     expected = 0o666 & ~mask
     for name in ("records.jsonl", "records.csv"):
         assert (p1a_run / name).stat().st_mode & 0o777 == expected, name
-    assert main(["report", str(p1a_run), "--out", str(tmp_path / "r.md")]) == 0
+    assert aros("report", p1a_run, "--out", tmp_path / "r.md").code == 0
     for name in ("r.md", "r.html"):
         assert (tmp_path / name).stat().st_mode & 0o777 == expected, name

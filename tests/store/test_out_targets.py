@@ -7,19 +7,16 @@ import os
 from pathlib import Path
 
 import pytest
-
-from aros_bench.cli.app import main
+from support.cli import aros, assert_one_line_exit_2
+from support.runs import copy_run
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory) -> tuple[Path, Path]:
-    """Two small runs: the one a command reads and another one beside it."""
+def runs(tmp_path_factory, p1a_run) -> tuple[Path, Path]:
+    """Two small runs (copies of the session's P1a run): the one a command reads and another one
+    beside it."""
     folder = tmp_path_factory.mktemp("runs")
-    config = folder / "c.toml"
-    config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
-    for name in ("mine", "other"):
-        assert main(["bench", "--config", str(config), "--out", str(folder / name)]) == 0
-    return folder / "mine", folder / "other"
+    return copy_run(p1a_run, folder, "mine"), copy_run(p1a_run, folder, "other")
 
 
 def _targets(tmp_path: Path, other: Path) -> dict[str, Path]:
@@ -50,37 +47,35 @@ SAYS = {
 
 @pytest.mark.parametrize("command", ["records", "report", "export"])
 @pytest.mark.parametrize("what", list(SAYS))
-def test_a_target_that_must_not_be_replaced_is_refused_in_one_line(runs, tmp_path, capsys, command, what):
+def test_a_target_that_must_not_be_replaced_is_refused_in_one_line(runs, tmp_path, command, what):
     mine, other = runs
     target = _targets(tmp_path, other)[what]
     before = {p: p.read_bytes() for p in (other / "records.jsonl", other / "records.csv")}
     args = {
-        "records": ["records", str(mine), "--out", str(target)],
-        "report": ["report", str(mine), "--out", str(target)],
-        "export": ["export", "--problem", "P1a", "--format", "nl", "--out", str(target)],
+        "records": ["records", mine, "--out", target],
+        "report": ["report", mine, "--out", target],
+        "export": ["export", "--problem", "P1a", "--format", "nl", "--out", target],
     }[command]
-    assert main(args) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1, err
-    assert SAYS[what] in err, err
+    assert_one_line_exit_2(aros(*args), SAYS[what])
     assert {p: p.read_bytes() for p in before} == before
     assert (tmp_path / "real.csv").read_text() == "keep me\n"
     assert os.path.islink(tmp_path / "link.csv") and Path(tmp_path / "fifo").is_fifo()
 
 
-def test_force_overwrites_a_regular_file_but_never_a_device(runs, tmp_path, capsys):
+def test_force_overwrites_a_regular_file_but_never_a_device(runs, tmp_path):
     mine, _ = runs
     existing = tmp_path / "existing.csv"
     existing.write_text("old\n")
-    assert main(["records", str(mine), "--out", str(existing), "--force"]) == 0
+    assert aros("records", mine, "--out", existing, "--force").code == 0
     assert "solver" in existing.read_text().splitlines()[0].split(",")
-    assert main(["records", str(mine), "--out", "/dev/null", "--force"]) == 2
+    assert aros("records", mine, "--out", "/dev/null", "--force").code == 2
     assert Path("/dev/null").is_char_device()
 
 
-def test_a_commands_own_defaults_are_rewritten_without_force(runs, capsys):
+def test_a_commands_own_defaults_are_rewritten_without_force(runs):
     mine, _ = runs
     assert (mine / "records.csv").is_file()
-    assert main(["records", str(mine)]) == 0  # RUN/records.csv, derived from RUN's records.jsonl
-    assert main(["records", str(mine), "--out", str(mine / "records.csv")]) == 0
-    assert "1 records written" in capsys.readouterr().err
+    default = aros("records", mine)  # RUN/records.csv, derived from RUN's records.jsonl
+    named = aros("records", mine, "--out", mine / "records.csv")
+    assert default.code == 0 and named.code == 0
+    assert "1 records written" in default.err + named.err

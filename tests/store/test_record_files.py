@@ -10,7 +10,6 @@ import pytest
 from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 
-from aros_bench.cli.app import main
 from aros_bench.store.reading import read_records
 from aros_bench.store.records import SCHEMA_VERSION
 
@@ -40,16 +39,18 @@ def edited(p1a_run: Path, tmp_path: Path, **changes) -> Path:
     ],
     ids=["optimal-without-point", "point-of-wrong-length", "feasible-without-point"],
 )
-def test_a_claim_without_a_point_is_never_taken(p1a_run, tmp_path, capsys, changes):
+def test_a_claim_without_a_point_is_never_taken(p1a_run, tmp_path, changes):
     run = edited(p1a_run, tmp_path, **changes)
     if isinstance(changes.get("x"), list):  # malformed: refused as bad input
-        assert_one_line_exit_2(aros(*["verify", str(run)]), "line 1", "x")
-        assert_one_line_exit_2(aros(*["table", str(run)]), "line 1", "x")
+        assert_one_line_exit_2(aros("verify", run), "line 1", "x")
+        assert_one_line_exit_2(aros("table", run), "line 1", "x")
         return
-    assert main(["verify", str(run)]) == 1
-    assert "no point to check" in capsys.readouterr().out
-    assert main(["table", str(run), "--table", "1", "--format", "csv"]) == 0
-    table = capsys.readouterr().out
+    verified = aros("verify", run)
+    assert verified.code == 1
+    assert "no point to check" in verified.out
+    shown = aros("table", run, "--table", "1", "--format", "csv")
+    assert shown.code == 0
+    table = shown.out
     assert "0.5" not in table and ",True," not in table  # no objective shown, nothing bold
 
 
@@ -66,7 +67,7 @@ def test_a_claim_without_a_point_is_never_taken(p1a_run, tmp_path, capsys, chang
     ],
 )
 @pytest.mark.parametrize("command", ["table", "verify", "report"])
-def test_malformed_records_are_one_line_and_exit_2(p1a_run, tmp_path, capsys, line, key, command):
+def test_malformed_records_are_one_line_and_exit_2(p1a_run, tmp_path, line, key, command):
     record = json.loads((p1a_run / "records.jsonl").read_text())
     variants = {
         "MISSING_STATUS": {k: v for k, v in record.items() if k != "status"},
@@ -77,39 +78,39 @@ def test_malformed_records_are_one_line_and_exit_2(p1a_run, tmp_path, capsys, li
     }
     text = json.dumps(variants[line]) if line in variants else line
     run = damaged(p1a_run, tmp_path, "GOOD", text)
-    assert_one_line_exit_2(aros(*[command, str(run)]), "line 2", key)
+    assert_one_line_exit_2(aros(command, run), "line 2", key)
     assert not (run / "report.md").exists()
 
 
-def test_a_line_cut_short_in_the_middle_is_named(p1a_run, tmp_path, capsys):
+def test_a_line_cut_short_in_the_middle_is_named(p1a_run, tmp_path):
     run = damaged(p1a_run, tmp_path, "GOOD", '{"run_id": "cut sh', "GOOD")
     records = read_records(run, warn=lambda message: None)
     assert len(records) == 2
-    main(["verify", str(run)])  # the two whole records are the same solve: refused as two sweeps
-    err = capsys.readouterr().err
+    err = aros("verify", run).err  # the two whole records are the same solve: refused as two sweeps
     assert "line 2" in err and "cut it short" in err
 
 
-def test_two_sweeps_in_one_directory_are_refused(p1a_run, tmp_path, capsys):
+def test_two_sweeps_in_one_directory_are_refused(p1a_run, tmp_path):
     run = damaged(p1a_run, tmp_path, "GOOD", "GOOD")
     for command in ("table", "verify"):
-        assert_one_line_exit_2(aros(*[command, str(run)]), "two sweeps")
+        assert_one_line_exit_2(aros(command, run), "two sweeps")
 
 
-def test_small_ones(p1a_run, tmp_path, capsys):
+def test_small_ones(p1a_run):
     record = read_records(p1a_run)[0]
     assert record["scene_file"] == "problems/P1.toml"  # valid on any clone
     assert record["schema_version"] == SCHEMA_VERSION == 7
-    assert main(["verify", str(p1a_run)]) == 0
-    assert "dt=None" not in capsys.readouterr().out
-    assert main(["table", str(p1a_run)]) == 0
-    table = capsys.readouterr().out
+    verified = aros("verify", p1a_run)
+    assert verified.code == 0
+    assert "dt=None" not in verified.out
+    shown = aros("table", p1a_run)
+    assert shown.code == 0
+    table = shown.out
     assert "Table 1." in table and "No Pb records" not in table  # a Pa-only run shows Table 1 alone
     baseline = (REPO / "results" / "baseline.csv").read_text()
     assert "0.10000000000000001" not in baseline and ",0.1," in baseline
 
 
-# review of the hardening: what a second fault campaign found -------------------------------------
 @pytest.mark.parametrize(
     ("change", "key"),
     [
@@ -119,8 +120,15 @@ def test_small_ones(p1a_run, tmp_path, capsys):
         ({"dense_where": {"tau": "x"}}, "dense_where"),
         ({"provenance": {"packages": "x"}}, "provenance"),
     ],
+    ids=[
+        "objective-past-float",
+        "solver-lone-surrogate",
+        "M-past-int64",
+        "dense_where-tau-text",
+        "packages-text",
+    ],
 )
-def test_more_malformed_records(p1a_run, tmp_path, capsys, change, key):
+def test_more_malformed_records(p1a_run, tmp_path, change, key):
     if isinstance(change, dict):
         run = edited(p1a_run, tmp_path, **change)
     else:  # what json.dumps would never write: edit the text
@@ -130,13 +138,13 @@ def test_more_malformed_records(p1a_run, tmp_path, capsys, change, key):
         end = text.index(", ", start)
         run = damaged(p1a_run, tmp_path, text[:start] + change + text[end:])
     for command in ("table", "verify", "report"):
-        assert_one_line_exit_2(aros(*[command, str(run)]), "line 1", key)
+        assert_one_line_exit_2(aros(command, run), "line 1", key)
 
 
-def test_a_pb_record_needs_its_grid_and_final_posture(tmp_path, capsys):
+def test_a_pb_record_needs_its_grid_and_final_posture(tmp_path):
     out = tmp_path / "b"
-    assert main(["run", "--problem", "P1b", "--dt", "0.5", "--solver", "ipopt", "--out", str(out)]) == 0
+    assert aros("run", "--problem", "P1b", "--dt", "0.5", "--solver", "ipopt", "--out", out).code == 0
     cases = (({"theta_f": None}, "theta_f"), ({"dt": None}, "dt"), ({"dt": 0.3}, "dt"))
     for number, (changes, key) in enumerate(cases):
         run = edited(out, tmp_path / str(number), **changes)
-        assert_one_line_exit_2(aros(*["table", str(run)]), "line 1", key)
+        assert_one_line_exit_2(aros("table", run), "line 1", key)

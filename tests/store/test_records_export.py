@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 
 import aros_bench.sweep.runner as sweep_module
-from aros_bench.cli.app import main
 from aros_bench.sweep.config import load_config
 from aros_bench.sweep.runner import Sweep
 
@@ -21,15 +21,16 @@ def run(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("run")
     config = folder / "c.toml"
     config.write_text('problems = ["P1a", "P1b"]\ndts = [0.1]\nsolvers = ["ipopt", "scipy-slsqp"]\n')
-    assert main(["bench", "--config", str(config), "--out", str(folder / "out")]) == 0
+    assert aros("bench", "--config", config, "--out", folder / "out").code == 0
     return folder / "out"
 
 
-def test_csv_and_parquet_exports_hold_the_rows_of_the_jsonl(run, tmp_path, capsys):
+def test_csv_and_parquet_exports_hold_the_rows_of_the_jsonl(run, tmp_path):
     lines = [json.loads(line) for line in (run / "records.jsonl").read_text().splitlines()]
-    assert main(["records", str(run), "--format", "parquet", "--out", str(tmp_path / "r.parquet")]) == 0
-    assert main(["records", str(run), "--format", "csv", "--out", str(tmp_path / "r.csv")]) == 0
-    assert "4 records written to" in capsys.readouterr().err
+    as_parquet = aros("records", run, "--format", "parquet", "--out", tmp_path / "r.parquet")
+    as_csv = aros("records", run, "--format", "csv", "--out", tmp_path / "r.csv")
+    assert as_parquet.code == 0 and as_csv.code == 0
+    assert "4 records written to" in as_parquet.err + as_csv.err
     parquet, csv = pd.read_parquet(tmp_path / "r.parquet"), pd.read_csv(tmp_path / "r.csv")
     assert list(parquet.columns) == list(csv.columns) == list(pd.read_csv(run / "records.csv").columns)
     assert len(parquet) == len(csv) == len(lines) == 4
@@ -42,8 +43,8 @@ def test_csv_and_parquet_exports_hold_the_rows_of_the_jsonl(run, tmp_path, capsy
     assert "x12" not in parquet.columns and "theta_f11" in parquet.columns
 
 
-def test_default_export_file_is_in_the_run(run, capsys):
-    assert main(["records", str(run), "--format", "parquet"]) == 0
+def test_default_export_file_is_in_the_run(run):
+    assert aros("records", run, "--format", "parquet").code == 0
     assert (run / "records.parquet").is_file()
 
 
@@ -56,16 +57,16 @@ def test_default_export_file_is_in_the_run(run, capsys):
         (["records", "RUN", "--out", "EMPTY"], "is a directory"),
         (["records", "RUN", "--out", "RUN/records.jsonl"], "records.jsonl is never written over"),
     ],
+    ids=["no-run", "empty-run", "xlsx", "out-a-folder", "out-its-records"],
 )
-def test_bad_export_input_is_one_line(run, tmp_path, capsys, args, says):
+def test_bad_export_input_is_one_line(run, tmp_path, args, says):
     (tmp_path / "empty").mkdir()
     names = {"NOWHERE": str(tmp_path / "nowhere"), "EMPTY": str(tmp_path / "empty"), "RUN": str(run)}
     names["RUN/records.jsonl"] = str(run / "records.jsonl")
     held = (run / "records.jsonl").read_bytes()
-    assert main([names.get(a, a) for a in args]) == 2
+    refused = aros(*[names.get(a, a) for a in args])
     assert (run / "records.jsonl").read_bytes() == held
-    err = capsys.readouterr().err
-    assert says in err and len(err.strip().splitlines()) == 1
+    assert_one_line_exit_2(refused, says)
     assert not list((tmp_path / "empty").iterdir())
 
 

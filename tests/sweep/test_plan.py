@@ -25,38 +25,32 @@ def test_config_entries_are_distinct_and_present(tmp_path, capsys, text, key):
     config = tmp_path / "c.toml"
     config.write_text(text)
     out = tmp_path / "out"
-    assert_one_line_exit_2(aros(*["bench", "--config", str(config), "--out", str(out)]), f"{config}: {key}")
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", out), f"{config}: {key}")
     assert not (out / "records.jsonl").exists()
 
 
 def test_one_grid_spelled_twice_is_refused(tmp_path, capsys):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1b"]\ndts = [0.5, 0.50000000001]\nsolvers = ["ipopt"]\n')
-    assert_one_line_exit_2(
-        aros(*["bench", "--config", str(config), "--out", str(tmp_path / "o")]), "same as 0.5"
-    )
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", tmp_path / "o"), "same as 0.5")
 
 
 @pytest.mark.parametrize("limit", ["inf", "nan", "0", "-1"])
 def test_time_limit_must_be_a_positive_finite_number(tmp_path, capsys, limit):
     out = tmp_path / "out"
     assert_one_line_exit_2(
-        aros(*["run", "--problem", "P1a", "--time-limit", limit, "--out", str(out)]), "--time-limit"
+        aros("run", "--problem", "P1a", "--time-limit", limit, "--out", out), "--time-limit"
     )
     assert not out.exists()
 
 
 def test_huge_plans_are_refused_unless_forced(tmp_path, capsys):
     out = tmp_path / "out"
-    assert_one_line_exit_2(
-        aros(*["run", "--problem", "P1a", "--starts", "1000000000", "--out", str(out)]), "--force"
-    )
+    assert_one_line_exit_2(aros("run", "--problem", "P1a", "--starts", "1000000000", "--out", out), "--force")
     assert not out.exists()
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\nstarts = 10000000000\n')
-    assert_one_line_exit_2(
-        aros(*["bench", "--config", str(config), "--out", str(out)]), "10,000,000,000 solves"
-    )
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", out), "10,000,000,000 solves")
 
 
 def test_bench_dry_run_prints_the_plan_and_writes_nothing(tmp_path, capsys):

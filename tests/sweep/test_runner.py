@@ -156,25 +156,19 @@ def test_bench_never_appends_a_second_sweep(tmp_path, capsys):
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
     out = tmp_path / "out"
     assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
-    assert_one_line_exit_2(
-        aros(*["bench", "--config", str(config), "--out", str(out)]), "--resume", "--force"
-    )
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", out), "--resume", "--force")
     assert len(read_records(out)) == 1
     assert main(["bench", "--config", str(config), "--out", str(out), "--resume"]) == 0
     assert len(read_records(out)) == 1  # nothing left to run
     assert main(["bench", "--config", str(config), "--out", str(out), "--force"]) == 0
     assert len(read_records(out)) == 1  # started over, not appended
-    assert_one_line_exit_2(
-        aros(*["bench", "--config", str(config), "--out", str(out), "--resume", "--force"]), "one"
-    )
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", out, "--resume", "--force"), "one")
 
 
 def test_run_and_regress_never_append_to_a_run(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["run", "--problem", "P1a", "--out", str(out)]) == 0
-    assert_one_line_exit_2(
-        aros(*["run", "--problem", "P1a", "--out", str(out)]), "already holds records", "--force"
-    )
+    assert_one_line_exit_2(aros("run", "--problem", "P1a", "--out", out), "already holds records", "--force")
     assert main(["run", "--problem", "P1a", "--out", str(out), "--force"]) == 0
     assert len(read_records(out)) == 1
     config = tmp_path / "c.toml"
@@ -189,9 +183,7 @@ def test_resume_with_other_options_is_refused(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n[options.ipopt]\nmax_iter = 2\n')
-    assert_one_line_exit_2(
-        aros(*["bench", "--config", str(config), "--out", str(out), "--resume"]), "other options"
-    )
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", out, "--resume"), "other options")
     assert len(read_records(out)) == 1
 
 
@@ -205,7 +197,7 @@ def test_a_full_disk_says_how_to_go_on(monkeypatch, capsys, tmp_path):
 
     monkeypatch.setattr(run_module, "execute", full)
     assert_one_line_exit_2(
-        aros(*["run", "--problem", "P1a", "--out", str(tmp_path / "o")]), "No space left", "--resume"
+        aros("run", "--problem", "P1a", "--out", tmp_path / "o"), "No space left", "--resume"
     )
 
 
@@ -217,4 +209,4 @@ def test_run_takes_jobs(tmp_path, capsys):
     )
     records = read_records(out)
     assert sorted(r["start"] for r in records) == [0, 1] and {r["jobs"] for r in records} == {2}
-    assert_one_line_exit_2(aros(*["run", "--problem", "P1a", "-j", "0", "--out", str(tmp_path / "o2")]), "-j")
+    assert_one_line_exit_2(aros("run", "--problem", "P1a", "-j", "0", "--out", tmp_path / "o2"), "-j")
