@@ -35,7 +35,7 @@ def test_export_nl_header_counts(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
-def test_every_export_format_offered_writes_its_file(tmp_path, capsys):
+def test_every_export_format_offered_writes_its_file(tmp_path):
     from aros_bench.cli.app import export_command
 
     offered = next(p for p in export_command.params if p.name == "fmt").type.choices

@@ -193,7 +193,7 @@ def test_an_exported_scene_file_is_named_with_the_separator(tmp_path, monkeypatc
     assert (tmp_path / "mine_a.nl").is_file() and not (tmp_path / "minea.nl").exists()
 
 
-def test_scene_values_must_be_in_a_sane_range(tmp_path, capsys):
+def test_scene_values_must_be_in_a_sane_range(tmp_path):
     scene = tmp_path / "far.toml"
     scene.write_text(p1_text("[1e308, 330.0, 1060.0]"))
     assert_one_line_exit_2(aros("run", "--scene", scene, "--part", "a"), "obstacles[0].position[0]", "10000")
@@ -220,7 +220,7 @@ def test_coordinates_in_metres_are_warned_about(tmp_path, capsys):
     assert_one_line_exit_2(aros(*args), "out of reach", "look like metres")
 
 
-def test_messages_name_a_scene_file_as_it_was_given(tmp_path, monkeypatch, capsys):
+def test_messages_name_a_scene_file_as_it_was_given(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     Path("s.toml").write_text(p1_text().replace("[25.0, 25.0, 75.0]", "[250.0, 250.0, 75.0]"))
     err = assert_one_line_exit_2(aros("run", "--scene", "s.toml", "--part", "a"), "does not fit the hand")

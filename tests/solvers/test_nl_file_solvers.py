@@ -211,7 +211,7 @@ def test_read_sol_what_pyomo_refuses(tmp_path):
         read_sol(garbage)
 
 
-def test_ampl_solver_given_by_path_runs_and_logs(tmp_path, capsys):
+def test_ampl_solver_given_by_path_runs_and_logs(tmp_path):
     exe = tmp_path / "bin dir" / "fake-solver"
     exe.parent.mkdir()
     # an AMPL-protocol solver that hands the start back as its answer: one .sol, solve_result_num 0

@@ -114,7 +114,7 @@ def test_declared_kinds_without_a_default():
 
 
 # item 14: any option the solver accepts ---------------------------------------------------------
-def test_hessian_approximation_is_accepted_and_recorded(tmp_path, capsys):
+def test_hessian_approximation_is_accepted_and_recorded(tmp_path):
     assert main(run(tmp_path, "ipopt.hessian_approximation=limited-memory")) == 0
     lines = (tmp_path / "o" / "records.jsonl").read_text().splitlines()
     assert len(lines) == 1

@@ -4,8 +4,7 @@ user types it, and schemes we cannot serve refused in one line."""
 from __future__ import annotations
 
 import pytest
-
-from aros_bench.cli.app import main
+from support.cli import aros, assert_one_line_exit_2
 
 
 def test_small_words():
@@ -17,12 +16,13 @@ def test_small_words():
 
 
 @pytest.mark.parametrize(
-    ("scheme", "says"), [("tls", "TLS needs the client's certificates"), ("ucx", "ucx://")]
+    ("scheme", "says"),
+    [("tls", "TLS needs the client's certificates"), ("ucx", "ucx://")],
+    ids=["tls", "ucx"],
 )
-def test_tls_and_ucx_schedulers_are_one_line(tmp_path, capsys, scheme, says):
+def test_tls_and_ucx_schedulers_are_one_line(tmp_path, scheme, says):
     """Item 23: they were tracebacks (TLS expects a ssl_context; an abstract UCXConnector).
     Port 1 on loopback: nothing listens there, and nothing is reached."""
-
     pytest.importorskip("distributed")
     args = [
         "bench",
@@ -33,7 +33,5 @@ def test_tls_and_ucx_schedulers_are_one_line(tmp_path, capsys, scheme, says):
         "--scheduler",
         f"{scheme}://127.0.0.1:1",
     ]
-    assert main([*args, "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and says in err and "Traceback" not in err
+    assert_one_line_exit_2(aros(*args, "--out", tmp_path / "o"), says)
     assert not (tmp_path / "o").exists()

@@ -15,12 +15,12 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from support.cli import aros, assert_one_line_exit_2, start
 from support.dask_preload import KILLER
 from support.dask_preload import register as register_killer
-from support.interruptible import WAIT_S, finish, sigint_default, wait_for
+from support.interruptible import WAIT_S, finish, wait_for
 from support.paths import REPO
 
-from aros_bench.cli.app import main
 from aros_bench.solvers import registry
 from aros_bench.store.reading import read_records
 from aros_bench.store.view import record_key
@@ -31,6 +31,7 @@ from aros_bench.sweep.runner import Sweep
 pytest.importorskip("distributed")
 
 CI_CONFIG = REPO / "configs" / "ci.toml"
+ON_DASK = ["--backend", "dask", "--scheduler", "local:2"]
 DASK_SCRIPT = str(Path(sys.executable).with_name("dask"))
 LOOPBACK_DASHBOARD = ["--dashboard-address", "127.0.0.1:0"]  # --no-dashboard still binds 0.0.0.0
 # Twelve solves of about a second each: enough for a worker to die in the middle of one.
@@ -137,16 +138,12 @@ def wait_for_records(out: Path, count: int, proc: subprocess.Popen) -> None:
     wait_for(f"{count} records in {out}", lambda: len(read_records(out)) >= count, proc)
 
 
-def pb_bench(tmp_path: Path, out: Path) -> list[str]:
-    """`aros-bench bench` of PB_CONFIG (twelve solves) into `out`, without a backend's flags."""
+def pb_bench(tmp_path: Path, out: Path) -> list[object]:
+    """The arguments of `aros-bench bench` of PB_CONFIG (twelve solves) into `out`, without a
+    backend's flags."""
     config = tmp_path / "pb.toml"
     config.write_text(PB_CONFIG)
-    return [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
-
-
-def start(command: list[str], **popen) -> subprocess.Popen:
-    """A command run in the background, its stdout and stderr kept as text."""
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+    return ["bench", "--config", config, "--out", out]
 
 
 def no_duplicates(records: list[dict]) -> None:
@@ -154,13 +151,14 @@ def no_duplicates(records: list[dict]) -> None:
     assert not repeated, repeated
 
 
-def test_local_cluster_gives_the_records_of_the_local_backend(tmp_path, capsys):
+def test_local_cluster_gives_the_records_of_the_local_backend(tmp_path):
     local, dask = tmp_path / "local", tmp_path / "dask"
-    assert main(["bench", "--config", str(CI_CONFIG), "-j", "2", "--out", str(local)]) == 0
-    args = ["bench", "--config", str(CI_CONFIG), "--backend", "dask", "--scheduler", "local:2"]
-    assert main([*args, "--out", str(dask)]) == 0
-    err = capsys.readouterr().err
-    assert "dask, 2 workers, dashboard http://127.0.0.1:" in err
+    assert aros("bench", "--config", CI_CONFIG, "-j", "2", "--out", local).code == 0
+    on_dask = aros(
+        "bench", "--config", CI_CONFIG, "--backend", "dask", "--scheduler", "local:2", "--out", dask
+    )
+    assert on_dask.code == 0, on_dask.err
+    assert "dask, 2 workers, dashboard http://127.0.0.1:" in on_dask.err
     a, b = lines(local), lines(dask)
     assert len(a) == len(b) == 48
     no_duplicates(b)
@@ -187,7 +185,7 @@ def test_a_killed_dask_worker_costs_no_record(tmp_path, cluster):
     for allowed in ("3", "0"):
         here = cluster(2, scheduler_env={"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": allowed})
         out = tmp_path / f"out{allowed}"
-        proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
+        proc = start(*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address)
         wait_for_records(out, 2, proc)
         here.workers[0].kill()  # mid-solve: each solve takes about a second
         err = finish(proc, "the sweep to finish on the worker left")
@@ -202,7 +200,7 @@ def test_a_killed_dask_worker_costs_no_record(tmp_path, cluster):
 def test_a_lost_scheduler_stops_the_sweep_with_one_line_and_keeps_what_finished(tmp_path, cluster):
     here = cluster(1)
     out = tmp_path / "out"
-    proc = start([*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address])
+    proc = start(*pb_bench(tmp_path, out), "--backend", "dask", "--scheduler", here.address)
     wait_for_records(out, 2, proc)
     here.processes[0].kill()  # the scheduler
     err = finish(proc, "the sweep to stop once its scheduler is gone")
@@ -233,14 +231,11 @@ def test_a_job_whose_worker_dies_twice_is_recorded_as_error(tmp_path, cluster, a
     assert here.jobs_started_twice() == 1
 
 
-ON_DASK = ["--backend", "dask", "--scheduler", "local:2"]
-
-
 @pytest.mark.parametrize(("first", "then"), [(ON_DASK, []), ([], ON_DASK)], ids=["dask-local", "local-dask"])
 def test_ctrl_c_leaves_whole_lines_and_resume_finishes_on_the_other_backend(tmp_path, first, then):
     out = tmp_path / "out"
     command = pb_bench(tmp_path, out)
-    proc = start([*command, *first], preexec_fn=sigint_default)
+    proc = start(*command, *first)  # a real process: it is sent SIGINT
     wait_for_records(out, 2, proc)
     proc.send_signal(signal.SIGINT)
     err = finish(proc, "the sweep to exit after SIGINT")
@@ -248,45 +243,36 @@ def test_ctrl_c_leaves_whole_lines_and_resume_finishes_on_the_other_backend(tmp_
     assert "Traceback" not in err and err.strip().endswith("aros-bench: interrupted"), err
     before = lines(out)
     assert 2 <= len(before) < 12
-    finished = subprocess.run([*command, "--resume", *then], capture_output=True, text=True, timeout=WAIT_S)
-    assert finished.returncode == 0, finished.stderr
+    finished = aros(*command, "--resume", *then)
+    assert finished.code == 0, finished.err
     after = lines(out)
     assert len(after) == 12 and after[: len(before)] == before
     no_duplicates(after)
 
 
-# The command as `python -m aros_bench` runs it, timed from main() on: the imports before it (a few
-# seconds of CPU, many more on a loaded machine) are not what these tests bound.
-TIMED_MAIN = (
-    "import sys, time\nfrom aros_bench.cli.app import main\n"
-    "began = time.monotonic()\ncode = main(sys.argv[1:])\n"
-    "print(f'main took {time.monotonic() - began:.3f}')\nsys.exit(code)\n"
-)
-
-
 def _one_line_exit_2(args: list[str], limit_s: float = 10.0) -> str:
-    done = subprocess.run(
-        [sys.executable, "-c", TIMED_MAIN, *args], capture_output=True, text=True, timeout=WAIT_S
-    )
-    assert done.returncode == 2, done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
-    took = float(done.stdout.strip().splitlines()[-1].removeprefix("main took "))
+    """The command's one line on stderr, exit status 2, within `limit_s` of main()'s start (the
+    interpreter's start-up and the imports before main are not what these tests bound)."""
+    began = time.monotonic()
+    ran = aros(*args)
+    took = time.monotonic() - began
+    assert_one_line_exit_2(ran)
     assert took < limit_s, f"{took:.1f} s"
-    return done.stderr
+    return ran.err
 
 
-@pytest.mark.parametrize(
-    ("extra", "says"),
-    [
-        (["--backend", "dask", "--scheduler", "local:0"], "local:N needs N ≥ 1"),
-        (["--backend", "dask", "--scheduler", "local:two"], "local:N needs N ≥ 1"),
-        (["--backend", "dask", "--scheduler", "local:100000"], "worker processes per core"),
-        (["--backend", "slurm"], "'slurm' is not one of"),
-        (["--scheduler", "local:2"], "--scheduler needs --backend dask"),
-        (["--backend", "dask"], "--backend dask needs --scheduler"),
-        (["--backend", "dask", "--scheduler", "local:2", "-j", "2"], "-j is the local backend's pool"),
-    ],
-)
+BAD_BACKEND = [
+    (["--backend", "dask", "--scheduler", "local:0"], "local:N needs N ≥ 1"),
+    (["--backend", "dask", "--scheduler", "local:two"], "local:N needs N ≥ 1"),
+    (["--backend", "dask", "--scheduler", "local:100000"], "worker processes per core"),
+    (["--backend", "slurm"], "'slurm' is not one of"),
+    (["--scheduler", "local:2"], "--scheduler needs --backend dask"),
+    (["--backend", "dask"], "--backend dask needs --scheduler"),
+    (["--backend", "dask", "--scheduler", "local:2", "-j", "2"], "-j is the local backend's pool"),
+]
+
+
+@pytest.mark.parametrize(("extra", "says"), BAD_BACKEND, ids=[" ".join(extra) for extra, _ in BAD_BACKEND])
 def test_bad_backend_input_is_one_line(tmp_path, extra, says):
     out = tmp_path / "out"
     err = _one_line_exit_2(["bench", "--config", str(CI_CONFIG), "--out", str(out), *extra])

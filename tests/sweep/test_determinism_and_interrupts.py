@@ -4,10 +4,9 @@ whole for --resume to complete (docs/harness.md)."""
 import json
 import math
 import signal
-import subprocess
-import sys
 
-from support.interruptible import WAIT_S, finish, sigint_default, solve_workers, wait_for
+from support.cli import aros, start
+from support.interruptible import finish, solve_workers, wait_for
 
 from aros_bench.store.reading import read_records
 from aros_bench.sweep.config import load_config
@@ -47,19 +46,8 @@ def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
         'solvers = ["ipopt", "scipy-trust-constr"]\ntime_limit_s = 10\n'
     )
     out = tmp_path / "run"
-    command = [
-        sys.executable,
-        "-m",
-        "aros_bench",
-        "bench",
-        "--config",
-        str(config_file),
-        "--out",
-        str(out),
-    ]
-    proc = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=sigint_default
-    )
+    command = ["bench", "--config", config_file, "--out", out]
+    proc = start(*command)  # a real process: it is sent SIGINT
 
     def running_a_4th() -> list:
         return solve_workers(proc.pid) if len(read_records(out)) >= 3 else []
@@ -74,8 +62,8 @@ def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
     lines = (out / "records.jsonl").read_text().splitlines()
     assert all(json.loads(line) for line in lines)  # every line whole
     assert not [w for w in workers if w.alive], "a solve worker outlived the sweep"
-    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=WAIT_S)
-    assert resumed.returncode == 0, resumed.stderr
+    resumed = aros(*command, "--resume")
+    assert resumed.code == 0, resumed.err
     final = read_records(out)
     keys = [(r["problem"], r["N_T"], r["solver"]) for r in final]
     assert len(final) == 6 and len(set(keys)) == 6

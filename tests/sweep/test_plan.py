@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import main
 from aros_bench.sweep.runner import Sweep
 
 
@@ -20,8 +19,9 @@ from aros_bench.sweep.runner import Sweep
         ('problems = ["P1b"]\ndts = [0.1, 0.1]\nsolvers = ["ipopt"]\n', "dts"),
         ('problems = ["P1a"]\nsolvers = []\n', "solvers"),
     ],
+    ids=["problem-twice", "solver-twice", "dt-twice", "no-solver"],
 )
-def test_config_entries_are_distinct_and_present(tmp_path, capsys, text, key):
+def test_config_entries_are_distinct_and_present(tmp_path, text, key):
     config = tmp_path / "c.toml"
     config.write_text(text)
     out = tmp_path / "out"
@@ -29,14 +29,14 @@ def test_config_entries_are_distinct_and_present(tmp_path, capsys, text, key):
     assert not (out / "records.jsonl").exists()
 
 
-def test_one_grid_spelled_twice_is_refused(tmp_path, capsys):
+def test_one_grid_spelled_twice_is_refused(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1b"]\ndts = [0.5, 0.50000000001]\nsolvers = ["ipopt"]\n')
     assert_one_line_exit_2(aros("bench", "--config", config, "--out", tmp_path / "o"), "same as 0.5")
 
 
 @pytest.mark.parametrize("limit", ["inf", "nan", "0", "-1"])
-def test_time_limit_must_be_a_positive_finite_number(tmp_path, capsys, limit):
+def test_time_limit_must_be_a_positive_finite_number(tmp_path, limit):
     out = tmp_path / "out"
     assert_one_line_exit_2(
         aros("run", "--problem", "P1a", "--time-limit", limit, "--out", out), "--time-limit"
@@ -44,7 +44,7 @@ def test_time_limit_must_be_a_positive_finite_number(tmp_path, capsys, limit):
     assert not out.exists()
 
 
-def test_huge_plans_are_refused_unless_forced(tmp_path, capsys):
+def test_huge_plans_are_refused_unless_forced(tmp_path):
     out = tmp_path / "out"
     assert_one_line_exit_2(aros("run", "--problem", "P1a", "--starts", "1000000000", "--out", out), "--force")
     assert not out.exists()
@@ -53,16 +53,15 @@ def test_huge_plans_are_refused_unless_forced(tmp_path, capsys):
     assert_one_line_exit_2(aros("bench", "--config", config, "--out", out), "10,000,000,000 solves")
 
 
-def test_bench_dry_run_prints_the_plan_and_writes_nothing(tmp_path, capsys):
+def test_bench_dry_run_prints_the_plan_and_writes_nothing(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text(
         'problems = ["P1a", "P1b"]\ndts = [0.1, 0.05]\nsolvers = ["ipopt", "snopt"]\nstarts = 2\n'
         "time_limit_s = 30\n"
     )
     out = tmp_path / "out"
-    capsys.readouterr()
-    assert main(["bench", "--config", str(config), "--out", str(out), "--dry-run", "-j", "2"]) == 0
-    captured = capsys.readouterr()
+    captured = aros("bench", "--config", config, "--out", out, "--dry-run", "-j", "2")
+    assert captured.code == 0
     assert "12 solves" in captured.err  # (P1a + P1b at two Δ) × 2 solvers × 2 starts
     assert "at most about 3.5 min at -j 2" in captured.err  # 12 × (30 s + 5 s grace) / 2
     assert captured.out.count("ipopt") == 3 and not out.exists()
@@ -80,40 +79,30 @@ def test_a_fine_grid_says_what_it_will_cost(tmp_path, scenes):
     assert len(notes) == 1 and "N_T = 1000" in notes[0] and "GiB" in notes[0]
 
 
-def test_a_deeply_nested_toml_is_one_line(tmp_path, capsys):
+def test_a_deeply_nested_toml_is_one_line(tmp_path):
     """Item 22: 2000 levels of nesting were a RecursionError traceback."""
-    from aros_bench.cli.app import main
-
     config = tmp_path / "deep.toml"
     config.write_text("x = " + "[" * 2000 + "]" * 2000 + "\n")
-    assert main(["bench", "--config", str(config), "--dry-run"]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "nested too deeply" in err
+    assert_one_line_exit_2(aros("bench", "--config", config, "--dry-run"), "nested too deeply")
 
 
-def test_dry_run_estimates_from_a_past_run_of_the_same_cells(capsys):
+def test_dry_run_estimates_from_a_past_run_of_the_same_cells():
     """Item 12: the paper sweep took about 2 minutes, its bound says 90; with --out naming a run of
     the same cells, the dry run also says what those records took, and writes nothing there."""
     import re
 
-    from aros_bench.cli.app import main
-
     before = sorted(p.name for p in Path("results/paper").iterdir())
-    args = ["bench", "--config", "configs/paper.toml", "--dry-run", "-j", "2", "--out", "results/paper"]
-    assert main(args) == 0
-    err = capsys.readouterr().err
+    dry = aros("bench", "--config", "configs/paper.toml", "--dry-run", "-j", "2", "--out", "results/paper")
+    assert dry.code == 0
+    err = dry.err
     bound = float(re.search(r"at most about ([\d.]+) min", err)[1])
     estimate = float(re.search(r"about ([\d.]+) min judging by the records in results/paper", err)[1])
     assert 0 < estimate < bound / 10
     assert sorted(p.name for p in Path("results/paper").iterdir()) == before
 
 
-def test_a_billion_starts_is_refused_even_forced(tmp_path, capsys):
+def test_a_billion_starts_is_refused_even_forced(tmp_path):
     """Item 25: `run --starts 1000000000 --force` built the plan in memory (a MemoryError at 5.5 GB)."""
-    from aros_bench.cli.app import main
-
-    args = ["run", "--problem", "P1a", "--starts", "1000000000", "--force", "--out", str(tmp_path / "o")]
-    assert main(args) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "even --force runs" in err
+    args = ["run", "--problem", "P1a", "--starts", "1000000000", "--force", "--out", tmp_path / "o"]
+    assert_one_line_exit_2(aros(*args), "even --force runs")
     assert not (tmp_path / "o").exists()

@@ -17,7 +17,8 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from support.interruptible import finish, process, sigint_default, wait_for
+from support.cli import aros, assert_one_line_exit_2, start
+from support.interruptible import process, wait_for
 
 from aros_bench import problems_dir
 from aros_bench.models.catalog import resolve_instance
@@ -44,17 +45,6 @@ def scene_with(tmp_path: Path, obstacles: int) -> Path:
     return path
 
 
-def command(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "aros_bench", *args],
-        env={**os.environ, **(env or {})},
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=sigint_default,
-    )
-
-
 def test_a_thousand_obstacle_pb_is_refused_without_force(tmp_path):
     """Whatever the engine (a compile of 1001 objects, or the flat SX path), Δ = 0.05 is estimated
     far past the 300 s bound: one line naming the estimate and --force, exit 2, nothing written."""
@@ -62,20 +52,15 @@ def test_a_thousand_obstacle_pb_is_refused_without_force(tmp_path):
     config = tmp_path / "big.toml"
     config.write_text(f'problems = ["{scene}:b"]\ndts = [0.05]\nsolvers = ["ipopt"]\n')
     out = tmp_path / "out"
-    runs = {
-        "run": command("run", "--scene", str(scene), "--part", "b", "--dt", "0.05", "--out", str(out)),
-        "bench": command("bench", "--config", str(config), "--out", str(out)),
-    }
-    for name, proc in runs.items():
-        err = finish(proc, f"{name} to refuse the 1000-obstacle Pb")
-        lines = err.strip().splitlines()
-        assert proc.returncode == 2, err
-        assert len(lines) == 1 and lines[0].startswith("aros-bench: error: preparing"), err
-        assert "N_T = 20" in lines[0] and "s CPU" in lines[0] and "--force" in lines[0], err
+    for refused in (
+        aros("run", "--scene", scene, "--part", "b", "--dt", "0.05", "--out", out),
+        aros("bench", "--config", config, "--out", out),
+    ):
+        line = assert_one_line_exit_2(refused, "N_T = 20", "s CPU", "--force")
+        assert line.startswith("aros-bench: error: preparing"), line
     assert not out.exists()
-    dry = command("bench", "--config", str(config), "--dry-run")
-    err = finish(dry, "the dry run")
-    assert dry.returncode == 0 and "refuses it without --force" in err, err
+    dry = aros("bench", "--config", config, "--dry-run")
+    assert dry.code == 0 and "refuses it without --force" in dry.err, dry.err
 
 
 def test_the_estimate_grows_with_objects_and_instants(tmp_path):
@@ -96,7 +81,7 @@ def test_sigterm_during_a_long_preparation_ends_it_at_once(tmp_path):
     scene = scene_with(tmp_path, 300)
     out = tmp_path / "out"
     args = ("run", "--scene", str(scene), "--part", "b", "--dt", "0.1", "--force", "--out", str(out))
-    proc = command(*args, env={"AROS_BENCH_ENGINE": "sx"})
+    proc = start(*args, env={"AROS_BENCH_ENGINE": "sx"})  # a real process: it is sent SIGTERM
     me, ticks, lines = process(proc.pid), os.sysconf("SC_CLK_TCK"), []
     reader = threading.Thread(target=lambda: lines.extend(proc.stderr or []), daemon=True)
     reader.start()

@@ -12,7 +12,6 @@ import pytest
 from support.cli import aros, assert_one_line_exit_2
 from support.fake_solvers import FakeSolver
 
-from aros_bench.cli.app import main
 from aros_bench.errors import UserError
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
@@ -145,31 +144,41 @@ time_limit_s = 1
         ('problems = ["P1a"]\nsolvers = ["ipopt"]\nrepeat = 2', "repeat: unknown key"),
         ('problems = ["P1a"]\nsolvers = ["ipopt"]\nrepeats = 0', "repeats"),
     ],
+    ids=[
+        "no-such-problem",
+        "pb-without-dts",
+        "dt-not-a-divisor",
+        "no-such-solver",
+        "no-such-option",
+        "limits-of-a-solver-not-run",
+        "repeat-misspelt",
+        "no-repeats",
+    ],
 )
 def test_bad_config_is_one_line_user_error(tmp_path, text, message):
     with pytest.raises(UserError, match=message):
         load_config(write_config(tmp_path, text))
 
 
-def test_bench_never_appends_a_second_sweep(tmp_path, capsys):
+def test_bench_never_appends_a_second_sweep(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
     out = tmp_path / "out"
-    assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
+    assert aros("bench", "--config", config, "--out", out).code == 0
     assert_one_line_exit_2(aros("bench", "--config", config, "--out", out), "--resume", "--force")
     assert len(read_records(out)) == 1
-    assert main(["bench", "--config", str(config), "--out", str(out), "--resume"]) == 0
+    assert aros("bench", "--config", config, "--out", out, "--resume").code == 0
     assert len(read_records(out)) == 1  # nothing left to run
-    assert main(["bench", "--config", str(config), "--out", str(out), "--force"]) == 0
+    assert aros("bench", "--config", config, "--out", out, "--force").code == 0
     assert len(read_records(out)) == 1  # started over, not appended
     assert_one_line_exit_2(aros("bench", "--config", config, "--out", out, "--resume", "--force"), "one")
 
 
-def test_run_and_regress_never_append_to_a_run(tmp_path, capsys):
+def test_run_and_regress_never_append_to_a_run(tmp_path):
     out = tmp_path / "o"
-    assert main(["run", "--problem", "P1a", "--out", str(out)]) == 0
+    assert aros("run", "--problem", "P1a", "--out", out).code == 0
     assert_one_line_exit_2(aros("run", "--problem", "P1a", "--out", out), "already holds records", "--force")
-    assert main(["run", "--problem", "P1a", "--out", str(out), "--force"]) == 0
+    assert aros("run", "--problem", "P1a", "--out", out, "--force").code == 0
     assert len(read_records(out)) == 1
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
@@ -177,17 +186,17 @@ def test_run_and_regress_never_append_to_a_run(tmp_path, capsys):
     assert_one_line_exit_2(aros(*args), "already holds records")
 
 
-def test_resume_with_other_options_is_refused(tmp_path, capsys):
+def test_resume_with_other_options_is_refused(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n')
     out = tmp_path / "o"
-    assert main(["bench", "--config", str(config), "--out", str(out)]) == 0
+    assert aros("bench", "--config", config, "--out", out).code == 0
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\n[options.ipopt]\nmax_iter = 2\n')
     assert_one_line_exit_2(aros("bench", "--config", config, "--out", out, "--resume"), "other options")
     assert len(read_records(out)) == 1
 
 
-def test_a_full_disk_says_how_to_go_on(monkeypatch, capsys, tmp_path):
+def test_a_full_disk_says_how_to_go_on(monkeypatch, tmp_path):
     import errno
 
     import aros_bench.sweep.request as run_module
@@ -201,10 +210,10 @@ def test_a_full_disk_says_how_to_go_on(monkeypatch, capsys, tmp_path):
     )
 
 
-def test_run_takes_jobs(tmp_path, capsys):
+def test_run_takes_jobs(tmp_path):
     out = tmp_path / "out"
     assert (
-        main(["run", "--problem", "P1a", "--solver", "ipopt", "--starts", "2", "-j", "2", "--out", str(out)])
+        aros("run", "--problem", "P1a", "--solver", "ipopt", "--starts", "2", "-j", "2", "--out", out).code
         == 0
     )
     records = read_records(out)

@@ -2,8 +2,6 @@
 optimal reference Pa solve, rejections counted, bad input refused before anything is written, and
 the committed problems/suite loads with its [reference] on every scene."""
 
-import contextlib
-import io
 import math
 import re
 import shutil
@@ -11,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 
 from aros_bench import problems_dir
-from aros_bench.cli.app import main
 from aros_bench.judge.independent import ends_violated
 from aros_bench.judge.reference import ReferenceSolve
 from aros_bench.models.catalog import resolve_scene
@@ -28,10 +26,8 @@ SUITE = problems_dir() / "suite"
 
 
 def generate_into(out: Path, *args: str) -> tuple[int, str]:
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = main(["scenes", "generate", *args, "--out", str(out)])
-    return code, err.getvalue()
+    ran = aros("scenes", "generate", *args, "--out", out)
+    return ran.code, ran.err
 
 
 def contents(folder: Path) -> dict[str, bytes]:
@@ -151,12 +147,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args):
     (tmp_path / "full").mkdir()
     (tmp_path / "full" / "keep.txt").write_text("x")
     before = snapshot(tmp_path)
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = main(["scenes", "generate", *(a.format(tmp=tmp_path) for a in args)])
-    lines = err.getvalue().strip().splitlines()
-    assert code == 2, (args, err.getvalue())
-    assert len(lines) == 1 and "Traceback" not in err.getvalue(), (args, lines)
+    assert_one_line_exit_2(aros("scenes", "generate", *(a.format(tmp=tmp_path) for a in args)))
     assert snapshot(tmp_path) == before, args
 
 

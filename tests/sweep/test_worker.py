@@ -10,8 +10,9 @@ import subprocess
 import sys
 
 import pytest
+from support.cli import start
 from support.fake_solvers import FakeSolver
-from support.interruptible import Process, finish, process, sigint_default, solve_workers, wait_for
+from support.interruptible import Process, finish, process, solve_workers, wait_for
 
 from aros_bench.solvers import registry
 from aros_bench.store.reading import read_records
@@ -26,6 +27,7 @@ from aros_bench.sweep.worker import Interrupts
         (["run", "--problem", "P4b", "--dt", "0.025", "--solver", "scipy-trust-constr"], signal.SIGINT),
         (["bench", "--config", "CONFIG"], signal.SIGTERM),
     ],
+    ids=["run-SIGINT", "bench-SIGTERM"],
 )
 def test_interrupt_stops_the_worker_and_writes_nothing_partial(tmp_path, command, sig):
     config = tmp_path / "slow.toml"
@@ -34,14 +36,7 @@ def test_interrupt_stops_the_worker_and_writes_nothing_partial(tmp_path, command
     scratch = tmp_path / "tmp"  # the CLI's TMPDIR: each worker's scratch folder is made in it
     scratch.mkdir()
     args = [a if a != "CONFIG" else str(config) for a in command]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "aros_bench", *args, "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "TMPDIR": str(scratch)},
-        preexec_fn=sigint_default,
-    )
+    proc = start(*args, "--out", out, env={"TMPDIR": str(scratch)})  # a real process, to signal
 
     def started() -> list[Process]:
         return solve_workers(proc.pid) if list(scratch.glob("aros-worker-*")) else []
@@ -118,11 +113,6 @@ def test_abandoning_a_worker_already_reaped_is_harmless():
 
 
 def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_path):
-    import os
-    import signal
-    import subprocess
-    import sys
-
     pids = tmp_path / "pids"
     exe = tmp_path / "sleeper"
     # an AMPL-protocol solver that starts a child and waits on it, as a real one computing would
@@ -135,16 +125,10 @@ def test_interrupting_a_sweep_kills_ampl_solvers_and_removes_their_files(tmp_pat
     config.write_text(f'problems = ["P1a"]\nsolvers = ["ampl:{exe}"]\ntime_limit_s = 100\n')
     scratch = tmp_path / "tmp"
     scratch.mkdir()
-    env = {**os.environ, "TMPDIR": str(scratch)}
     out = tmp_path / "o"
-    command = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "--out", str(out)]
-    proc = subprocess.Popen(
-        command,
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=sigint_default,
+    # a real process, to signal
+    proc = start(
+        "bench", "--config", config, "--out", out, env={"TMPDIR": str(scratch)}, stdout=subprocess.DEVNULL
     )
 
     def both_started() -> list[Process]:
