@@ -5,22 +5,22 @@ import json
 import os
 
 import pytest
+from support.cli import aros
 
-from aros_bench.cli.app import main
 from aros_bench.report.split import cpu_split, cpu_split_markdown
 from aros_bench.sweep.worker import in_child
 
 
-def run_json(capsys, tmp_path, *args):
-    capsys.readouterr()
-    assert main(["run", *args, "--json", "--out", str(tmp_path / "out")]) == 0
-    (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("{")]
+def run_json(tmp_path, *args):
+    ran = aros("run", *args, "--json", "--out", tmp_path / "out")
+    assert ran.code == 0, ran.err
+    (line,) = [x for x in ran.out.splitlines() if x.startswith("{")]
     return json.loads(line)
 
 
 @pytest.mark.parametrize("solver", ["uno-filtersqp", "ipopt"])
-def test_a_pb_record_splits_its_cpu(capsys, tmp_path, solver):
-    record = run_json(capsys, tmp_path, "--problem", "P1b", "--dt", "0.1", "--solver", solver)
+def test_a_pb_record_splits_its_cpu(tmp_path, solver):
+    record = run_json(tmp_path, "--problem", "P1b", "--dt", "0.1", "--solver", solver)
     assert record["engine"] in ("c", "sx")
     # ipopt's eval_s is casadi's own t_proc_nlp_* statistic, read from the process CPU clock. While
     # the solve's RLIMIT_CPU is armed, Linux samples that clock at the scheduler tick (4 ms here), so
@@ -34,14 +34,14 @@ def test_a_pb_record_splits_its_cpu(capsys, tmp_path, solver):
     assert record["plan_s"] == record["cpu_s"] and record["judge_s"] == record["check_s"]
 
 
-def test_a_pa_record_is_on_the_flat_path(capsys, tmp_path):
-    record = run_json(capsys, tmp_path, "--problem", "P1a", "--solver", "scipy-slsqp")
+def test_a_pa_record_is_on_the_flat_path(tmp_path):
+    record = run_json(tmp_path, "--problem", "P1a", "--solver", "scipy-slsqp")
     assert record["engine"] == "sx" and record["eval_s"] > 0
 
 
-def test_a_solver_reading_a_nl_file_has_no_split(capsys, tmp_path):
+def test_a_solver_reading_a_nl_file_has_no_split(tmp_path):
     pytest.importorskip("pyscipopt")
-    record = run_json(capsys, tmp_path, "--problem", "P1a", "--solver", "scip", "--time-limit", "1")
+    record = run_json(tmp_path, "--problem", "P1a", "--solver", "scip", "--time-limit", "1")
     assert record["eval_s"] is None and record["solver_s"] is None and record["engine"] is None
     assert record["cpu_s"] is not None
 

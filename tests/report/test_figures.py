@@ -6,15 +6,13 @@ import re
 import matplotlib
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
 
 matplotlib.use("Agg")
 
 
 import matplotlib.image as mpimg
 
-from aros_bench.cli.app import cli, main
-from aros_bench.cli.report import plot_command, report_command
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.report import figures, profiles
@@ -170,8 +168,8 @@ def tiny_run(tmp_path_factory):
     config = folder / "tiny.toml"
     config.write_text('problems = ["P1a", "P3b"]\ndts = [0.1]\nsolvers = ["ipopt", "scipy-slsqp"]\n')
     out = folder / "out"
-    result = CliRunner().invoke(cli, ["bench", "--config", str(config), "--out", str(out)])
-    assert result.exit_code == 0, result.output
+    result = aros("bench", "--config", config, "--out", out)
+    assert result.code == 0, result.output
     return out
 
 
@@ -201,8 +199,8 @@ def test_report_links_only_images_that_exist(tiny_run, tmp_path):
 
 
 def test_report_command_default_page(tiny_run):
-    result = CliRunner().invoke(report_command, [str(tiny_run)])
-    assert result.exit_code == 0, result.output
+    result = aros("report", tiny_run)
+    assert result.code == 0, result.output
     assert (tiny_run / "report.md").is_file() and (tiny_run / "report.html").is_file()
     assert (tiny_run / "report-figures" / "profile_cpu.png").is_file()
 
@@ -215,22 +213,9 @@ def test_report_bad_input(tmp_path):
 
 
 def test_plot_from_run_record(tiny_run, tmp_path):
-    result = CliRunner().invoke(
-        plot_command,
-        [
-            "--problem",
-            "P3b",
-            "--dt",
-            "0.1",
-            "--solver",
-            "scipy-slsqp",
-            "--run",
-            str(tiny_run),
-            "--out",
-            str(tmp_path),
-        ],
-    )
-    assert result.exit_code == 0, result.output
+    args = ["--problem", "P3b", "--dt", "0.1", "--solver", "scipy-slsqp", "--run", tiny_run]
+    result = aros("plot", *args, "--out", tmp_path)
+    assert result.code == 0, result.output
     for kind in ("scene", "joints", "speed"):
         assert_png(tmp_path / f"P3b_dt0.1_scipy-slsqp_{kind}.png")
         assert_pdf(tmp_path / f"P3b_dt0.1_scipy-slsqp_{kind}.pdf")
@@ -250,13 +235,19 @@ def test_plot_from_run_record(tiny_run, tmp_path):
         ),
         (["--problem", "P3b", "--dt", "0.1", "--run", "MISSING"], "no run directory"),
     ],
+    ids=[
+        "pa",
+        "no-dt",
+        "dt-not-a-divisor",
+        "no-such-solver",
+        "no-record-at-dt",
+        "no-record-of-solver",
+        "no-run",
+    ],
 )
 def test_plot_bad_input(tiny_run, tmp_path, args, message):
     args = [str(tiny_run) if a == "RUN" else str(tmp_path / "missing") if a == "MISSING" else a for a in args]
-    result = CliRunner().invoke(plot_command, [*args, "--out", str(tmp_path)])
-    assert isinstance(result.exception, UserError), result.output
-    assert message in str(result.exception)
-    assert "\n" not in str(result.exception)
+    assert_one_line_exit_2(aros("plot", *args, "--out", tmp_path), message)  # a UserError's one line
     assert not list(tmp_path.glob("*.png"))
 
 
@@ -289,9 +280,8 @@ def test_markdown_to_html_subset():
 
 def test_report_without_figures_keeps_the_tables_and_draws_nothing(tmp_path):
     """Item 13: `report --no-figures`: the page in seconds, every section but the figures."""
-
     page = tmp_path / "r.md"
-    assert main(["report", "results/paper", "--out", str(page), "--no-figures"]) == 0
+    assert aros("report", "results/paper", "--out", page, "--no-figures").code == 0
     text = page.read_text()
     assert "## Tables 1–2" in text and "Shifted geometric mean" in text
     assert "![" not in text and "Not drawn (`report --no-figures`)" in text

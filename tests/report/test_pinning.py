@@ -2,8 +2,8 @@
 
 import pandas as pd
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import main
 from aros_bench.errors import UserError
 from aros_bench.report.pinning import pinned_baseline
 from aros_bench.report.regress import compare, read_baseline, write_baseline
@@ -136,10 +136,10 @@ def test_a_malformed_pin_is_named(tmp_path, pinned, why, classes, complaint):
         read_baseline(path)
 
 
-def test_an_unknown_kernel_is_one_line(tmp_path, capsys):
-    assert main(["regress", "--kernels", "Pentium4", "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "unknown kernel 'Pentium4'" in err
+def test_an_unknown_kernel_is_one_line(tmp_path):
+    assert_one_line_exit_2(
+        aros("regress", "--kernels", "Pentium4", "--out", tmp_path / "o"), "unknown kernel 'Pentium4'"
+    )
     assert not (tmp_path / "o").exists()
 
 

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 from support.records import record
 
-from aros_bench.cli.app import main
 from aros_bench.report import compare, pairs, profiles, sgm
 from aros_bench.store.reading import read_records
 
@@ -366,45 +366,46 @@ def test_compare_sees_a_pb_start_to_collide():
     assert "1 changed mark" in compare.summary([row])
 
 
-def test_compare_command(two_runs, capsys):
-    a, b = (str(folder) for folder in two_runs)
-    assert main(["compare", a, b, "--json"]) == 0
-    out, err = capsys.readouterr()
-    lines = [json.loads(line) for line in out.splitlines()]
+def test_compare_command(two_runs):
+    a, b = two_runs
+    shown = aros("compare", a, b, "--json")
+    assert shown.code == 0
+    lines = [json.loads(line) for line in shown.out.splitlines()]
     assert len(lines) == 5 and {tuple(line) for line in lines} == {compare.CSV_COLUMNS}
-    assert err.count("\n") == 1 and err.startswith("3 cells compared: 1 changed class")
-    assert main(["compare", a, b]) == 0
-    out, _ = capsys.readouterr()
-    assert "| solved (optimal)" in out and "failed† (failed)" in out and "only in B" in out
-    assert main(["compare", a, b, "--format", "csv"]) == 0
-    frame = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    assert shown.err.count("\n") == 1 and shown.err.startswith("3 cells compared: 1 changed class")
+    shown = aros("compare", a, b)
+    assert shown.code == 0
+    assert "| solved (optimal)" in shown.out and "failed† (failed)" in shown.out and "only in B" in shown.out
+    shown = aros("compare", a, b, "--format", "csv")
+    assert shown.code == 0
+    frame = pd.read_csv(io.StringIO(shown.out))
     assert list(frame.columns) == list(compare.CSV_COLUMNS) and len(frame) == 5
-    assert main(["compare", a, b, "--format", "latex"]) == 0
-    assert r"\begin{tabular}" in capsys.readouterr().out
+    shown = aros("compare", a, b, "--format", "latex")
+    assert shown.code == 0 and r"\begin{tabular}" in shown.out
 
 
-def test_compare_run_with_itself_changes_nothing(capsys):
-    assert main(["compare", str(CONTINUOUS), str(CONTINUOUS), "--json"]) == 0
-    out, err = capsys.readouterr()
-    rows = [json.loads(line) for line in out.splitlines()]
+def test_compare_run_with_itself_changes_nothing():
+    shown = aros("compare", CONTINUOUS, CONTINUOUS, "--json")
+    assert shown.code == 0
+    rows = [json.loads(line) for line in shown.out.splitlines()]
     assert len(rows) == 192 and not any(
         r["class_changed"] or r["objective_moved"] or r["only_in"] for r in rows
     )
     assert (
-        err
+        shown.err
         == "192 cells compared: 0 changed class, 0 changed mark, 0 objectives moved, median CPU ratio 1.00\n"
     )
 
 
 @pytest.mark.parametrize("which", ["missing", "empty", "format"])
-def test_compare_bad_input_is_one_line_and_exit_2(two_runs, tmp_path, capsys, which):
-    a, b = (str(folder) for folder in two_runs)
+def test_compare_bad_input_is_one_line_and_exit_2(two_runs, tmp_path, which):
+    a, b = two_runs
     (tmp_path / "empty").mkdir()
     args = {
-        "missing": [a, str(tmp_path / "missing")],
-        "empty": [str(tmp_path / "empty"), b],
+        "missing": [a, tmp_path / "missing"],
+        "empty": [tmp_path / "empty", b],
         "format": [a, b, "--format", "html"],
     }[which]
-    assert main(["compare", *args]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and err.startswith("aros-bench: error: ")
+    refused = aros("compare", *args)
+    assert_one_line_exit_2(refused)
+    assert refused.out == ""

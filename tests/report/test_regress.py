@@ -1,8 +1,10 @@
+"""`aros-bench regress` (report/regress.py): a baseline written with --update, checked against a new run
+row by row, and the rules that compare a row."""
+
 import pandas as pd
 import pytest
-from click.testing import CliRunner
+from support.cli import aros
 
-from aros_bench.cli.app import cli
 from aros_bench.report.regress import compare, read_baseline, write_baseline
 from aros_bench.store.reading import read_records
 
@@ -14,36 +16,21 @@ def baseline(tmp_path_factory):
     config = folder / "tiny.toml"
     config.write_text('problems = ["P1a", "P3b"]\ndts = [0.1]\nsolvers = ["ipopt", "uno-filtersqp"]\n')
     path = folder / "baseline.csv"
-    result = CliRunner().invoke(
-        cli,
-        [
-            "regress",
-            "--update",
-            "--kernels",
-            "native,other",
-            "--baseline",
-            str(path),
-            "--config",
-            str(config),
-            "--out",
-            str(folder / "first"),
-        ],
-    )
-    assert result.exit_code == 0, result.output
+    args = ["--update", "--kernels", "native,other", "--baseline", path, "--config", config]
+    result = aros("regress", *args, "--out", folder / "first")
+    assert result.code == 0, result.output
     return folder, config, path
 
 
 def run_regress(folder, config, path, name):
-    return CliRunner().invoke(
-        cli, ["regress", "--baseline", str(path), "--config", str(config), "--out", str(folder / name)]
-    )
+    return aros("regress", "--baseline", path, "--config", config, "--out", folder / name)
 
 
 def test_unchanged_baseline_passes(baseline):
     folder, config, path = baseline
     result = run_regress(folder, config, path, "again")
-    assert result.exit_code == 0, result.output
-    assert "4 rows match" in result.stderr
+    assert result.code == 0, result.output
+    assert "4 rows match" in result.err
 
 
 def test_update_ran_another_kernel_and_pinned_what_it_shown_stable(baseline):
@@ -66,10 +53,10 @@ def test_objective_moved_by_one_percent_fails_naming_the_row(baseline):
     frame.loc[row, "objective"] *= 1.01
     write_baseline(frame, moved)
     result = run_regress(folder, config, moved, "moved")
-    assert result.exit_code == 1
-    assert label in result.stdout
-    assert "objective" in result.stdout
-    assert "P1a" not in result.stdout
+    assert result.code == 1
+    assert label in result.out
+    assert "objective" in result.out
+    assert "P1a" not in result.out
 
 
 def frame(**overrides):
@@ -98,6 +85,7 @@ def frame(**overrides):
         ({"M": 46}, True),
         ({"status_class": "failed", "status": "iteration_limit", "objective": None}, True),
     ],
+    ids=["same", "objective-within-tolerance", "objective-up", "objective-down", "M", "worse-class"],
 )
 def test_compare_rules(now, fails):
     result = compare(frame(), frame(**now))
@@ -132,6 +120,7 @@ def test_absent_row_is_a_warning():
             False,
         ),  # a worse class fails on any engine
     ],
+    ids=["same-engine", "another-engine", "baseline-without-engine", "worse-class-another-engine"],
 )
 def test_objectives_are_compared_on_the_same_engine_only(old, now, fails, warned):
     result = compare(frame(**old), frame(**now))
@@ -142,10 +131,7 @@ def test_objectives_are_compared_on_the_same_engine_only(old, now, fails, warned
 def test_regress_runs_in_parallel_with_the_same_verdict(baseline):
     """Issue 22, item 13: -j on regress; single-threaded solves give the same rows at -j 2."""
     folder, config, path = baseline
-    result = CliRunner().invoke(
-        cli,
-        ["regress", "--baseline", str(path), "--config", str(config), "--out", str(folder / "j2"), "-j", "2"],
-    )
-    assert result.exit_code == 0, result.output
-    assert "4 rows match" in result.stderr
+    result = aros("regress", "--baseline", path, "--config", config, "--out", folder / "j2", "-j", "2")
+    assert result.code == 0, result.output
+    assert "4 rows match" in result.err
     assert {r["jobs"] for r in read_records(folder / "j2")} == {2}

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 from support.records import record
 
-from aros_bench.cli.app import main
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.nlp.prepared import PERTURBATION_RAD, job_start, prepare, start_points
 from aros_bench.report.stats import COLUMNS, stats_rows, wilson_interval
@@ -245,11 +245,12 @@ def test_perturbed_starts_are_small_seeded_and_inside_the_bounds():
     assert np.array_equal(copies[1], np.clip(x0 + noise, nlp.lbx, nlp.ubx))
 
 
-def test_run_prints_a_summary_and_resume_adds_only_new_copies(tmp_path, capsys):
+def test_run_prints_a_summary_and_resume_adds_only_new_copies(tmp_path):
     out = tmp_path / "run"
     args = ["run", "--problem", "P1a", "--solver", "ipopt", "--starts", "3", "--perturbed", "2"]
-    assert main([*args, "--out", str(out)]) == 0
-    printed = capsys.readouterr().out
+    ran = aros(*args, "--out", out)
+    assert ran.code == 0
+    printed = ran.out
     assert "success" in printed and "2/2 stable" in printed and printed.count("ipopt") == 1
     records = read_records(out)
     assert sorted((r["start"], r["perturbation"] or 0) for r in records) == [
@@ -260,15 +261,16 @@ def test_run_prints_a_summary_and_resume_adds_only_new_copies(tmp_path, capsys):
         (2, 0),
     ]
     assert all(r["time_limit_s"] == 60.0 for r in records)
-    assert main([*args, "--out", str(tmp_path / "all"), "--all-records"]) == 0
-    assert capsys.readouterr().out.count("ipopt") == 5
+    every = aros(*args, "--out", tmp_path / "all", "--all-records")
+    assert every.code == 0 and every.out.count("ipopt") == 5
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a"]\nsolvers = ["ipopt"]\nstarts = 1\nperturbed = 3\n')
-    assert main(["bench", "--config", str(config), "--out", str(out), "--resume"]) == 0
+    assert aros("bench", "--config", config, "--out", out, "--resume").code == 0
     again = read_records(out)
     assert len(again) == 6 and {r["perturbation"] for r in again[5:]} == {3}
-    assert main(["table", str(out), "--table", "stats", "--format", "csv"]) == 0
-    table = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    shown = aros("table", out, "--table", "stats", "--format", "csv")
+    assert shown.code == 0
+    table = pd.read_csv(io.StringIO(shown.out))
     assert list(table.columns) == list(COLUMNS)
     assert {
         "problem",
@@ -317,14 +319,13 @@ def test_a_verdict_is_the_cell_tables_show():
         (["run", "--problem", "P1a", "--starts", "60000", "--perturbed", "40001"], "100,001 solves"),
         (["table", "RUN", "--table", "5"], "Invalid value for '--table'"),
     ],
+    ids=["no-starts", "negative-perturbed", "too-many-solves", "no-table-5"],
 )
-def test_bad_input(args, words, tmp_path, capsys):
+def test_bad_input(args, words, tmp_path):
     args = [str(tmp_path) if a == "RUN" else a for a in args]
     if args[0] == "run":
         args += ["--out", str(tmp_path / "out")]
-    assert main(args) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and words in err[0]
+    assert_one_line_exit_2(aros(*args), words)
     assert not (tmp_path / "out").exists()
 
 
@@ -332,22 +333,20 @@ def test_bad_input(args, words, tmp_path, capsys):
     "line, words",
     [("starts = 0", "starts"), ("perturbed = -1", "perturbed"), ('perturbed = "8"', "perturbed")],
 )
-def test_bad_config(line, words, tmp_path, capsys):
+def test_bad_config(line, words, tmp_path):
     config = tmp_path / "c.toml"
     config.write_text(f'problems = ["P1a"]\nsolvers = ["ipopt"]\n{line}\n')
-    assert main(["bench", "--config", str(config), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and words in err[0]
+    assert_one_line_exit_2(aros("bench", "--config", config, "--out", tmp_path / "out"), words)
 
 
-def test_too_many_planned_solves_are_refused_with_the_count(tmp_path, capsys):
+def test_too_many_planned_solves_are_refused_with_the_count(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text(
         'problems = ["P1a", "P2a"]\nsolvers = ["ipopt", "snopt"]\nstarts = 20000\nperturbed = 5001\n'
     )
     assert load_config(config).check_size(None, force=True) == 100_004
-    assert main(["bench", "--config", str(config), "--out", str(tmp_path / "out")]) == 2
-    assert "100,004 solves" in capsys.readouterr().err and not (tmp_path / "out").exists()
+    refused = aros("bench", "--config", config, "--out", tmp_path / "out")
+    assert refused.code == 2 and "100,004 solves" in refused.err and not (tmp_path / "out").exists()
 
 
 def test_robustness_config_is_the_issue_s():
@@ -405,26 +404,26 @@ def test_the_best_known_objective_counts_every_repeat_as_starts_best_does():
     assert best.loc[0, "starts_at_best"] == row["at_best"]
 
 
-def test_every_latex_table_is_plain_ascii_and_markdown_headings_stay_italic(capsys):
+def test_every_latex_table_is_plain_ascii_and_markdown_headings_stay_italic():
     """pdflatex without inputenc setup stops at a raw Unicode symbol (≥, −, Δ …); an f* in a
     markdown heading would end its italics."""
     from markdown_it import MarkdownIt
 
     for run, tables in (("results/robustness", ["1", "2", "stats", "motion"]), ("results/continuous", ["3"])):
         for table in tables:
-            assert main(["table", run, "--table", table, "--format", "latex"]) == 0
-            text = capsys.readouterr().out
+            shown = aros("table", run, "--table", table, "--format", "latex")
+            assert shown.code == 0
+            text = shown.out
             assert text.isascii(), (table, sorted({ch for ch in text if not ch.isascii()}))
-    assert main(["table", "results/robustness", "--table", "stats"]) == 0
-    html = MarkdownIt().render(capsys.readouterr().out)
+    shown = aros("table", "results/robustness", "--table", "stats")
+    assert shown.code == 0
+    html = MarkdownIt().render(shown.out)
     assert "<em>P1a (f* = 1.025086)</em>" in html
 
 
-def test_table_4_is_the_verdict_statistics(capsys):
+def test_table_4_is_the_verdict_statistics():
     """Item 11: the docs call it Table 4, so `--table 4` prints what `--table stats` does."""
-    from aros_bench.cli.app import main
-
-    assert main(["table", "results/robustness", "--table", "4"]) == 0
-    four = capsys.readouterr().out
-    assert main(["table", "results/robustness", "--table", "stats"]) == 0
-    assert four == capsys.readouterr().out and "Verdicts over K starts" in four
+    four = aros("table", "results/robustness", "--table", "4")
+    stats = aros("table", "results/robustness", "--table", "stats")
+    assert four.code == 0 and stats.code == 0
+    assert four.out == stats.out and "Verdicts over K starts" in four.out

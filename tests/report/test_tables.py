@@ -7,9 +7,9 @@ import random
 
 import pandas as pd
 import pytest
+from support.cli import aros
 from support.records import record
 
-from aros_bench.cli.app import main
 from aros_bench.judge.status import STATUSES
 from aros_bench.report.cells import CSV_COLUMNS, SOLVER_ORDER
 from aros_bench.report.format import EMPTY
@@ -394,10 +394,9 @@ def test_a_start0_cell_its_perturbed_copies_disagree_with_is_marked_a_coin_flip(
     assert "?" not in plain and "coin-flip" not in plain  # no copies: no verdict to mark
 
 
-def test_starts_best_on_a_one_start_run_says_so(capsys):
+def test_starts_best_on_a_one_start_run_says_so():
     """Item 12: --starts best on a run of start 0 alone says it has one start."""
-
-    assert main(["table", "results/paper", "--starts", "best"]) == 0
-    assert "has one start per solve" in capsys.readouterr().err
-    assert main(["table", "results/robustness", "--starts", "best"]) == 0
-    assert "one start" not in capsys.readouterr().err
+    paper = aros("table", "results/paper", "--starts", "best")
+    assert paper.code == 0 and "has one start per solve" in paper.err
+    robustness = aros("table", "results/robustness", "--starts", "best")
+    assert robustness.code == 0 and "one start" not in robustness.err
