@@ -1,12 +1,9 @@
 """Bad input on every command: one line on stderr, exit status 2, nothing written."""
 
-import contextlib
-import io
 from pathlib import Path
 
 import pytest
-
-from aros_bench.cli.app import main
+from support.cli import aros, assert_one_line_exit_2
 
 NOWHERE = "/nonexistent/aros-bench-test"
 
@@ -79,16 +76,14 @@ def cases(tmp):
     ]
 
 
-@pytest.mark.parametrize("index", range(len(cases(Path("unused")))))
+NAMED = cases(Path("TMP"))  # each case by its command line ("--out TMP/out" left out)
+NAMES = [" ".join(args).replace(" --out TMP/out", "") for args in NAMED]
+
+
+@pytest.mark.parametrize("index", range(len(NAMED)), ids=NAMES)
 def test_bad_input(tmp_path, index):
     write_inputs(tmp_path)
     args = cases(tmp_path)[index]
     before = set(tmp_path.rglob("*"))
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = main(args)
-    lines = err.getvalue().strip().splitlines()
-    assert code == 2, (args, err.getvalue())
-    assert len(lines) == 1, (args, lines)
-    assert "Traceback" not in err.getvalue()
+    assert_one_line_exit_2(aros(*args))
     assert set(tmp_path.rglob("*")) == before, args

@@ -1,20 +1,19 @@
+"""`aros-bench list` and `export`: the problems with the paper's M, the runs under a folder, and every
+export format offered writes its file."""
+
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from click.testing import CliRunner
+from support.cli import aros
 from support.paper import PAPER_M
-
-from aros_bench.cli.app import cli, main
-
-THETA_F_DEG = "0,0,0,0,0,0,0,0,70.945236464,70.945236464,70.945236464"
 
 
 def test_list_problems_json_reproduces_paper_m():
-    result = CliRunner().invoke(cli, ["list", "problems", "--json"])
-    assert result.exit_code == 0, result.output
-    rows = [json.loads(line) for line in result.output.splitlines()]
+    result = aros("list", "problems", "--json")
+    assert result.code == 0 and result.err == "", result.err
+    rows = [json.loads(line) for line in result.out.splitlines()]
     assert {(r["scene"], r["dt"]): r["M"] for r in rows} == PAPER_M
     assert all(set(r) == {"problem", "part", "scene", "dt", "n_vars", "M"} for r in rows)
     assert sum(r["part"] == "b" for r in rows) == 12
@@ -28,8 +27,8 @@ def _nl_header(path):
 
 def test_export_nl_header_counts(tmp_path):
     out = tmp_path / "p2a.nl"
-    result = CliRunner().invoke(cli, ["export", "--problem", "P2a", "--format", "nl", "--out", str(out)])
-    assert result.exit_code == 0, result.output
+    result = aros("export", "--problem", "P2a", "--format", "nl", "--out", out)
+    assert result.code == 0, result.output
     assert _nl_header(out) == (7, 66)
     assert (tmp_path / "p2a.row").read_text().splitlines()[0] == "position[x]"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
@@ -42,19 +41,15 @@ def test_every_export_format_offered_writes_its_file(tmp_path):
     assert set(offered) == {"nl", "gms"}
     for fmt in offered:
         target = tmp_path / f"P2a.{fmt}"
-        assert main(["export", "--problem", "P2a", "--format", fmt, "--out", str(target)]) == 0
+        assert aros("export", "--problem", "P2a", "--format", fmt, "--out", target).code == 0
         text = target.read_text()
         assert text.strip()
         if fmt == "gms":
             assert "SOLVE GAMS_MODEL USING nlp minimizing" in text
 
 
-def test_list_runs_finds_every_run_under_a_folder(tmp_path, capsys):
+def test_list_runs_finds_every_run_under_a_folder(tmp_path):
     """Item 13: `list runs` shows each run with its date, record count and status summary."""
-    import json
-
-    from aros_bench.cli.app import main
-
     held = [json.loads(line) for line in Path("results/paper/records.jsonl").read_text().splitlines()[:3]]
     statuses = ("optimal", "optimal", "time_limit")
     for name in ("a", "deeper/b"):
@@ -66,9 +61,10 @@ def test_list_runs_finds_every_run_under_a_folder(tmp_path, capsys):
         ]
         (folder / "records.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     (tmp_path / "empty").mkdir()
-    assert main(["list", "runs", "--under", str(tmp_path), "--json"]) == 0
-    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    listed = aros("list", "runs", "--under", tmp_path, "--json")
+    assert listed.code == 0
+    rows = [json.loads(line) for line in listed.out.splitlines()]
     assert [r["run"] for r in rows] == [str(tmp_path / "a"), str(tmp_path / "deeper/b")]
     assert rows[0]["records"] == 3 and rows[0]["statuses"] == "optimal 2, time_limit 1"
     assert rows[0]["date"] == "2026-12-21"
-    assert main(["list", "runs", "--under", str(tmp_path / "nowhere")]) == 2
+    assert aros("list", "runs", "--under", tmp_path / "nowhere").code == 2

@@ -7,9 +7,9 @@ import os
 import signal
 
 import pytest
+from support.cli import aros
 from support.fake_solvers import FakeSolver
 
-from aros_bench.cli.app import main
 from aros_bench.cli.progress import plain_lines
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
@@ -17,12 +17,12 @@ from aros_bench.sweep.config import load_config
 from aros_bench.sweep.runner import Sweep
 
 
-def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(tmp_path, capsys):
+def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text('problems = ["P1a", "P2a"]\nsolvers = ["ipopt"]\n')
-    capsys.readouterr()
-    assert main(["bench", "--config", str(config), "--out", str(tmp_path / "out")]) == 0
-    err = capsys.readouterr().err
+    ran = aros("bench", "--config", config, "--out", tmp_path / "out")
+    assert ran.code == 0
+    err = ran.err
     assert "sweep: 2 solves to run" in err
     assert "[1/2] " in err and "[2/2] " in err and "P2a ipopt s0 r0: " in err
     assert "\x1b[" not in err  # no terminal control codes

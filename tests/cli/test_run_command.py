@@ -5,32 +5,30 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.cli import aros
 
-from aros_bench.cli.app import main
 from aros_bench.store.reading import read_records
 
 
-def test_solver_lists_may_be_comma_separated(tmp_path, capsys):
+def test_solver_lists_may_be_comma_separated(tmp_path):
     """Issue 22, item 6: `--solver a,b` is `--solver a --solver b`."""
-    from aros_bench.cli.app import main
-
     out = tmp_path / "run"
     args = ["run", "--problem", "P1a", "--solver", "ipopt,uno-filtersqp", "--solver", "scipy-slsqp"]
-    assert main([*args, "--json", "--out", str(out)]) == 0
-    solvers = [line.split('"solver": "')[1].split('"')[0] for line in capsys.readouterr().out.splitlines()]
+    ran = aros(*args, "--json", "--out", out)
+    assert ran.code == 0
+    solvers = [line.split('"solver": "')[1].split('"')[0] for line in ran.out.splitlines()]
     assert solvers == ["ipopt", "uno-filtersqp", "scipy-slsqp"]
 
 
-def test_run_certify_shows_the_certificates_margin_and_where(tmp_path, capsys):
+def test_run_certify_shows_the_certificates_margin_and_where(p1b_certified):
     """Item 8: `certified False` alone does not say by how much or where; the table shows the margin
-    and its row (τ, sphere, object), and the record's certified_where is that row."""
-    from aros_bench.cli.app import main
+    and its row (τ, sphere, object), and the record's certified_where is that row. The run is the
+    session's `run --problem P1b --dt 0.1 --certify` (conftest.py)."""
     from aros_bench.models.catalog import resolve_instance, resolve_scene
     from aros_bench.models.margins import RowKey, row_values
 
-    out = tmp_path / "c"
-    assert main(["run", "--problem", "P1b", "--dt", "0.1", "--certify", "--out", str(out)]) == 0
-    header, *rows = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
+    out, ran = p1b_certified
+    header, *rows = [line for line in ran.out.splitlines() if line.strip()]
     assert header.split()[-2:] == ["certified_min_margin", "certified_where"]  # the last columns
     (record,) = read_records(out)
     where = record["certified_where"]
@@ -49,9 +47,8 @@ def test_run_certify_shows_the_certificates_margin_and_where(tmp_path, capsys):
         assert value == pytest.approx(record["certified_min_margin"], abs=1e-9)
 
 
-def test_nothing_solved_says_why_and_exits_1(tmp_path, capsys):
-    capsys.readouterr()
-    code = main(["run", "--problem", "P1a", "--solver", "couenne", "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err
-    assert code == 1
+def test_nothing_solved_says_why_and_exits_1(tmp_path):
+    ran = aros("run", "--problem", "P1a", "--solver", "couenne", "--out", tmp_path / "o")
+    err = ran.err
+    assert ran.code == 1
     assert "P1a couenne: not_installed:" in err and "nothing was solved" in err
