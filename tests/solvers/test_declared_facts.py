@@ -8,10 +8,9 @@ import re
 import sys
 
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 
-from aros_bench.cli.app import cli, main
 from aros_bench.report import cells
 from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, Solver
@@ -31,9 +30,9 @@ def test_the_docstring_renders_the_declared_options_and_status_map(name: str) ->
 
 
 def test_list_solvers_markdown_shows_every_plugins_facts() -> None:
-    result = CliRunner().invoke(cli, ["list", "solvers", "--format", "markdown"])
-    assert result.exit_code == 0, result.output
-    text = result.output
+    result = aros("list", "solvers", "--format", "markdown")
+    assert result.code == 0 and result.err == "", result.err
+    text = result.out
     assert text.startswith("| name | family | available | version | reason |\n| --- |")
     for name in NAMES:
         plugin = registry.get(name)
@@ -44,21 +43,19 @@ def test_list_solvers_markdown_shows_every_plugins_facts() -> None:
         assert plugin.status_map is not None and status_table(plugin.status_map) in section
 
 
-def test_list_solvers_plain_is_unchanged(capsys: pytest.CaptureFixture[str]) -> None:
-    result = CliRunner().invoke(cli, ["list", "solvers"])
-    assert result.exit_code == 0, result.output
-    lines = result.output.splitlines()
+def test_list_solvers_plain_is_unchanged() -> None:
+    result = aros("list", "solvers")
+    assert result.code == 0 and result.err == "", result.err
+    lines = result.out.splitlines()
     assert lines[0].split() == ["name", "family", "available", "version", "reason"]
     assert [line.split()[0] for line in lines[1:]] == NAMES
-    assert main(["list", "solvers", "--json", "--format", "markdown"]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "choose one" in err, err
+    assert_one_line_exit_2(aros("list", "solvers", "--json", "--format", "markdown"), "choose one")
 
 
 def test_list_problems_markdown_is_a_grid() -> None:
-    result = CliRunner().invoke(cli, ["list", "problems", "--format", "markdown"])
-    assert result.exit_code == 0, result.output
-    lines = result.output.splitlines()
+    result = aros("list", "problems", "--format", "markdown")
+    assert result.code == 0 and result.err == "", result.err
+    lines = result.out.splitlines()
     assert lines[0] == "| problem | part | scene | dt | n_vars | M |" and lines[1].startswith("| --- |")
     assert any(line.startswith("| P1a | a |") for line in lines[2:])
 

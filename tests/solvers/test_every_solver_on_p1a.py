@@ -7,8 +7,6 @@ there are given here and the default behaviour is pinned too, so a change either
 import pytest
 
 from aros_bench.judge.solve import solve_one
-from aros_bench.nlp.prepared import prepare
-from aros_bench.problem.instance import final_posture_instance
 from aros_bench.solvers import registry
 from aros_bench.solvers.registry import solver_options
 
@@ -29,16 +27,11 @@ TUNED = {  # options that make the same solver reach a verified optimum
 }
 
 
-@pytest.fixture(scope="module")
-def p1a(scenes):
-    return prepare(final_posture_instance(scenes["P1"]))
-
-
 @pytest.mark.parametrize("solver", sorted(AT_DEFAULTS))
-def test_p1a_at_defaults(p1a, solver):
+def test_p1a_at_defaults(p1a_prepared, solver):
     if not registry.get(solver).available()[0]:
         pytest.skip(registry.get(solver).available()[1])
-    record = solve_one(p1a, solver, None, 60.0, "test")
+    record = solve_one(p1a_prepared, solver, None, 60.0, "test")
     assert record.status in AT_DEFAULTS[solver], (record.status, record.solver_status, record.message)
     if record.status in ("optimal", "feasible"):
         assert record.max_violation <= 1e-6
@@ -46,9 +39,9 @@ def test_p1a_at_defaults(p1a, solver):
 
 
 @pytest.mark.parametrize("solver", sorted(TUNED))
-def test_p1a_with_tuned_options(p1a, solver):
+def test_p1a_with_tuned_options(p1a_prepared, solver):
     if not registry.get(solver).available()[0]:
         pytest.skip(registry.get(solver).available()[1])
-    record = solve_one(p1a, solver, solver_options(solver, TUNED[solver]), 60.0, "test")
+    record = solve_one(p1a_prepared, solver, solver_options(solver, TUNED[solver]), 60.0, "test")
     assert record.status == "optimal", (record.solver_status, record.message)
     assert record.max_violation <= 1e-6

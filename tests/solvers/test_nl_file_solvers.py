@@ -7,14 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.cli import aros
 from support.hs071 import F_STAR, hs071
 from support.interruptible import wait_for
 
-from aros_bench.cli.app import main
 from aros_bench.errors import UserError
-from aros_bench.models.catalog import resolve_instance, resolve_scene
-from aros_bench.models.pyomo_model import build_model
-from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import ampl, scip
 from aros_bench.solvers.ampl import AmplSolver, ampl_solver, read_sol
 from aros_bench.solvers.base import Claim, Limits
@@ -27,12 +24,6 @@ X_STAR = np.array([1.0, 4.7429994, 3.8211503, 1.3794082])
 @pytest.fixture(scope="module")
 def nlp():
     return hs071()
-
-
-@pytest.fixture(scope="module")
-def p1a():
-    scene, part = resolve_scene("P1a", None, None)
-    return compile_model(build_model(resolve_instance(scene, part, None)).model)
 
 
 def usable(solver):
@@ -178,18 +169,18 @@ def test_read_sol(tmp_path):
     ]  # fmt: skip
 
 
-def test_scip_p1a(p1a, tmp_path):
+def test_scip_p1a(p1a_nlp, tmp_path):
     """Any claim, no exception. 10 s rather than 20 s: SCIP's root multistart heuristic does not
     check the time limit: here it overran 20 s limits by 1-19 s, 10 s ones by 6-12 s."""
     solver = usable(scip.Scip())
     start = time.perf_counter()
-    result = solve(solver, p1a, tmp_path, time_s=10.0)
+    result = solve(solver, p1a_nlp, tmp_path, time_s=10.0)
     elapsed = time.perf_counter() - start
     assert result.claim in tuple(Claim)
-    assert result.x is None or len(result.x) == p1a.n
+    assert result.x is None or len(result.x) == p1a_nlp.n
     print(
         f"scip P1a: claim {result.claim} ({result.solver_status}), "
-        f"f {p1a.f(result.x) if result.x is not None else None}, primal {result.primal_bound}, "
+        f"f {p1a_nlp.f(result.x) if result.x is not None else None}, primal {result.primal_bound}, "
         f"dual {result.dual_bound}, gap {result.gap}, nodes {result.iterations}, {elapsed:.1f} s"
     )
 
@@ -223,7 +214,7 @@ def test_ampl_solver_given_by_path_runs_and_logs(tmp_path):
     )
     exe.chmod(0o755)
     out = tmp_path / "out"
-    assert main(["run", "--problem", "P1a", "--solver", f"ampl:{exe}", "--out", str(out), "--json"]) == 0
+    assert aros("run", "--problem", "P1a", "--solver", f"ampl:{exe}", "--out", out, "--json").code == 0
     (record,) = read_records(out)
     assert record["status"] != "error", record["message"]
     assert record["solver_status"].startswith("fake: done") and record["solver_version"] == "fake 1.0"

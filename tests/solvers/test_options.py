@@ -8,9 +8,9 @@ import math
 import re
 
 import pytest
+from support.cli import Ran, aros, assert_one_line_exit_2
 from support.hs071 import F_STAR, hs071
 
-from aros_bench.cli.app import main
 from aros_bench.errors import UserError
 from aros_bench.solvers import registry
 from aros_bench.solvers.ampl import AmplSolver
@@ -41,11 +41,12 @@ def refused(name: str, options: dict, *words: str) -> str:
     return text
 
 
-def run(tmp_path, *options: str) -> list[str]:
+def run(tmp_path, *options: str) -> Ran:
+    """`aros-bench run` of P1a with ipopt and these --option values."""
     argv = ["run", "--problem", "P1a", "--solver", "ipopt", "--out", str(tmp_path / "o")]
     for option in options:
         argv += ["--option", option]
-    return argv
+    return aros(*argv)
 
 
 # item 8: ranges ---------------------------------------------------------------------------------
@@ -57,13 +58,10 @@ def run(tmp_path, *options: str) -> list[str]:
         ("ipopt.tol=inf", ("ipopt.tol", "inf", "finite")),
         ("ipopt.no_such_option=1", ("ipopt.no_such_option", "unknown option")),
     ],
+    ids=["ipopt.max_iter=-5", "ipopt.tol=nan", "ipopt.tol=inf", "ipopt.no_such_option=1"],
 )
-def test_bad_option_is_one_line_and_exit_2(tmp_path, capsys, option, words):
-    assert main(run(tmp_path, option)) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1, err
-    for word in words:
-        assert word in err, err
+def test_bad_option_is_one_line_and_exit_2(tmp_path, option, words):
+    assert_one_line_exit_2(run(tmp_path, option), *words)
     out = tmp_path / "o"
     assert not out.exists() or not any(out.iterdir())
 
@@ -115,7 +113,7 @@ def test_declared_kinds_without_a_default():
 
 # item 14: any option the solver accepts ---------------------------------------------------------
 def test_hessian_approximation_is_accepted_and_recorded(tmp_path):
-    assert main(run(tmp_path, "ipopt.hessian_approximation=limited-memory")) == 0
+    assert run(tmp_path, "ipopt.hessian_approximation=limited-memory").code == 0
     lines = (tmp_path / "o" / "records.jsonl").read_text().splitlines()
     assert len(lines) == 1
     record = json.loads(lines[0])

@@ -5,9 +5,6 @@ import pytest
 from support.hs071 import F_STAR, hs071, infeasible_hs071
 
 from aros_bench.errors import UserError
-from aros_bench.models.catalog import resolve_instance, resolve_scene
-from aros_bench.models.pyomo_model import build_model
-from aros_bench.nlp.compiled import compile_model
 from aros_bench.solvers import bonmin, cyipopt_solver, snopt, uno
 from aros_bench.solvers.base import Claim, Limits
 
@@ -24,12 +21,6 @@ def plugin(request):
     if not ok:
         pytest.skip(f"{request.param}: {why}")
     return solver
-
-
-@pytest.fixture(scope="module")
-def p1a():
-    scene, part = resolve_scene("P1a", None, None)
-    return compile_model(build_model(resolve_instance(scene, part, None)).model)
 
 
 def solve(plugin, nlp, tmp_path, **options):
@@ -64,11 +55,11 @@ def test_hs071(plugin, tmp_path):
     assert (tmp_path / f"{plugin.name}.log").stat().st_size > 0
 
 
-def test_p1a(plugin, p1a, tmp_path):
-    result = solve(plugin, p1a, tmp_path)
+def test_p1a(plugin, p1a_nlp, tmp_path):
+    result = solve(plugin, p1a_nlp, tmp_path)
     assert result.claim in tuple(Claim)
     if result.claim == Claim.CONVERGED:
-        assert feasible(p1a, result.x)
+        assert feasible(p1a_nlp, result.x)
 
 
 def test_infeasible_hs071_is_not_converged(plugin, tmp_path):

@@ -12,9 +12,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from support.cli import aros
 
-from aros_bench.cli.app import cli
 from aros_bench.judge.plugin_bench import HarnessBench
 from aros_bench.judge.solve import solve_one
 from aros_bench.report import cells
@@ -138,9 +137,9 @@ def test_its_packages_are_in_the_records_provenance(toy: str, bench: HarnessBenc
 
 
 def test_its_options_and_status_map_are_listed(toy: str) -> None:
-    result = CliRunner().invoke(cli, ["list", "solvers", "--format", "markdown"])
-    assert result.exit_code == 0, result.output
-    section = result.output.split(f"## `{toy}`\n", 1)[1]
+    result = aros("list", "solvers", "--format", "markdown")
+    assert result.code == 0 and result.err == "", result.err
+    section = result.out.split(f"## `{toy}`\n", 1)[1]
     assert "family toy · table order 65 · paper's row — · packages recorded: pytest" in section
     assert "| maxiter | integer | 500 | ≥ 0 | SLSQP's iteration limit |" in section
     assert option_table(ToySlsqp.options) in section and status_table(ToySlsqp.status_map) in section
