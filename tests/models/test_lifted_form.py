@@ -2,12 +2,11 @@
 model, which it must equal at every lifted point; and `export --form poly`."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pyomo.environ as pyo
 import pytest
+from support.cli import aros, assert_one_line_exit_2
 
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.models.lifted import build_poly_model, cos_range, lift_point, sin_range
@@ -81,14 +80,10 @@ def test_sin_and_cos_ranges_bound_every_value_and_are_reached(low, high):
 
 
 def test_export_form_poly_writes_the_lifted_nl_and_refuses_pb(tmp_path):
-    command = [sys.executable, "-m", "aros_bench", "export", "--problem", "P1a", "--form", "poly"]
-    done = subprocess.run([*command, "--format", "nl", "--out", str(tmp_path / "p.nl")], capture_output=True)
-    assert done.returncode == 0, done.stderr
+    poly = ["export", "--form", "poly", "--format", "nl"]
+    assert aros(*poly, "--problem", "P1a", "--out", tmp_path / "p.nl").code == 0
     header = (tmp_path / "p.nl").read_text().splitlines()[1].split()
     assert header[:2] == ["55", "100"]  # variables, constraints
-    pb = [sys.executable, "-m", "aros_bench", "export", "--problem", "P1b", "--dt", "0.1", "--form", "poly"]
-    refused = subprocess.run(
-        [*pb, "--format", "nl", "--out", str(tmp_path / "b.nl")], capture_output=True, text=True
-    )
-    assert refused.returncode == 2 and refused.stderr.count("\n") == 1 and "Traceback" not in refused.stderr
-    assert "Pa only" in refused.stderr and not (tmp_path / "b.nl").exists()
+    refused = aros(*poly, "--problem", "P1b", "--dt", "0.1", "--out", tmp_path / "b.nl")
+    assert_one_line_exit_2(refused, "Pa only")
+    assert not (tmp_path / "b.nl").exists()

@@ -1,7 +1,8 @@
 """The motion metrics of docs/motion.md, each against an independent second path: the plain numpy
 kinematics sampled finely (polygon length, finite differences, the numerical max and min of each
 joint), synthetic hand paths whose answers are known in closed form, and real P1b/P3b solutions;
-then the record a real solve writes, `aros-bench verify` on it, and the motion table."""
+then the record a real solve writes (conftest.py's shared P1b run), `aros-bench verify` on it, and
+the motion table."""
 
 import io
 import json
@@ -10,9 +11,8 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
+from support.cli import aros
 
-from aros_bench.cli.app import cli
 from aros_bench.judge.solve import solve_one
 from aros_bench.models import motion_metrics as mm
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -88,15 +88,6 @@ def solutions():
         assert record.status == "optimal"
         found[name] = (instance, np.array(record.x), record)
     return found
-
-
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("motion") / "run"
-    args = ["run", "--problem", "P1b", "--dt", "0.1", "--solver", "ipopt", "--out", str(out)]
-    result = CliRunner().invoke(cli, args)
-    assert result.exit_code == 0, result.output
-    return out
 
 
 # ------------------------------------------------------------------------------- real solutions
@@ -212,8 +203,8 @@ def _records(out) -> list[dict]:
     return [json.loads(line) for line in (out / "records.jsonl").read_text().splitlines()]
 
 
-def test_a_real_solve_records_all_five(run_dir, solutions):
-    (record,) = _records(run_dir)
+def test_a_real_solve_records_all_five(p1b_run, solutions):
+    (record,) = _records(p1b_run)
     assert record["status"] == "optimal"
     assert all(record[k] is not None for k in KEYS)
     # ipopt's P1b at Δ = 0.1 is a wide detour (objective ≈ 2.49): the hand travels ≈ 5.5 times the
@@ -230,11 +221,10 @@ def test_a_real_solve_records_all_five(run_dir, solutions):
     assert record["straightness"] == pytest.approx(mm.motion_metrics(instance, x).straightness, rel=1e-5)
 
 
-def test_verify_agrees_then_catches_a_tampered_metric(run_dir, tmp_path):
-    runner = CliRunner()
-    assert "0 disagreements" in runner.invoke(cli, ["verify", str(run_dir)]).stderr
+def test_verify_agrees_then_catches_a_tampered_metric(p1b_run, tmp_path):
+    assert "0 disagreements" in aros("verify", p1b_run).err
     for key, change in (("speed_skew", 1.01), ("joint_excursion_rad", None), ("jerk_cost", 1 + 1e-5)):
-        (record,) = _records(run_dir)
+        (record,) = _records(p1b_run)
         if change is None:
             record[key][0] += 1e-3
         else:
@@ -242,25 +232,25 @@ def test_verify_agrees_then_catches_a_tampered_metric(run_dir, tmp_path):
         out = tmp_path / key
         out.mkdir()
         (out / "records.jsonl").write_text(json.dumps(record) + "\n")
-        result = runner.invoke(cli, ["verify", str(out)])
-        assert result.exit_code == 1, key
+        result = aros("verify", out)
+        assert result.code == 1, key
         assert key in result.output
 
 
-def test_a_record_from_before_the_metrics_is_not_flagged(run_dir, tmp_path):
-    (record,) = _records(run_dir)
+def test_a_record_from_before_the_metrics_is_not_flagged(p1b_run, tmp_path):
+    (record,) = _records(p1b_run)
     for key in KEYS:
         record[key] = None
     (tmp_path / "records.jsonl").write_text(json.dumps(record) + "\n")
-    result = CliRunner().invoke(cli, ["verify", str(tmp_path)])
-    assert result.exit_code == 0 and "0 disagreements" in result.stderr
+    result = aros("verify", tmp_path)
+    assert result.code == 0 and "0 disagreements" in result.err
 
 
 # ----------------------------------------------------------------------------------- the table
 
 
-def test_motion_table_in_three_formats(run_dir):
-    (record,) = _records(run_dir)
+def test_motion_table_in_three_formats(p1b_run):
+    (record,) = _records(p1b_run)
     old = {**record, "solver": "snopt", **{k: None for k in KEYS}}
     pa = {**record, "part": "a", "problem": "P1a"}
     records = [record, old, pa, {**record, "repeat": 1}]
