@@ -20,6 +20,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+from support.cli import aros
 
 from aros_bench.cli import app
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -75,13 +76,13 @@ def recorded(call):
     )
 
 
-def run_cli(args: list[str], capsys) -> tuple[int, str, str]:
+def run_cli(args: list[str]) -> tuple[int, str, str]:
+    """(exit status, stdout, stderr) of the command, every warning shown as it would be the first."""
     with warnings.catch_warnings():
         warnings.simplefilter("always")
-        code = app.main(args)
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err
-    return code, out, err
+        ran = aros(*args)
+    assert "Traceback" not in ran.err
+    return ran.code, ran.out, ran.err
 
 
 def p1b():
@@ -196,7 +197,7 @@ UNSAFE_ROOTS = {
 @pytest.mark.parametrize("compiler_here", [True, False], ids=["compiler", "no-compiler"])
 @pytest.mark.parametrize("how", list(UNSAFE_ROOTS))
 def test_a_cache_folder_others_could_write_is_never_used(
-    planted, fresh, monkeypatch, tmp_path, capsys, how, compiler_here
+    planted, fresh, monkeypatch, tmp_path, how, compiler_here
 ):
     if how == "another user's" and os.geteuid() != 0:
         pytest.skip("giving a folder to another user needs root")
@@ -210,7 +211,7 @@ def test_a_cache_folder_others_could_write_is_never_used(
     assert nlp.engine == "sx" and not marker.exists()
     assert removed == [] and entry.exists()  # not ours to touch
     assert len(fallback) == 1 and says in fallback[0] and "none of its libraries is loaded" in fallback[0]
-    code, _, err = run_cli(["cache", "warm"], capsys)  # asked for explicitly: an error
+    code, _, err = run_cli(["cache", "warm"])  # asked for explicitly: an error
     assert code == 2 and not marker.exists()
     assert err.count("\n") == 1 and err.startswith("aros-bench: error: the engine cache") and says in err
     # only the folder's permissions stood in the way: made safe, the same entry would be taken
@@ -336,7 +337,7 @@ def warmed(tmp_path_factory) -> Path:
         patch.setattr(engine, "_LOADED", {})
         previous = os.umask(0o002)
         try:
-            assert app.main(["cache", "warm", "--objects", "2-3"]) == 0  # P1–P4's
+            assert aros("cache", "warm", "--objects", "2-3").code == 0  # P1–P4's
         finally:
             os.umask(previous)
     names = sorted(p.name.rpartition("-")[0] for p in root.iterdir())
@@ -352,21 +353,21 @@ def warmed_copy(warmed: Path, fresh: Path) -> dict[int, Path]:
     return {int(p.name.rpartition("-")[0].rpartition("_")[2]): p for p in fresh.iterdir()}
 
 
-def test_a_warmed_cache_serves_without_a_compiler(warmed, fresh, monkeypatch, tmp_path, capsys):
+def test_a_warmed_cache_serves_without_a_compiler(warmed, fresh, monkeypatch, tmp_path):
     warmed_copy(warmed, fresh)
     no_compiler(monkeypatch, tmp_path)
     nlp, removed, fallback = recorded(lambda: compile_instance(p1b()))
     assert nlp.engine == "c" and removed == [] and fallback == []
-    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
+    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"])
     assert code == 0 and "compiled engine ready for 2 and 3 objects" in out and err == ""
 
 
-def test_the_3_object_entry_in_the_2_object_folder_is_removed_and_rebuilt(warmed, fresh, monkeypatch, capsys):
+def test_the_3_object_entry_in_the_2_object_folder_is_removed_and_rebuilt(warmed, fresh, monkeypatch):
     entries = warmed_copy(warmed, fresh)
     shutil.rmtree(entries[2])
     shutil.copytree(entries[3], entries[2])
     monkeypatch.setattr(compile_notice, "_said", set())  # a new process, as the command would be
-    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
+    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"])
     assert code == 0 and "compiled engine ready" in out
     assert err.count("\n") == 2 and "not named by the key" in err and str(entries[2]) in err
     assert "compiling the engine for 2 objects (once, about" in err  # then rebuilt
@@ -395,12 +396,12 @@ def test_a_forged_manifest_fails_the_self_check_of_the_fast_path(
     assert len(fallback) == 1 and "no C compiler" in fallback[0]
 
 
-def test_a_fifo_in_a_warmed_entry_neither_hangs_nor_breaks_warm(warmed, fresh, monkeypatch, tmp_path, capsys):
+def test_a_fifo_in_a_warmed_entry_neither_hangs_nor_breaks_warm(warmed, fresh, monkeypatch, tmp_path):
     entries = warmed_copy(warmed, fresh)
     fifo(entries[2] / cache.LIBRARY)
     link_to_dev_zero(entries[3] / cache.LIBRARY)
     no_compiler(monkeypatch, tmp_path)
     with deadline(60):
-        code, _, err = run_cli(["cache", "warm", "--objects", "2-3"], capsys)
+        code, _, err = run_cli(["cache", "warm", "--objects", "2-3"])
     assert code == 0 and "not a regular file" in err and "no C compiler" in err
     assert len(err.splitlines()) == 2  # the entry removed, then why Pb takes the SX path

@@ -6,14 +6,11 @@ back to SX after the line has been said)."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 import sys
 
 import pytest
-from click.testing import CliRunner
+from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import cli
 from aros_bench.cli.cache import object_counts, packaged_needs
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_scene
@@ -71,32 +68,25 @@ def test_a_sweeps_parent_says_it(fake_cc, tmp_path):
     config.write_text(
         'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["ipopt"]\nrepeats = 1\nstarts = 1\ntime_limit_s = 30\n'
     )
-    command = [
-        sys.executable,
-        "-m",
-        "aros_bench",
-        "bench",
-        "--config",
-        str(config),
-        "--out",
-        str(tmp_path / "o"),
-    ]
-    done = subprocess.run(
-        command, env={**os.environ, **fake_cc}, capture_output=True, text=True, timeout=300, check=False
-    )
-    assert "compiling the engine for 2 objects (once, about" in done.stderr, done.stderr
-    assert "SX virtual machine" in done.stderr  # the fake library never loads: the flat path ran
-    assert done.stderr.index("compiling the engine") < done.stderr.index("[1/1]")  # before the solve
+    # a real process: the fake compiler's environment, and the engine it leaves, stay out of this one
+    done = aros("bench", "--config", config, "--out", tmp_path / "o", process=True, env=fake_cc)
+    assert "compiling the engine for 2 objects (once, about" in done.err, done.err
+    assert "SX virtual machine" in done.err  # the fake library never loads: the flat path ran
+    assert done.err.index("compiling the engine") < done.err.index("[1/1]")  # before the solve
 
 
 @pytest.mark.parametrize(
-    ("text", "counts"), [("1-6", [1, 2, 3, 4, 5, 6]), ("2,4", [2, 4]), ("1-2, 4,2", [1, 2, 4]), ("3", [3])]
+    ("text", "counts"),
+    [("1-6", [1, 2, 3, 4, 5, 6]), ("2,4", [2, 4]), ("1-2, 4,2", [1, 2, 4]), ("3", [3])],
+    ids=["1-6", "2,4", "1-2, 4,2", "3"],
 )
 def test_object_counts(text, counts):
     assert object_counts(text) == counts
 
 
-@pytest.mark.parametrize("text", ["", "a", "0", "3-1", "1-", "2-x", "1-1000"])
+@pytest.mark.parametrize(
+    "text", ["", "a", "0", "3-1", "1-", "2-x", "1-1000"], ids=lambda text: text or "empty"
+)
 def test_bad_object_counts_are_refused(text):
     with pytest.raises(UserError, match="--objects"):
         object_counts(text)
@@ -108,8 +98,7 @@ def test_warm_by_default_covers_the_packaged_scenes_and_the_suite():
 
 @pytest.mark.filterwarnings("ignore::aros_bench.nlp.cache.CacheWarning")
 def test_warm_takes_objects(fake_cc):
-    done = CliRunner().invoke(cli, ["cache", "warm", "--objects", "1"])
-    assert done.exit_code == 0, done.output
+    done = aros("cache", "warm", "--objects", "1")
+    assert done.code == 0, done.output
     assert "compiling the engine for 1 object (once" in done.output
-    bad = CliRunner().invoke(cli, ["cache", "warm", "--objects", "0-2"])
-    assert bad.exit_code != 0
+    assert_one_line_exit_2(aros("cache", "warm", "--objects", "0-2"), "--objects")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.cli import aros
 from support.interruptible import children, finish, sigint_default, wait_for
 
 from aros_bench.models.catalog import resolve_instance
@@ -244,17 +245,12 @@ def test_a_corrupt_entry_is_never_used(fresh_engine, monkeypatch, tmp_path):
 
 
 def test_cache_info_and_clear(fresh_engine, monkeypatch, tmp_path):
-    from click.testing import CliRunner
-
-    from aros_bench.cli.app import cli
-
     monkeypatch.setenv("CC", str(fake_compiler(tmp_path)))
     cache.library("demo", "int x;")
-    runner = CliRunner()
-    shown = runner.invoke(cli, ["cache", "info"])
-    assert shown.exit_code == 0 and str(fresh_engine) in shown.output and "demo-" in shown.output
-    cleared = runner.invoke(cli, ["cache", "clear"])
-    assert cleared.exit_code == 0 and "1 entry" in cleared.output
+    shown = aros("cache", "info")
+    assert shown.code == 0 and str(fresh_engine) in shown.output and "demo-" in shown.output
+    cleared = aros("cache", "clear")
+    assert cleared.code == 0 and "1 entry" in cleared.output
     assert cache.info().entries == []
 
 
