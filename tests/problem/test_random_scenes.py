@@ -8,8 +8,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from support import reference_fk
+from support.cli import aros, assert_one_line_exit_2
 
-from aros_bench.cli.app import main
 from aros_bench.judge.status import STATUSES
 from aros_bench.store.reading import read_records
 
@@ -48,7 +48,7 @@ def scene_text(draw):
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(text=scene_text(), part=st.sampled_from(["a", "b"]))
-def test_random_scenes(tmp_path, capsys, text, part):
+def test_random_scenes(tmp_path, text, part):
     folder = Path(tempfile.mkdtemp(dir=tmp_path))
     scene = folder / "scene.toml"
     scene.write_text(text)
@@ -69,11 +69,10 @@ def test_random_scenes(tmp_path, capsys, text, part):
     ]
     if part == "b":
         args += ["--dt", "0.5"]
-    capsys.readouterr()
-    code = main(args)
-    captured = capsys.readouterr()
+    captured = aros(*args)
+    code = captured.code
     if code == 2:  # bad input: one line, nothing written
-        assert len(captured.err.strip().splitlines()) == 1, captured.err
+        assert_one_line_exit_2(captured)
         assert not out.exists()
         return
     records = read_records(out)

@@ -1,16 +1,12 @@
 import dataclasses
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 from support.cli import aros, assert_one_line_exit_2
 from support.scenes import p1_text
 
 from aros_bench import problems_dir
-from aros_bench.cli.app import cli, main
 from aros_bench.errors import UserError
 from aros_bench.models.catalog import resolve_instance, resolve_scene
 from aros_bench.problem.motion import time_grid
@@ -104,29 +100,11 @@ def test_bad_scene_is_one_line_user_error(tmp_path, label, text, message):
 
 
 def test_cli_bad_scene_exit_2_one_line_no_traceback(tmp_path):
+    """In a real interpreter: `python -m aros_bench` exits with the status main() returns."""
     path = write(tmp_path, MINIMAL.replace('"side"', '"sideways"'))
     out = tmp_path / "x.nl"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "aros_bench",
-            "export",
-            "--scene",
-            str(path),
-            "--part",
-            "a",
-            "--format",
-            "nl",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 2
-    assert len(proc.stderr.strip().splitlines()) == 1
-    assert "Traceback" not in proc.stderr
+    ran = aros("export", "--scene", path, "--part", "a", "--format", "nl", "--out", out, process=True)
+    assert_one_line_exit_2(ran, "grip.type")
     assert not out.exists()
 
 
@@ -188,8 +166,8 @@ def test_a_scene_name_and_its_part_stay_apart(tmp_path, scene_name, part, shown)
 def test_an_exported_scene_file_is_named_with_the_separator(tmp_path, monkeypatch):
     path = write(tmp_path, MINIMAL.replace('name = "S"', 'name = "mine"'))
     monkeypatch.chdir(tmp_path)
-    result = CliRunner().invoke(cli, ["export", "--scene", str(path), "--part", "a", "--format", "nl"])
-    assert result.exit_code == 0, result.output
+    result = aros("export", "--scene", path, "--part", "a", "--format", "nl")
+    assert result.code == 0, result.output
     assert (tmp_path / "mine_a.nl").is_file() and not (tmp_path / "minea.nl").exists()
 
 
@@ -199,23 +177,20 @@ def test_scene_values_must_be_in_a_sane_range(tmp_path):
     assert_one_line_exit_2(aros("run", "--scene", scene, "--part", "a"), "obstacles[0].position[0]", "10000")
 
 
-def test_an_obstacle_on_the_target_is_warned_about(tmp_path, capsys):
+def test_an_obstacle_on_the_target_is_warned_about(tmp_path):
     scene = tmp_path / "on.toml"
     scene.write_text(p1_text("[-600.0, 500.0, 1075.0]"))  # the column's own centre
-    capsys.readouterr()
-    main(["export", "--scene", str(scene), "--part", "a", "--format", "nl", "--out", str(tmp_path / "a.nl")])
-    err = capsys.readouterr().err
+    err = aros("export", "--scene", scene, "--part", "a", "--format", "nl", "--out", tmp_path / "a.nl").err
     assert "aros-bench: warning: " in err and "obstacle O1 overlaps the target column" in err
 
 
-def test_coordinates_in_metres_are_warned_about(tmp_path, capsys):
+def test_coordinates_in_metres_are_warned_about(tmp_path):
     scene = tmp_path / "m.toml"
     text = p1_text().replace("[-600.0, 500.0, 1075.0]", "[-0.6, 0.5, 1.075]")
     text = text.replace("[25.0, 25.0, 75.0]", "[0.025, 0.025, 0.075]").replace(
         "[40.0, 40.0, 60.0]", "[0.04, 0.04, 0.06]"
     )
     scene.write_text(text.replace("[-430.0, 330.0, 1060.0]", "[-0.43, 0.33, 1.06]"))
-    capsys.readouterr()
     args = ["export", "--scene", str(scene), "--part", "a", "--format", "nl", "--out", str(tmp_path / "m.nl")]
     assert_one_line_exit_2(aros(*args), "out of reach", "look like metres")
 
