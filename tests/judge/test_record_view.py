@@ -90,6 +90,24 @@ def test_instance_and_label():
         ({"status": "skipped", "x": None}, ABSENT, False),
         ({"part": "a", "problem": "P1a", "dt": None, "collision_free": None}, OPTIMAL, True),
     ],
+    ids=[
+        "optimal-pb",
+        "collides-between-points",
+        "pb-without-dense-check",
+        "adaptive-collides",
+        "no-point",
+        "short-point",
+        "no-objective",
+        "feasible",
+        "time-limit-feasible-point",
+        "time-limit-infeasible-point",
+        "time-limit-within-its-own-tol",
+        "local-infeasibility",
+        "infeasible-point",
+        "not-installed",
+        "skipped",
+        "optimal-pa",
+    ],
 )
 def test_kind_and_solved(overrides, kind, solved):
     view = RecordView.of(old_pb(**overrides))

@@ -20,7 +20,7 @@ import warnings
 from pathlib import Path
 
 import pytest
-from support.cli import aros
+from support.cli import Ran, aros, assert_one_line_exit_2
 
 from aros_bench.cli import app
 from aros_bench.models.catalog import resolve_instance, resolve_scene
@@ -76,13 +76,13 @@ def recorded(call):
     )
 
 
-def run_cli(args: list[str]) -> tuple[int, str, str]:
-    """(exit status, stdout, stderr) of the command, every warning shown as it would be the first."""
+def run_cli(*args: str) -> Ran:
+    """The command run with every warning shown as it would be the first; never a traceback."""
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         ran = aros(*args)
     assert "Traceback" not in ran.err
-    return ran.code, ran.out, ran.err
+    return ran
 
 
 def p1b():
@@ -211,9 +211,8 @@ def test_a_cache_folder_others_could_write_is_never_used(
     assert nlp.engine == "sx" and not marker.exists()
     assert removed == [] and entry.exists()  # not ours to touch
     assert len(fallback) == 1 and says in fallback[0] and "none of its libraries is loaded" in fallback[0]
-    code, _, err = run_cli(["cache", "warm"])  # asked for explicitly: an error
-    assert code == 2 and not marker.exists()
-    assert err.count("\n") == 1 and err.startswith("aros-bench: error: the engine cache") and says in err
+    line = assert_one_line_exit_2(run_cli("cache", "warm"), says)  # asked for explicitly: an error
+    assert line.startswith("aros-bench: error: the engine cache") and not marker.exists()
     # only the folder's permissions stood in the way: made safe, the same entry would be taken
     fresh.chmod(0o700)
     os.chown(fresh, os.geteuid(), -1)
@@ -358,8 +357,8 @@ def test_a_warmed_cache_serves_without_a_compiler(warmed, fresh, monkeypatch, tm
     no_compiler(monkeypatch, tmp_path)
     nlp, removed, fallback = recorded(lambda: compile_instance(p1b()))
     assert nlp.engine == "c" and removed == [] and fallback == []
-    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"])
-    assert code == 0 and "compiled engine ready for 2 and 3 objects" in out and err == ""
+    warm = run_cli("cache", "warm", "--objects", "2-3")
+    assert warm.code == 0 and "compiled engine ready for 2 and 3 objects" in warm.out and warm.err == ""
 
 
 def test_the_3_object_entry_in_the_2_object_folder_is_removed_and_rebuilt(warmed, fresh, monkeypatch):
@@ -367,8 +366,9 @@ def test_the_3_object_entry_in_the_2_object_folder_is_removed_and_rebuilt(warmed
     shutil.rmtree(entries[2])
     shutil.copytree(entries[3], entries[2])
     monkeypatch.setattr(compile_notice, "_said", set())  # a new process, as the command would be
-    code, out, err = run_cli(["cache", "warm", "--objects", "2-3"])
-    assert code == 0 and "compiled engine ready" in out
+    warm = run_cli("cache", "warm", "--objects", "2-3")
+    err = warm.err
+    assert warm.code == 0 and "compiled engine ready" in warm.out
     assert err.count("\n") == 2 and "not named by the key" in err and str(entries[2]) in err
     assert "compiling the engine for 2 objects (once, about" in err  # then rebuilt
     monkeypatch.setattr(engine, "_LOADED", {})
@@ -402,6 +402,7 @@ def test_a_fifo_in_a_warmed_entry_neither_hangs_nor_breaks_warm(warmed, fresh, m
     link_to_dev_zero(entries[3] / cache.LIBRARY)
     no_compiler(monkeypatch, tmp_path)
     with deadline(60):
-        code, _, err = run_cli(["cache", "warm", "--objects", "2-3"])
-    assert code == 0 and "not a regular file" in err and "no C compiler" in err
+        warm = run_cli("cache", "warm", "--objects", "2-3")
+    err = warm.err
+    assert warm.code == 0 and "not a regular file" in err and "no C compiler" in err
     assert len(err.splitlines()) == 2  # the entry removed, then why Pb takes the SX path

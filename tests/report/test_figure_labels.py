@@ -189,6 +189,7 @@ def visible_tick_labels(ax) -> list[str]:
         ([17.0], {"1", "2", "5", "10", "20"}),  # over a decade: 2 × and 5 × named
         ([900.0], {"1", "10", "100", "1000"}),  # three decades: majors only
     ],
+    ids=["under-a-decade", "two-ratios", "over-a-decade", "three-decades"],
 )
 def test_objective_log_ticks_are_plain_numbers(monkeypatch, tmp_path, ratios, expected):
     records = _objective_records(ratios)

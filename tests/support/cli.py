@@ -8,11 +8,17 @@ on a loaded machine), and what a command prepares stays prepared for the next on
 
 `aros(*args, process=True)` runs `python -m aros_bench ARGS` in a fresh interpreter instead, and
 `start(*args)` starts one in the background. Only for a test that needs a real process:
-  - it signals the command while it runs (SIGINT, SIGTERM) and looks at what is left;
-  - it is about what a real interpreter does: its exit status, its start-up, what it imports;
-  - the command needs an environment the test process must not take on (a compiler, a cache
-    folder, TMPDIR), or state this process must not keep (an engine built by a fake compiler);
-  - the command must run while the test does something else (kill a Dask worker, hold a lock).
+  - it signals the command while it runs and looks at what is left (sweep/test_worker,
+    sweep/test_determinism_and_interrupts, sweep/test_preparation_bound's SIGTERM, the Ctrl-C
+    tests of sweep/test_dask_backend);
+  - the command must run while the test does something else: kill a Dask worker or the scheduler
+    under it (sweep/test_dask_backend);
+  - the command needs an environment, or leaves state, the test process must not take on: a fake
+    compiler whose engine would stay loaded (nlp/test_compile_notice);
+  - it is about the real interpreter: `python -m aros_bench` exits with main's status
+    (problem/test_scene). Two more tests start interpreters of their own, not through this driver,
+    because what they look at is the interpreter itself: what a fresh one imports
+    (package/test_startup_imports) and `python -m` reaching every command (package/test_docs).
 """
 
 from __future__ import annotations
