@@ -39,11 +39,12 @@ def test_same_sweep_twice_gives_the_same_objectives(tmp_path):
 
 def test_ctrl_c_keeps_finished_records_and_resume_completes(tmp_path):
     config_file = tmp_path / "c.toml"
-    # fast solves first, then slow ones that are still running when the interrupt comes (10 CPU
-    # seconds each at most: --resume runs them all again on a machine that may be loaded)
+    # six solves of seconds each (scipy-trust-constr takes its whole limit on P1a and P4b): the 4th,
+    # P2a's, is still running when the interrupt comes; 4 CPU seconds each at most, for --resume
+    # runs the rest again on a machine that may be loaded (the statuses are not what is checked)
     config_file.write_text(
         'problems = ["P1a", "P2a", "P4b"]\ndts = [0.025]\n'
-        'solvers = ["ipopt", "scipy-trust-constr"]\ntime_limit_s = 10\n'
+        'solvers = ["ipopt", "scipy-trust-constr"]\ntime_limit_s = 4\n'
     )
     out = tmp_path / "run"
     command = ["bench", "--config", config_file, "--out", out]
