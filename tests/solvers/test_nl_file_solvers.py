@@ -170,11 +170,12 @@ def test_read_sol(tmp_path):
 
 
 def test_scip_p1a(p1a_nlp, tmp_path):
-    """Any claim, no exception. 10 s rather than 20 s: SCIP's root multistart heuristic does not
-    check the time limit: here it overran 20 s limits by 1-19 s, 10 s ones by 6-12 s."""
+    """Any claim, no exception. A 3 s limit, not 20 s: SCIP's root multistart heuristic does not
+    check the time limit (here it overran 20 s limits by 1-19 s, 10 s ones by 6-12 s, 3 s by 3 s),
+    and the claim is not what is checked."""
     solver = usable(scip.Scip())
     start = time.perf_counter()
-    result = solve(solver, p1a_nlp, tmp_path, time_s=10.0)
+    result = solve(solver, p1a_nlp, tmp_path, time_s=3.0)
     elapsed = time.perf_counter() - start
     assert result.claim in tuple(Claim)
     assert result.x is None or len(result.x) == p1a_nlp.n
