@@ -39,7 +39,11 @@ BAD_KEYS = [
 ]
 
 
-@pytest.mark.parametrize(("text", "words"), BAD_KEYS, ids=[text.split("\n")[-1] for text, _ in BAD_KEYS])
+@pytest.mark.parametrize(
+    ("text", "words"),
+    BAD_KEYS,
+    ids=["curvy-grid", "max_rounds-0", "max_rounds-5000", "adaptive_dt-0.3", "certify-a-string"],
+)
 def test_bad_config_keys_are_one_line_and_exit_2(tmp_path, text, words):
     config = tmp_path / "c.toml"
     config.write_text(f'problems = ["P1b"]\ndts = [0.1]\nsolvers = ["uno-filtersqp"]\n{text}\n')
