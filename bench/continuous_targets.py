@@ -31,6 +31,9 @@ from pathlib import Path
 
 from trees import ROOT, checkout  # bench/trees.py (this script's folder is on sys.path)
 
+from aros_bench.judge.record_view import views
+from aros_bench.store.reading import read_run_records
+
 DEFAULT_BASELINE = "2ce1d2f"  # main when issue 24 measured the method
 PROBLEMS = ("P1b", "P2b", "P3b", "P4b")
 CERTIFYING = (
@@ -69,14 +72,13 @@ def measured(tree: Path, repeats: int, solvers: list[str]) -> dict[tuple[str, st
 
 
 def fine_objectives() -> dict[tuple[str, str], float]:
-    """The fixed Δ = 0.005 objective of each (problem, solver) that solved it, from results/continuous."""
+    """The fixed Δ = 0.005 objective of each (problem, solver) that solved it, from results/continuous
+    (read as every table reads records: store's reader, the judge's RecordView)."""
     found = {}
-    with (ROOT / "results" / "continuous" / "records.jsonl").open(encoding="utf-8") as lines:
-        for line in lines:
-            r = json.loads(line)
-            fine = r["part"] == "b" and r.get("grid", "fixed") == "fixed" and math.isclose(r["dt"] or 0, 5e-3)
-            if fine and r["start"] == 0 and r["status"] == "optimal" and r.get("objective") is not None:
-                found[(r["problem"], r["solver"])] = float(r["objective"])
+    for view in views(read_run_records(ROOT / "results" / "continuous")):
+        fine = view.part == "b" and view.fixed and view.dt is not None and math.isclose(view.dt, 5e-3)
+        if fine and view.start == 0 and view.status == "optimal" and view.verifiable_objective is not None:
+            found[(view.problem, view.solver)] = view.verifiable_objective
     return found
 
 

@@ -20,7 +20,7 @@ from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
 from ..store.records import number_or_none
 from .independent import verify_point
-from .record_view import RecordView
+from .record_view import RecordView, views
 from .status import Status
 from .structure import schema_problem, structure_problems, working_rows
 
@@ -179,19 +179,19 @@ def contradicted_bounds(records: list[dict], verified: list[dict]) -> list[str]:
     """A dual bound is the solver's word: one above the objective of a verified feasible point of
     the same instance (same scene file and contents) in the run, beyond BOUND_REL_TOL, is a
     contradiction, never a proof. One line per such bound, naming the point that refutes it."""
-    best: dict[tuple, RecordView] = {}
-    for view in (RecordView.of(r) for r in verified):
-        if view.feasible_point and view.verifiable_objective is not None:
-            key = (view.instance, view.scene_sha256)
-            if key not in best or view.verifiable_objective < (best[key].verifiable_objective or 0.0):
-                best[key] = view
+    best: dict[tuple, tuple[float, RecordView]] = {}  # (instance, scene) → lowest verified objective
+    for view in views(verified):
+        f = view.verifiable_objective
+        key = (view.instance, view.scene_sha256)
+        if view.feasible_point and f is not None and (key not in best or f < best[key][0]):
+            best[key] = (f, view)
     lines = []
-    for view in (RecordView.of(r) for r in records):
+    for view in views(records):
         bound = number_or_none(view.get("dual_bound"))
-        point = best.get((view.instance, view.scene_sha256))
-        if bound is None or point is None or point.verifiable_objective is None:
+        found = best.get((view.instance, view.scene_sha256))
+        if bound is None or found is None:
             continue
-        f = point.verifiable_objective
+        f, point = found
         if bound > f + BOUND_REL_TOL * max(1.0, abs(f)):
             lines.append(
                 f"{view.name}: dual bound {bound:.9g} is above the verified objective {f:.9g} of "
