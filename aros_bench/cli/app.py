@@ -131,7 +131,7 @@ def list_command(what: str, as_json: bool, fmt: str, under: Path) -> None:
 @click.option("--format", "fmt", type=click.Choice(["nl", "gms"]), required=True)
 @click.option(
     "--form",
-    type=click.Choice(["trig", "poly"]),
+    type=click.Choice(["trig", "poly"]),  # store/records.py FORMS, which would load numpy here
     default="trig",
     show_default=True,
     help="poly: Pa lifted into a QCQP (sin, cos and the kinematics' products as variables; docs/global.md).",
@@ -167,10 +167,10 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, form, out, f
 @click.option(
     "--table",
     "which",
-    type=click.Choice(["1", "2", "3", "4", "stats", "motion"]),
+    type=click.Choice(["1", "2", "3", "4", "stats", "motion", "global"]),
     default=None,
     help="Default: 1 and 2; 3 = continuous time; 4 or stats = verdicts over starts (Table 4); "
-    "motion = human-likeness of each Pb motion.",
+    "motion = human-likeness of each Pb motion; global = Pa's best objective, bound and gap.",
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True

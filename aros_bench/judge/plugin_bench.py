@@ -31,7 +31,8 @@ if TYPE_CHECKING:
 
 class HarnessBench(Bench):
     """P1a (Pa of scene P1) solved, judged and recorded by solve_one; P4b at Δ = 0.025 as the problem
-    too large for a 0.2 s limit; the statuses of judge/status.py. Each is built once, when first used."""
+    too large for a 0.2 s limit (P1a in the poly form, for global solvers); the statuses of
+    judge/status.py. Each is built once, when first used."""
 
     statuses = frozenset(Status)
     not_run = frozenset({Status.ERROR, Status.NOT_INSTALLED, Status.SKIPPED})
@@ -48,7 +49,10 @@ class HarnessBench(Bench):
     def warm(self) -> None:
         self.small  # noqa: B018 - built before a check watches the terminal
 
-    def large(self) -> CompiledNLP:
+    def large(self, form: str = "trig") -> CompiledNLP:
+        """P4b at Δ = 0.025; in the poly form (Pa only) P1a, which takes a global solver a minute."""
+        if form == "poly":
+            return self.small.nlp_for(form, self.small.nlp.x0)
         return self.big.nlp
 
     def solve(self, name: str, options: dict[str, Any], time_limit_s: float, log_dir: Path | None) -> Ran:

@@ -23,7 +23,7 @@ from ..nlp.compiled import EvalClock
 from ..nlp.prepared import Prepared, full_x
 from ..problem.scene import scene_file_label
 from ..solvers import registry
-from ..solvers.base import Claim, Limits, Solver, SolveResult
+from ..solvers.base import Claim, Limits, Refused, Solver, SolveResult
 from ..solvers.registry import solver_options
 from ..store.records import Record, packages_from, provenance
 from .cpu_limit import cpu_limited
@@ -65,6 +65,7 @@ def base_record(
     scene = instance.scene
     steps = instance.grid
     theta_f = instance.theta_f_rad
+    form = _form_of(solver)
     return Record(
         run_id=run_id,
         timestamp=_now(),
@@ -109,7 +110,17 @@ def base_record(
         grid=grid,
         time_limit_s=time_limit_s,
         perturbation=perturbation,
+        form=form,
     )
+
+
+def _form_of(solver: str) -> str:
+    """The form the solver's plugin is handed ("trig" for a name the registry does not know: the
+    record of an unknown solver is written all the same)."""
+    try:
+        return registry.get(solver).form
+    except Exception:
+        return "trig"
 
 
 MAX_LABEL = 60  # characters of a solver's name kept in its log's file name
@@ -187,15 +198,20 @@ def solve_one(
         name = log_file_name(prepared.instance.name, dt, solver_name, start, repeat, grid, perturbation)
         log_path = log_dir / name
     limits = Limits(time_s=time_limit_s, log_path=log_path)
+    if solver.form == "poly" and prepared.instance.part != "a":
+        record.status, record.message = Status.SKIPPED, "the poly form is of Pa only (docs/global.md)"
+        return record
     if grid == "adaptive":
         return solve_adaptive(prepared, record, solver, options, limits, start_free, max_rounds)
-    nlp = dataclasses.replace(prepared.nlp, x0=np.asarray(start_free, dtype=float).copy())
+    nlp = prepared.nlp_for(solver.form, start_free)
+    record.rows_to_solver = nlp.m  # the poly form's rows include its lifting rows; M stays the model's
+    form_s = prepared.poly.build_s if solver.form == "poly" else 0.0
     try:
         with interrupts_reraised():
             prepaid_s = solver.prepare(nlp)  # a sweep's parent may have paid it already
             setup0 = _cpu()
             solver.setup(nlp, options, limits)
-            record.build_s = prepared.build_s + prepaid_s + (_cpu() - setup0)
+            record.build_s = prepared.build_s + form_s + prepaid_s + (_cpu() - setup0)
             nlp.clock.reset()
             cpu0, wall0 = _cpu(), time.perf_counter()
             try:
@@ -203,10 +219,15 @@ def solve_one(
                     result = solver.solve(nlp, options, limits)
             finally:
                 record.cpu_s, record.wall_s = _cpu() - cpu0, time.perf_counter() - wall0
+    except Refused as refusal:  # the solver would not take the problem: absent, not failed
+        record.status, record.message = Status.SKIPPED, f"{solver_name} refused: {refusal}"
+        return record
     except Exception as exc:  # a solver's failure is a result, not a crash of the harness
         record.status, record.message = Status.ERROR, f"{type(exc).__name__}: {exc}"
         return record
     split_cpu(record, result, nlp.clock, nlp.engine)
+    if result.x is not None and len(result.x) == nlp.n:  # back to the free joints of the trig form
+        result.x = prepared.free_theta(solver.form, result.x)
     record.plan_s = record.cpu_s  # on a fixed grid a planner pays the solve alone
     steps = prepared.instance.grid
     certify_from = steps.interior_taus if certify_fixed and steps is not None else None
@@ -345,6 +366,7 @@ def judged(
     record.iterations = result.iterations
     record.evaluations = result.evaluations
     record.primal_bound, record.dual_bound, record.gap = result.primal_bound, result.dual_bound, result.gap
+    record.bound_trace = [list(point) for point in result.bound_trace] if result.bound_trace else None
     x = result.x
     if x is None or len(x) != prepared.nlp.n or not np.all(np.isfinite(x)):
         record.status = without_point(result.claim)

@@ -19,8 +19,9 @@ from ..problem.motion import time_grid
 from ..problem.scene import scene_file_path
 from ..store.reading import read_run_records
 from ..store.records import number_or_none
+from .bound_claims import contradictions
 from .independent import verify_point
-from .record_view import RecordView, views
+from .record_view import RecordView
 from .status import Status
 from .structure import schema_problem, structure_problems, working_rows
 
@@ -170,33 +171,16 @@ def recheck_run(out_dir: Path, on_start: Callable[[int], None] = lambda count: N
     return len(records), disagreements + contradicted_bounds(records, verified)
 
 
-BOUND_REL_TOL = (
-    1e-6  # a dual bound may exceed a verified objective by this much (relative) before it contradicts
-)
-
-
 def contradicted_bounds(records: list[dict], verified: list[dict]) -> list[str]:
-    """A dual bound is the solver's word: one above the objective of a verified feasible point of
-    the same instance (same scene file and contents) in the run, beyond BOUND_REL_TOL, is a
-    contradiction, never a proof. One line per such bound, naming the point that refutes it."""
-    best: dict[tuple, tuple[float, RecordView]] = {}  # (instance, scene) → lowest verified objective
-    for view in views(verified):
-        f = view.verifiable_objective
-        key = (view.instance, view.scene_sha256)
-        if view.feasible_point and f is not None and (key not in best or f < best[key][0]):
-            best[key] = (f, view)
-    lines = []
-    for view in views(records):
-        bound = number_or_none(view.get("dual_bound"))
-        found = best.get((view.instance, view.scene_sha256))
-        if bound is None or found is None:
-            continue
-        f, point = found
-        if bound > f + BOUND_REL_TOL * max(1.0, abs(f)):
-            lines.append(
-                f"{view.name}: dual bound {bound:.9g} is above the verified objective {f:.9g} of "
-                f"{point.name}: the bound is contradicted, not proven"
-            )
+    """One line per dual bound that a verified point of its instance refutes, and one per record
+    whose stored `bound_contradicted` says otherwise than today's judgement."""
+    found = contradictions(records, verified)
+    lines = [c.line() for c in found]
+    hit = {id(c.record.raw) for c in found}
+    for record in records:
+        stored, now = record.get("bound_contradicted"), True if id(record) in hit else None
+        if "bound_contradicted" in record and stored != now:
+            lines.append(f"{RecordView.of(record).name}: bound_contradicted {stored} → {now}")
     return lines
 
 

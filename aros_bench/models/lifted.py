@@ -30,7 +30,6 @@ from ..robot.frames import Scalar, is_number
 from .pyomo_model import ProblemModel, add_rows
 from .rows import model_rows
 
-FORMS = ("trig", "poly")
 AXES = ("x", "y", "z")
 
 

@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -27,6 +27,9 @@ from scipy import sparse
 from ..models.export import NL_OPTIONS
 from ..models.pyomo_model import deep_recursion
 from .presolve import RawRow, presolve
+
+if TYPE_CHECKING:
+    from .polynomial import PolyRows
 from .to_casadi import Translator
 
 
@@ -159,6 +162,8 @@ class CompiledNLP:
     make_source: Callable[[], pyo.ConcreteModel] | None = field(default=None, repr=False)  # built when needed
     lam_g0: np.ndarray | None = None  # multipliers to warm-start from (a re-solve with rows added),
     lam_x0: np.ndarray | None = None  # for solvers that take them; None: a cold start
+    polynomial: PolyRows | None = field(default=None, repr=False)  # the rows as data (poly form only)
+    incumbent: np.ndarray | None = None  # a verified feasible point known before the solve, if any
     _nl_files: dict[bytes, tuple[tempfile.TemporaryDirectory[str], float]] = field(
         default_factory=dict, repr=False
     )  # shared by copies that differ only in x0 (dataclasses.replace passes it on)

@@ -3,6 +3,7 @@ deterministic start set every solver of a sweep shares."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from collections import OrderedDict
@@ -16,6 +17,7 @@ from ..problem.instance import Instance
 from .assembly import Assembly
 from .compiled import CompiledNLP
 from .engine import compile_instance, instance_assembly
+from .poly_form import PolyForm, poly_form
 
 
 @dataclass
@@ -29,6 +31,26 @@ class Prepared:
     _assembly: Assembly | None = field(default=None, repr=False)
     assembly_s: float = 0.0  # CPU its building took (s), once built
     _starts: list[np.ndarray] = field(default_factory=list, repr=False)  # start_points, once drawn
+    _poly: PolyForm | None = field(default=None, repr=False)
+
+    @property
+    def poly(self) -> PolyForm:
+        """The instance in the poly form (a Pa only; UserError for a Pb), built once."""
+        if self._poly is None:
+            self._poly = poly_form(self.instance, self.nlp.var_names)
+        return self._poly
+
+    def nlp_for(self, form: str, start_free: np.ndarray) -> CompiledNLP:
+        """The NLP a solver of this form is handed, from the start `start_free` (the trig form's
+        free joints, rad): the trig NLP itself, or the poly NLP from the lifted start."""
+        start = np.asarray(start_free, dtype=float).copy()
+        if form == "poly":
+            return self.poly.starting_at(start)
+        return dataclasses.replace(self.nlp, x0=start)
+
+    def free_theta(self, form: str, x: np.ndarray) -> np.ndarray:
+        """The free joints (rad) of a point of the NLP nlp_for(form, …) handed out."""
+        return self.poly.free_theta(x) if form == "poly" else np.asarray(x, dtype=float)
 
     @property
     def assembly(self) -> Assembly:

@@ -44,6 +44,7 @@ from .cells import (
     check_request,
 )
 from .format import EMPTY, float_head, latex_escape, latex_mark, latex_symbol, latex_text, markdown_grid
+from .global_table import proof_note, proofs
 from .spec import RecordTable
 from .stats import COIN_FLIP, stats_rows
 
@@ -339,7 +340,9 @@ class PaperTableSpec(RecordTable[PaperModel]):
         return latex_escape(self.caption(model)).replace("–", "--")
 
     def notes(self, model: PaperModel) -> list[str]:
-        return footnotes(model.tables[self.number])
+        lines = footnotes(model.tables[self.number])
+        proven = proof_note(proofs(model.records)) if self.number == 1 else None
+        return [*lines, proven] if proven else lines
 
     def markdown(self, model: PaperModel) -> str:
         return _markdown(model.tables[self.number], self.title(model), self.notes(model))

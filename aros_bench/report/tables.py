@@ -7,6 +7,7 @@
 | 3 | Pb in continuous time | table3.TABLE3 |
 | stats | the verdicts over starts and perturbed copies (Table 4) | table4.TABLE4 |
 | motion | the motion metrics | motion_table.MOTION |
+| global | Pa's best verified objective, best bound and gap (docs/global.md) | global_table.GLOBAL |
 
 Every one is a `RecordTable` (report/spec.py): `render` refuses a run with contradictions, looks
 the table up, builds its model from the records (read once) and writes the format asked for.
@@ -20,6 +21,7 @@ from typing import Any
 
 from ..judge.record_view import Records, views
 from .faces import refuse_contradictions
+from .global_table import GLOBAL
 from .motion_table import MOTION
 from .paper_tables import TABLE_1, TABLE_2, TABLES_1_2
 from .spec import RecordTable, check_format
@@ -27,7 +29,7 @@ from .table3 import TABLE3
 from .table4 import TABLE4
 
 TABLES: dict[str, RecordTable[Any]] = {
-    spec.key: spec for spec in (TABLES_1_2, TABLE_1, TABLE_2, TABLE3, TABLE4, MOTION)
+    spec.key: spec for spec in (TABLES_1_2, TABLE_1, TABLE_2, TABLE3, TABLE4, MOTION, GLOBAL)
 }
 DEFAULT = TABLES_1_2.key
 

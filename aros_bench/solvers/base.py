@@ -62,9 +62,55 @@ class SolveResult:
     eval_s: float | None = None  # the solver's own statistic of CPU in function evaluations
     lam_g: np.ndarray | None = None  # multipliers of the rows and of the bounds, where reported
     lam_x: np.ndarray | None = None  # (a warm start for a re-solve: CompiledNLP.lam_g0, lam_x0)
+    bound_trace: list[tuple[float, float | None, float | None]] | None = None  # BoundTrace.points
 
     def __post_init__(self) -> None:
         self.claim = Claim(self.claim)  # ValueError for anything that is not a claim
+
+
+class Refused(Exception):
+    """Raised by a plugin whose solver will not take this problem at all (a license's size limit, a
+    form it does not read): the harness records it as skipped (‡), with the reason as message."""
+
+
+class BoundTrace:
+    """A global solver's progress as (s since its start, primal bound, dual bound) points, thinned
+    as they come: a point is kept when the primal bound changes or the relative gap has shrunk by
+    GAP_STEP since the last kept one, so that the time to any gap is known to within that factor;
+    `close` keeps the last state too."""
+
+    GAP_STEP = 10 ** (1 / 8)  # eight kept points per decade of gap
+
+    def __init__(self) -> None:
+        self.points: list[tuple[float, float | None, float | None]] = []
+        self._last: tuple[float, float | None, float | None] | None = None
+
+    def add(self, time_s: float, primal: float | None, dual: float | None) -> None:
+        point = (float(time_s), primal, dual)
+        if not self.points:
+            self.points.append(point)
+        else:
+            _, kept_primal, kept_dual = self.points[-1]
+            before, now = relative_gap(kept_primal, kept_dual), relative_gap(primal, dual)
+            closer = now is not None and (before is None or now * self.GAP_STEP <= before)
+            if primal != kept_primal or closer:
+                self.points.append(point)
+        self._last = point
+
+    def close(self) -> list[tuple[float, float | None, float | None]]:
+        if self._last is not None and (not self.points or self.points[-1] != self._last):
+            self.points.append(self._last)
+        return self.points
+
+
+def relative_gap(primal: float | None, dual: float | None) -> float | None:
+    """(primal − dual) / |primal| for a minimisation (0 when they meet); None without both bounds.
+    One definition for every row (SCIP divides by the smaller of the two, Gurobi by the primal)."""
+    if primal is None or dual is None:
+        return None
+    if primal == dual:
+        return 0.0
+    return max(primal - dual, 0.0) / max(abs(primal), 1e-10)
 
 
 # A solve's time limit is CPU seconds of the solve (its process's, all threads; a subprocess
@@ -200,6 +246,7 @@ class Solver(ABC):
     status_map: StatusMap | None = None
     known_failures: Mapping[str, KnownFailure] = MappingProxyType({})  # check name → what fails
     check_options: Mapping[str, Mapping[str, Any]] = MappingProxyType({})  # check name → options
+    form: str = "trig"  # the algebraic form it is handed (docs/global.md): "trig" or "poly" (Pa only)
 
     @abstractmethod
     def available(self) -> tuple[bool, str]:

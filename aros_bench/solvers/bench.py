@@ -66,7 +66,8 @@ class Bench:
     def warm(self) -> None:
         """Build whatever `solve` needs, so that building it is not taken for the solver's output."""
 
-    def large(self) -> CompiledNLP:
+    def large(self, form: str = "trig") -> CompiledNLP:
+        """A problem too large for a tight limit, in the algebraic form a plugin is handed (Solver.form)."""
         raise unittest.SkipTest("this bench has no large problem (judge/plugin_bench.HarnessBench has)")
 
     def solve(self, name: str, options: dict[str, Any], time_limit_s: float, log_dir: Path | None) -> Ran:

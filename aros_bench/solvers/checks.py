@@ -21,12 +21,14 @@ or, without pytest, `check_plugin("my-solver", HarnessBench())`. The checks, by 
    options that name checks;
 4. options_are_declared_once: each option with its kind and what it does, the defaults of their kind;
 5. status_map_is_data: rows of claims, no row hidden by an earlier one;
-6. hs071_solved_and_verified: HS071 at the plugin's defaults gives a point we verify ourselves;
+6. hs071_solved_and_verified: HS071 at the plugin's defaults gives a point we verify ourselves
+   (skipped for a plugin of the poly form: HS071 has no such form);
 7. record_has_status_options_and_version: the harness's solve of a real problem (P1a) gives a record
    with a harness status, the merged options and a version;
 8. output_goes_to_the_log_only: nothing reaches file descriptors 1 and 2, and the log file is made;
 9. log_is_not_empty: the solver's output is in the log;
-10. time_limit_honoured: a 0.2 s limit on a large problem (P4b, Δ = 0.025) within 10 s of slack;
+10. time_limit_honoured: a 0.2 s limit on a large problem (P4b, Δ = 0.025; for a plugin of the poly
+   form, P1a in it) within 10 s of slack;
 11. unknown_option_key_refused (a malformed key, for a plugin that takes any key).
 
 The checks from 7 on need the harness (a real problem, a judged solve, the statuses), which a
@@ -166,6 +168,8 @@ def status_map_is_data(name: str, bench: Bench) -> None:
 # 6: HS071 ---------------------------------------------------------------------------------------
 def hs071_solved_and_verified(name: str, bench: Bench) -> None:
     solver = usable(name)
+    if solver.form != "trig":
+        raise unittest.SkipTest(f"{name} takes the {solver.form} form, which HS071 does not have")
     nlp = bench.hs071()
     assert nlp.var_names == ["x[1]", "x[2]", "x[3]", "x[4]"]  # so x[i] below is x_{i+1}
     settings = dict(solver.check_options.get("hs071_solved_and_verified", {}))
@@ -231,7 +235,7 @@ def log_is_not_empty(name: str, bench: Bench) -> None:
 def time_limit_honoured(name: str, bench: Bench) -> None:
     solver = usable(name)
     options = registry.solver_options(name, {})
-    large = bench.large()
+    large = bench.large(solver.form)
     nlp = dataclasses.replace(large, x0=large.x0.copy())  # as the harness hands it over
     limits = Limits(time_s=TIGHT_LIMIT_S, log_path=Path(bench.scratch.name) / f"large-{name}.log")
     solver.setup(nlp, options, limits)  # not solving (the harness books it in build_s): not timed

@@ -34,9 +34,22 @@ def _builtin() -> None:
 
     register("ipopt", lambda: Ipopt("ipopt"))
     register("ipopt-lbfgs", lambda: Ipopt("ipopt-lbfgs", limited_memory=True))
-    from . import ampl, bonmin, cyipopt_solver, nlopt_solvers, scip, scipy_solvers, snopt, uno
+    from . import (
+        ampl,
+        bonmin,
+        cyipopt_solver,
+        gurobi,
+        nlopt_solvers,
+        scip,
+        scip_global,
+        scipy_solvers,
+        snopt,
+        uno,
+    )
 
-    for module in (cyipopt_solver, snopt, bonmin, ampl, uno, nlopt_solvers, scipy_solvers, scip):
+    for module in (cyipopt_solver, snopt, bonmin, ampl, uno, nlopt_solvers, scipy_solvers):
+        module.register_all(register)
+    for module in (scip, scip_global, gurobi):
         module.register_all(register)
 
 

@@ -180,11 +180,19 @@ class Scip(StagedNL, Solver):
                 model.setParam("timing/clocktype", CPU_CLOCK)
                 model.setParam("limits/time", float(limits.time_s))
                 model.readProblem(str(path))
-                for key, value in options.items():
-                    model.setParam(PARAMETERS.get(key, key), value)
+                self.configure(model, nlp, options)
                 model.optimize()
         if in_worker():
             _KEPT.append(model)  # never freed: see _KEPT
+        return self.result(model, nlp)
+
+    def configure(self, model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> None:
+        """SCIP's parameters from the options, once the problem is read."""
+        for key, value in options.items():
+            model.setParam(PARAMETERS.get(key, key), value)
+
+    def result(self, model: Any, nlp: CompiledNLP) -> SolveResult:
+        """The answer of a finished solve, in the NLP's variable order."""
         status = model.getStatus()
         x = None
         if model.getNSols() > 0:

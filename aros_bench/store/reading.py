@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
-from .records import GRIDS, RECORDS_JSONL, Status
+from .records import FORMS, GRIDS, RECORDS_JSONL, Status
 from .view import record_key
 
 N_JOINTS = 11
@@ -105,6 +105,26 @@ def _provenance(value: Any) -> bool:
     return isinstance(value, dict) and isinstance(value.get("packages", {}), dict)
 
 
+def _flag(value: Any) -> bool:
+    return isinstance(value, bool)
+
+
+def _bound_trace(value: Any) -> bool:
+    def point(p: Any) -> bool:
+        return (
+            isinstance(p, list)
+            and len(p) == 3
+            and _number(p[0])
+            and all(v is None or _number(v) for v in p[1:])
+        )
+
+    return isinstance(value, list) and all(point(p) for p in value)
+
+
+def _number_or_null(value: Any) -> bool:
+    return value is None or _number(value)
+
+
 def _joint_list(value: Any) -> bool:
     return isinstance(value, list) and len(value) == N_JOINTS and all(_number(v) for v in value)
 
@@ -123,7 +143,14 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
     (("evaluations",), True, lambda v: isinstance(v, dict), "a table"),
     (("dense_where", "certified_where"), True, _where, "a table {tau, sphere, object}"),
     (("provenance",), True, _provenance, "a table (packages a table)"),
-    (("collision_free", "certified"), True, lambda v: isinstance(v, bool), "true or false"),
+    (
+        ("collision_free", "certified", "bound_contradicted"),
+        True,
+        lambda v: isinstance(v, bool),
+        "true or false",
+    ),
+    (("form",), True, lambda v: v in FORMS, "'trig' or 'poly'"),
+    (("bound_trace",), True, _bound_trace, "[[s, primal or null, dual or null], …]"),
     (("grid",), True, lambda v: v in GRIDS, "'fixed' or 'adaptive'"),
     (
         ("working_set",),

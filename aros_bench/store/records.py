@@ -26,11 +26,13 @@ if TYPE_CHECKING:  # pandas loads when a table of records is written, not for ev
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 7  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 8  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
-# jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s)
+# jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s;
+# 8: + form, bound_contradicted, bound_trace)
 GRIDS = ("fixed", "adaptive")
+FORMS = ("trig", "poly")  # the algebraic forms a solver may be handed (docs/global.md)
 HARNESS_PACKAGES = ("aros-bench", "pyomo", "casadi", "numpy", "scipy")  # what every solve runs on
 # The order records have always listed their packages in, so that a record's bytes stay the same.
 # It orders, it does not choose: the solvers' packages a record lists are those their plugins
@@ -184,6 +186,9 @@ class Record:
     speed_skew: float | None = None  # Pb: skewness of the hand-speed profile over τ
     jerk_cost: float | None = None  # Pb: ∫ ‖d³H/dt³‖² dt of the hand path (mm²/s⁵, T = 1 s)
     joint_excursion_rad: list[float] | None = None  # Pb: max − min of each joint over [0, 1] (rad)
+    form: str = "trig"  # "trig" | "poly": the algebraic form the solver was handed (docs/global.md)
+    bound_contradicted: bool | None = None  # true: dual_bound above a verified objective of the run
+    bound_trace: list | None = None  # [[s, primal, dual], …] of a global solver's progress (thinned)
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..errors import UserError
+from ..judge.bound_claims import mark_contradicted
 from ..judge.solve import base_record, new_run_id
 from ..judge.status import Status
 from ..problem.instance import Instance, bounce_posture_instance
@@ -195,5 +196,6 @@ class Sweep:
                 self.backend.execute(jobs, self.context, Hooks(self._finished, interrupts))
         finally:
             if (self.out_dir / RECORDS_JSONL).is_file():
+                mark_contradicted(self.out_dir)  # dual bounds against the run's verified points
                 write_csv(self.out_dir)  # once, from every line (also after Ctrl-C)
         return self.counts

@@ -1,7 +1,11 @@
 """A dual bound is a claim (issue 25 item 3): `verify` flags one above a verified feasible
 objective of the same instance in the run, and never takes it as proven."""
 
-from aros_bench.judge.verify_run import BOUND_REL_TOL, contradicted_bounds
+import json
+
+from aros_bench.judge.bound_claims import BOUND_REL_TOL, mark_contradicted
+from aros_bench.judge.verify_run import contradicted_bounds
+from aros_bench.store.records import RECORDS_JSONL
 
 POINT = [0.1] * 11
 
@@ -47,3 +51,31 @@ def test_only_verified_feasible_points_of_the_same_instance_refute_a_bound():
     pointless = pa("bonmin", x=None)  # an objective without its point cannot be re-checked
     records = [bound, unverified, infeasible, other_scene, pointless]
     assert contradicted_bounds(records, verified=[bound, infeasible, other_scene, pointless]) == []
+
+
+def write_run(folder, records: list[dict]) -> None:
+    text = "".join(json.dumps(r) + "\n" for r in records)
+    (folder / RECORDS_JSONL).write_text(text + '{"cut short', encoding="utf-8")
+
+
+def test_a_sweep_marks_the_contradicted_bound_in_its_record_and_verify_agrees(tmp_path):
+    local = pa("ipopt", bound_contradicted=None)
+    refuted = pa(
+        "scip-global", status="time_limit", objective=None, x=None, dual_bound=1.2, bound_contradicted=None
+    )
+    proven = pa("gurobi", dual_bound=1.0249, bound_contradicted=None)
+    old = pa("scip", dual_bound=1.3)  # a record of schema < 8 has no such key: it is left alone
+    write_run(tmp_path, [local, refuted, proven, old])
+    assert mark_contradicted(tmp_path) == 2  # the new record's and the old one's bounds
+    lines = (tmp_path / RECORDS_JSONL).read_text(encoding="utf-8").splitlines()
+    stored = [json.loads(line) for line in lines[:-1]]
+    assert [r.get("bound_contradicted", "absent") for r in stored] == [None, True, None, "absent"]
+    assert lines[-1] == '{"cut short'  # a line cut short stays as it was
+    assert [line for line in contradicted_bounds(stored, stored) if "bound_contradicted" in line] == []
+
+
+def test_verify_names_a_stored_flag_that_todays_judgement_does_not_share():
+    local = pa("ipopt")
+    flagged = pa("gurobi", dual_bound=1.0, bound_contradicted=True)  # 1.0 < 1.025087: not contradicted
+    (line,) = contradicted_bounds([local, flagged], verified=[local, flagged])
+    assert "P1a gurobi start 0" in line and "bound_contradicted True → None" in line

@@ -99,7 +99,7 @@ def test_two_sweeps_in_one_directory_are_refused(p1a_run, tmp_path):
 def test_small_ones(p1a_run):
     record = read_records(p1a_run)[0]
     assert record["scene_file"] == "problems/P1.toml"  # valid on any clone
-    assert record["schema_version"] == SCHEMA_VERSION == 7
+    assert record["schema_version"] == SCHEMA_VERSION == 8
     verified = aros("verify", p1a_run)
     assert verified.code == 0
     assert "dt=None" not in verified.out

@@ -86,6 +86,9 @@ def record(**overrides) -> dict:
         "jerk_cost": None,
         "joint_excursion_rad": None,
         "time_limit_s": None,
+        "form": "trig",
+        "bound_contradicted": None,
+        "bound_trace": None,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown

@@ -1,0 +1,78 @@
+"""Pa in the poly form (models/lifted.py) made ready for a solver: its compiled NLP, the map
+between the trig form's free joints and the lifted variables, and the rows as polynomial data.
+
+A solver of the poly form sees a CompiledNLP like any other, over more variables (θ, their sines
+and cosines, the lifted intermediates). The harness hands it a lifted start and reads θ back out
+of its answer, so the judgement, the records and the tables work on θ as for every other row.
+`PolyRows` (nlp/polynomial.py) gives the same rows as numbers, for solvers that take a model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyomo.environ as pyo
+
+from ..errors import UserError
+from ..models.lifted import build_poly_model, lift_point
+from ..problem.instance import Instance
+from .compiled import CompiledNLP, compile_model
+from .polynomial import PolyRows, polynomial_rows
+
+
+@dataclass
+class PolyForm:
+    """A Pa's poly NLP, and how its variables relate to the trig form's free joints."""
+
+    instance: Instance
+    nlp: CompiledNLP
+    model: pyo.ConcreteModel
+    theta_columns: np.ndarray  # column of each free joint (the trig NLP's order) in nlp
+    build_s: float
+    _rows: PolyRows | None = field(default=None, repr=False)
+
+    def lift(self, free_rad: np.ndarray) -> np.ndarray:
+        """Every poly variable, in nlp's order, from the free joints (rad): their sines and
+        cosines and each lifted intermediate from its defining row (a consistent point)."""
+        theta = self.instance.start_rad.copy()
+        theta[[j - 1 for j in self.instance.free_joints]] = np.asarray(free_rad, dtype=float)
+        lift_point(self.model, list(theta))
+        values = {v.name: v.value for v in self.model.component_data_objects(pyo.Var) if not v.fixed}
+        return np.array([float(values[name]) for name in self.nlp.var_names])
+
+    def free_theta(self, x: np.ndarray) -> np.ndarray:
+        """The free joints (rad, the trig NLP's order) of a poly point."""
+        return np.asarray(x, dtype=float)[self.theta_columns]
+
+    def starting_at(self, free_rad: np.ndarray) -> CompiledNLP:
+        """The poly NLP from the lifted start, with its rows as polynomials and, when the scene
+        has one, its verified reference posture lifted as the incumbent a solver may take."""
+        reference = self.instance.scene.reference
+        incumbent = None
+        if reference is not None:
+            incumbent = self.lift(reference.theta_f_rad[[j - 1 for j in self.instance.free_joints]])
+        return dataclasses.replace(
+            self.nlp, x0=self.lift(free_rad), polynomial=self.rows, incumbent=incumbent
+        )
+
+    @property
+    def rows(self) -> PolyRows:
+        if self._rows is None:
+            angles = self.theta_columns.tolist()
+            self._rows = polynomial_rows(self.model, self.nlp.var_names, self.nlp.row_names, angles)
+        return self._rows
+
+
+def poly_form(instance: Instance, trig_names: list[str]) -> PolyForm:
+    """The poly form of a Pa; `trig_names` are the trig NLP's free variables (θ's names)."""
+    if instance.part != "a":
+        raise UserError("the poly form is of Pa only; Pb stays in the trig form")
+    began = time.process_time()
+    problem = build_poly_model(instance)
+    nlp = compile_model(problem.model, f"{instance.name}_poly")
+    where = {name: k for k, name in enumerate(nlp.var_names)}
+    columns = np.array([where[name] for name in trig_names], dtype=int)
+    return PolyForm(instance, nlp, problem.model, columns, time.process_time() - began)

@@ -1,0 +1,68 @@
+"""The global rows on the poly form (issue 25): scip-global and gurobi through the harness, their
+bounds as claims, and the bound trace they keep."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aros_bench.judge.solve import solve_one
+from aros_bench.nlp.prepared import prepare
+from aros_bench.problem.instance import bounce_posture_instance
+from aros_bench.problem.motion import time_grid
+from aros_bench.solvers import registry
+from aros_bench.solvers.base import BoundTrace, relative_gap
+
+GLOBAL_ROWS = ("scip-global", "gurobi")
+SHORT_S = 4.0  # long enough for a bound and (from the incumbent) a point, far from a proof
+
+
+def installed(name: str) -> None:
+    ok, why = registry.get(name).available()
+    if not ok:
+        pytest.skip(f"{name}: {why}")
+
+
+@pytest.mark.parametrize("name", GLOBAL_ROWS)
+def test_a_global_row_solves_the_poly_form_and_the_judge_sees_theta(name, p1a_prepared, tmp_path):
+    installed(name)
+    options = {"incumbent": True}
+    record = solve_one(p1a_prepared, name, options, SHORT_S, "test", log_dir=tmp_path)
+    poly = p1a_prepared.poly
+    assert record.form == "poly"
+    assert record.rows_to_solver == poly.nlp.m > p1a_prepared.nlp.m  # the lifting rows are the solver's
+    assert record.M == p1a_prepared.problem.M  # M stays the model's (the paper's)
+    assert record.status in ("optimal", "feasible", "time_limit"), (record.status, record.message)
+    assert record.x is not None and len(record.x) == 11  # θ, judged in the trig form
+    reference = p1a_prepared.instance.scene.reference
+    objective = float(np.sum((p1a_prepared.instance.scene.robot.theta_home_rad - reference.theta_f_rad) ** 2))
+    # from the incumbent, no worse than it but for Gurobi's tighter feasibility: it rejects the
+    # reference point (rows met to 1e-8, its FeasibilityTol is 1e-9) and finds 1.2e-6 above it
+    assert record.objective <= objective * (1 + 1e-5)
+    assert record.dual_bound is not None and record.dual_bound <= record.objective * (1 + 1e-6)
+    times = [point[0] for point in record.bound_trace]
+    assert times == sorted(times) and times[-1] <= SHORT_S + 5.0
+
+
+@pytest.mark.parametrize("name", GLOBAL_ROWS)
+def test_a_pb_is_skipped_by_a_global_row(name, p1a_prepared):
+    installed(name)
+    instance = bounce_posture_instance(
+        p1a_prepared.instance.scene, time_grid(0.1), p1a_prepared.instance.scene.reference.theta_f_rad
+    )
+    record = solve_one(prepare(instance), name, None, SHORT_S, "test")
+    assert record.status == "skipped" and "Pa only" in record.message
+
+
+def test_the_trace_keeps_every_new_primal_and_each_eighth_of_a_decade_of_gap():
+    trace = BoundTrace()
+    trace.add(0.0, None, 0.0)
+    trace.add(1.0, 2.0, 0.5)  # a first primal: kept
+    trace.add(2.0, 2.0, 0.51)  # hardly closer: dropped
+    trace.add(3.0, 2.0, 1.9)  # gap 0.75 → 0.05: kept
+    trace.add(4.0, 1.99, 1.9)  # a new primal: kept
+    trace.add(5.0, 1.99, 1.9001)  # dropped, but the last state is kept on close
+    points = trace.close()
+    assert [p[0] for p in points] == [0.0, 1.0, 3.0, 4.0, 5.0]
+    gaps = [relative_gap(p, d) for _, p, d in points]
+    assert gaps[0] is None and math.isclose(gaps[1], 0.75) and gaps[-1] < gaps[-2]
