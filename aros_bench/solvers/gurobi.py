@@ -7,8 +7,12 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
 
 - Settings from the prototype of issue 25: FeasibilityTol 1e−9 (at Gurobi's default 1e−6 its points
   failed our 1e−6 position check by up to 6e−4 mm), a relative gap of 1e−4, and branching priority
-  on θ (the sines, cosines and products follow from it). One thread (`threads`), so its wall clock,
-  on which Gurobi's TimeLimit runs, is close to its CPU; the worker's RLIMIT_CPU ends any overrun.
+  on θ (the sines, cosines and products follow from it), one thread (`threads`).
+- CPU_LIMIT: Gurobi's TimeLimit is wall-clock time, which on a loaded machine ends a solve after a
+  fraction of its CPU (measured: 26 s of CPU in 120 s of wall time beside four busy processes). So
+  the callback checks the process's CPU time (base.CpuBudget) and ends the solve there
+  (`terminate`: status INTERRUPTED, claim time_limit, with Gurobi's best point); TimeLimit is only
+  the wall-clock backstop, 4 × the limit.
 - `incumbent = true` hands Gurobi the scene's verified reference posture, lifted, as its start.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
@@ -31,12 +35,14 @@ import numpy as np
 from .base import (
     BoundTrace,
     Claim,
+    CpuBudget,
     Limits,
     Refused,
     Solver,
     SolveResult,
     StatusMap,
     solver_output_to,
+    wall_backstop_s,
 )
 from .describe import module_doc
 from .modules import importable
@@ -125,14 +131,14 @@ class Gurobi(Solver):
                         for key, value in options.items():
                             if key != "incumbent":
                                 model.setParam(PARAMETERS.get(key, key), value)
-                        model.setParam("TimeLimit", float(limits.time_s))
+                        model.setParam("TimeLimit", wall_backstop_s(limits.time_s))  # wall: see CPU_LIMIT
                         if options.get("incumbent") and nlp.incumbent is not None:
                             x.Start = nlp.incumbent
                         else:
                             x.Start = nlp.x0
-                        began = time.process_time()
-                        model.optimize(_tracer(trace, began))
-                        return _result(model, x, trace, time.process_time() - began)
+                        budget = CpuBudget(float(limits.time_s))
+                        model.optimize(_tracer(trace, budget))
+                        return _result(model, x, trace, budget)
             except gp.GurobiError as error:
                 if error.errno in LICENSE_ERRORS:
                     raise Refused(f"Gurobi's license: {error}") from None
@@ -176,14 +182,17 @@ def _build(model: Any, nlp: CompiledNLP) -> Any:
     return x
 
 
-def _tracer(trace: BoundTrace, began: float) -> Any:
+def _tracer(trace: BoundTrace, budget: CpuBudget) -> Any:
+    """The callback: the bound trace in the MIP search, and the CPU limit (CPU_LIMIT)."""
     from gurobipy import GRB
 
     def callback(model: Any, where: int) -> None:
         if where == GRB.Callback.MIP:
             best = model.cbGet(GRB.Callback.MIP_OBJBST)
             bound = model.cbGet(GRB.Callback.MIP_OBJBND)
-            trace.add(time.process_time() - began, _finite(best), _finite(bound))
+            trace.add(time.process_time() - budget.start, _finite(best), _finite(bound))
+        if budget.spent():
+            model.terminate()
 
     return callback
 
@@ -192,14 +201,15 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) and abs(value) < 1e100 else None
 
 
-def _result(model: Any, x: Any, trace: BoundTrace, spent_s: float) -> SolveResult:
+def _result(model: Any, x: Any, trace: BoundTrace, budget: CpuBudget) -> SolveResult:
     status = int(model.Status)
     found = model.SolCount > 0
     primal = _finite(model.ObjVal) if found else None
-    trace.add(spent_s, primal, _finite(model.ObjBound))  # where it ended
+    trace.add(time.process_time() - budget.start, primal, _finite(model.ObjBound))  # where it ended
+    claim = Claim.TIME_LIMIT if budget.ran_out else STATUS.claim(status)
     return SolveResult(
         x=np.array(x.X, dtype=float) if found else None,
-        claim=STATUS.claim(status),
+        claim=claim,
         solver_status=str(status),
         iterations=int(model.NodeCount),
         primal_bound=primal,
