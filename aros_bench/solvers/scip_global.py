@@ -21,6 +21,7 @@ branch-and-bound relaxes bilinear terms in boxes it knows. The harness lifts the
 from __future__ import annotations
 
 import time
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from .base import BoundTrace, Claim, CpuBudget, Limits, Refused, SolveResult
@@ -54,6 +55,8 @@ class ScipGlobal(Scip):
         others="any SCIP parameter by its own name, e.g. `--option scip-global.limits/solutions=1`",
         owner="SCIP",
     )
+
+    known_failures = MappingProxyType({})  # `scip`'s is of a Pb, which this row never reads
 
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         if nlp.polynomial is None:  # the trig model would be plugin `scip`'s (and a Pb, hours of it)
