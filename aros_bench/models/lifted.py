@@ -137,16 +137,19 @@ def build_poly_model(instance: Instance) -> ProblemModel:
 
 def lift_point(model: pyo.ConcreteModel, theta_rad: list[float]) -> None:
     """Set every variable of a poly model from the 11 joint angles (rad): θ, their sines and
-    cosines, then each lifted variable from its defining row, in the order they were made."""
+    cosines, then each lifted variable from its defining row, in the order they were made. A point
+    may lie outside the bounds by a solver's tolerance (IPOPT relaxes them by 1e−8): it is set as
+    it is, not refused."""
     for j in JOINTS:
         if not model.theta_f[j].fixed:
-            model.theta_f[j].value = float(theta_rad[j - 1])
+            model.theta_f[j].set_value(float(theta_rad[j - 1]), skip_validation=True)
     for j in model.sin_theta:
-        model.sin_theta[j].value = math.sin(float(theta_rad[j - 1]))
-        model.cos_theta[j].value = math.cos(float(theta_rad[j - 1]))
+        model.sin_theta[j].set_value(math.sin(float(theta_rad[j - 1])), skip_validation=True)
+        model.cos_theta[j].set_value(math.cos(float(theta_rad[j - 1])), skip_validation=True)
     for index in model.lifted_def:
         row = model.lifted_def[index]
-        model.lifted[index].value = pyo.value(_defining_expression(row, model.lifted[index]))
+        value = pyo.value(_defining_expression(row, model.lifted[index]))
+        model.lifted[index].set_value(value, skip_validation=True)
 
 
 def _defining_expression(row, variable):

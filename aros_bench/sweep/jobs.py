@@ -10,7 +10,6 @@ inherit the prepared instance from the parent, a Dask worker prepares it once
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -146,8 +145,10 @@ def share_preparation(job: Job) -> None:
     """The solver's problem-only preparation (a .nl file) done here, in the parent, once per
     instance and start, so that every worker forked after it inherits it."""
     solver = registry.get(job.solver)
+    if solver.form != "trig" and job.prepared.instance.part != "a":
+        return  # a poly-form row skips a Pb: nothing to prepare (its trig .nl would take seconds)
     with contextlib.suppress(Exception):  # the worker meets the same failure and records it
-        solver.prepare(dataclasses.replace(job.prepared.nlp, x0=job.start_free))
+        solver.prepare(job.prepared.nlp_for(solver.form, job.start_free))
 
 
 def warm(job: Job) -> None:

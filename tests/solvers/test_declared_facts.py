@@ -77,12 +77,14 @@ def test_table_order_and_provenance_come_from_the_plugins() -> None:
             "scipy-slsqp",
             "scipy-trust-constr",
             "scip",
+            "scip-global",
+            "gurobi",
         )
     )
     packages = tuple(provenance(registry.packages())["packages"])  # in the order records list them
     assert packages == (
         *("aros-bench", "pyomo", "casadi", "numpy", "scipy", "nlopt", "unopy", "pyscipopt"),
-        *("drake", "cyipopt", "pyomo-ripopt"),
+        *("drake", "cyipopt", "pyomo-ripopt", "gurobipy"),
     )
 
 
