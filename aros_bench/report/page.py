@@ -2,7 +2,8 @@
 
 The page holds, in this order (`write_report`, one helper per section):
 1. what the run is (directory, records, run ids, machine, packages);
-2. the paper's Tables 1–2 (`tables.render`, markdown, start 0, fixed grids, unperturbed);
+2. the paper's Tables 1–2 (`tables.render`, markdown, start 0, fixed grids, unperturbed), and for a
+   run of the global rows (records of the poly form) the global table (`--table global`);
 3. where each solver's CPU goes (`split`);
 4. the Dolan–Moré performance profiles of CPU time and the relative-objective figure (`profiles`),
    over every (instance, start) pair of the run — instance = (problem, Δ, grid), fixed and adaptive
@@ -241,6 +242,8 @@ def write_report(
 
     md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
     md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
+    if any(r.get("form") == "poly" for r in records):  # a run of the global rows (docs/global.md)
+        md += ["## Global optima of Pa", "", render(records, table="global").rstrip(), ""]
     md += _cpu_section(records)
     if draw:
         profile_md, profile_files = _profile_section(everything, folder, page)
