@@ -26,6 +26,7 @@ import pyomo.environ as pyo
 
 from ..errors import UserError
 from ..problem.instance import JOINTS, Instance
+from ..robot.data import LinkSphere
 from ..robot.frames import Scalar, is_number
 from .pyomo_model import ProblemModel, add_rows
 from .rows import model_rows
@@ -52,9 +53,12 @@ def point_bound_mm(instance: Instance) -> float:
     """Every point of the chain (frame origins, finger points, sphere centres) lies within this
     distance of the base origin: the sum of every link length of the arm and the fingers."""
     robot = instance.scene.robot
-    arm = sum(abs(v) for v in robot.a_mm) + sum(abs(v) for v in robot.d_mm)
-    finger = abs(robot.Aw_mm) + abs(robot.A1_mm) + abs(robot.A2_mm) + abs(robot.A3_mm) + abs(robot.D3_mm)
-    return float(arm + finger)
+    offsets = [
+        sum(abs(v) for v in s.centre_mm)
+        for s in robot.arm_spheres + robot.finger_spheres
+        if isinstance(s, LinkSphere)
+    ]
+    return float(robot.reach_mm + robot.hand.extent_mm + max(offsets, default=0.0))
 
 
 class LiftedOps:

@@ -156,7 +156,7 @@ def working_row_index(instance: Instance, sphere: int, object_name: str) -> int:
     if object_name in ("joint_low", "joint_high"):
         return 2 * LIMITED_JOINTS.index(sphere) + (object_name == "joint_high")
     names = [*(obj.name for obj in instance.scene.obstacles), instance.scene.target.name]
-    n_spheres = len(instance.scene.robot.arm_spheres) + 3 * len(instance.scene.robot.finger_spheres)
+    n_spheres = instance.scene.robot.n_spheres
     return 2 * len(LIMITED_JOINTS) + names.index(object_name) * n_spheres + sphere - 1
 
 

@@ -25,8 +25,8 @@ from ..models import geometry, rows
 from ..models.pyomo_model import ProblemModel
 from ..problem import instance as instance_module
 from ..problem import motion
+from ..robot import barrett, chain, frames, kinematics
 from ..robot import data as robot_data
-from ..robot import frames, kinematics
 from ..robot.data import Robot
 from . import cache, compile_notice, instant_rows
 from .assembly import Assembly, CompiledPoint, assemble, assembly
@@ -56,6 +56,8 @@ RECIPE_MODULES = (
     geometry,
     instance_module,
     kinematics,
+    chain,
+    barrett,
     frames,
     robot_data,
     motion,

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import UserError
-from ..robot.kinematics import finger_aperture_mm, finger_aperture_slope, fingertip_height_mm
+from ..robot.barrett import finger_aperture_mm, finger_aperture_slope, fingertip_height_mm
 from .scene import Scene
 
 TIP_SPHERE_MM = 5.0

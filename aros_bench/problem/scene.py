@@ -16,7 +16,8 @@ import numpy as np
 
 from .. import problems_dir
 from ..errors import UserError
-from ..robot.data import N_JOINTS, Robot, load_robot, robot_file
+from ..robot.data import N_JOINTS, Robot
+from ..robot.robot_file import load_robot, robot_file
 from .tomlcheck import Table, load_toml
 
 GRIP_TYPES = ("side", "above")

@@ -1,5 +1,6 @@
 """The robot: its data, forward kinematics of arm and hand, and the body spheres."""
 
-from .data import Robot, SphereSpec, load_robot
+from .data import Robot, SphereSpec
+from .robot_file import load_robot
 
 __all__ = ["Robot", "SphereSpec", "load_robot"]

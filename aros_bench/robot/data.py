@@ -1,4 +1,5 @@
-"""Robot data from a robot TOML file (problems/aros.toml): numbers only, in mm and rad."""
+"""What a robot is, as numbers (mm and rad): a joint chain from the base to the tool, a hand of
+one kind, body spheres, and per-joint limits and home. robot/robot_file.py reads it from TOML."""
 
 from __future__ import annotations
 
@@ -8,18 +9,77 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
-from ..problem.tomlcheck import Table, load_toml
+from .frames import const_cos, const_sin, snap
 
-N_ARM = 7
-N_JOINTS = 11
+N_ARM = 7  # ARoS's arm joints (the paper's model)
+N_JOINTS = 11  # ARoS's joints: 7 arm + the Barrett hand's spread and three flexions
 ARM_POINTS = ("shoulder", "elbow", "wrist", "hand")
 FINGER_POINTS = ("knuckle", "distal", "tip")
+JOINT_KINDS = ("revolute", "prismatic", "fixed")
+
+
+def rpy_rotation(rpy_rad: tuple[float, float, float]) -> tuple[tuple[float, float, float], ...]:
+    """Rows of Rz(yaw) Ry(pitch) Rx(roll) (URDF's convention), entries snapped to exact 0 and ±1."""
+    cr, sr = const_cos(rpy_rad[0]), const_sin(rpy_rad[0])
+    cp, sp = const_cos(rpy_rad[1]), const_sin(rpy_rad[1])
+    cy, sy = const_cos(rpy_rad[2]), const_sin(rpy_rad[2])
+    rows = (
+        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+        (-sp, cp * sr, cp * cr),
+    )
+    return tuple((snap(a) + 0.0, snap(b) + 0.0, snap(c) + 0.0) for a, b, c in rows)  # + 0.0: no −0.0
 
 
 @dataclass(frozen=True)
-class SphereSpec:
-    """A body sphere at point_from + at * (point_to - point_from), radius in mm."""
+class Joint:
+    """One joint: the fixed transform from its parent link's frame (translate by xyz_mm, then turn
+    by `rotation`, rows of Rz Ry Rx of rpy_rad), then a turn about `axis` (revolute, rad) or a
+    move along it (prismatic, mm), or nothing (fixed). The result is the frame of `link`."""
+
+    name: str
+    link: str
+    kind: str
+    xyz_mm: tuple[float, float, float]
+    rpy_rad: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]
+    axis: tuple[float, float, float]
+
+    @property
+    def moves(self) -> bool:
+        return self.kind != "fixed"
+
+    @property
+    def offset_mm(self) -> float:
+        """Length of the fixed translation (the lever it adds to every rotation before it)."""
+        return math.hypot(*self.xyz_mm)
+
+    @property
+    def offset_l1_mm(self) -> float:
+        """|x| + |y| + |z| of the fixed translation: a bound on its length that keeps ARoS's
+        modified-DH reach (|a| + |d| per link) as it was."""
+        return abs(self.xyz_mm[0]) + abs(self.xyz_mm[1]) + abs(self.xyz_mm[2])
+
+
+def dh_joint(index: int, alpha_rad: float, a_mm: float, d_mm: float) -> Joint:
+    """Modified (Craig) DH link i, RotX(alpha) TransX(a) RotZ(theta) TransZ(d), as a joint: RotZ and
+    TransZ commute, so it is the fixed transform (a, −sin α d, cos α d), RotX(alpha), then RotZ(theta)."""
+    ca, sa = const_cos(alpha_rad), const_sin(alpha_rad)
+    return Joint(
+        name=f"joint{index}",
+        link=f"link{index}",
+        kind="revolute",
+        xyz_mm=(a_mm, -sa * d_mm, ca * d_mm),
+        rpy_rad=(alpha_rad, 0.0, 0.0),
+        rotation=((1.0, 0.0, 0.0), (0.0, ca, -sa), (0.0, sa, ca)),
+        axis=(0.0, 0.0, 1.0),
+    )
+
+
+@dataclass(frozen=True)
+class SegmentSphere:
+    """A body sphere at point_from + at * (point_to - point_from), radius in mm; the points are
+    named frame origins (ARoS's way of writing them, kept so that its expressions stay as they were)."""
 
     point_from: str
     point_to: str
@@ -28,16 +88,21 @@ class SphereSpec:
 
 
 @dataclass(frozen=True)
-class Robot:
-    name: str
-    base_origin_mm: tuple[float, float, float]
-    base_rotation: tuple[tuple[float, float, float], ...]  # rows of R_world<-base
-    alpha_rad: tuple[float, ...]
-    a_mm: tuple[float, ...]
-    d_mm: tuple[float, ...]
-    theta_min_rad: np.ndarray
-    theta_max_rad: np.ndarray
-    theta_home_rad: np.ndarray
+class LinkSphere:
+    """A body sphere fixed to a link: its centre in the link's frame (mm) and its radius (mm)."""
+
+    link: str
+    centre_mm: tuple[float, float, float]
+    radius_mm: float
+
+
+SphereSpec = SegmentSphere | LinkSphere
+
+
+@dataclass(frozen=True)
+class BarrettHand:
+    """The Barrett BH8-262 (docs/model.md §2): joints spread, flexion of F1, F2, F3."""
+
     Aw_mm: float
     A1_mm: float
     A2_mm: float
@@ -48,129 +113,106 @@ class Robot:
     distal_coupling: float
     finger_r: tuple[float, float, float]
     finger_j: tuple[float, float, float]
+    kind: str = "barrett"
+    n_joints: int = 4
+
+    @property
+    def extent_mm(self) -> float:
+        """Every finger point lies within this distance of the hand frame's origin."""
+        return abs(self.Aw_mm) + abs(self.A1_mm) + abs(self.A2_mm) + abs(self.A3_mm) + abs(self.D3_mm)
+
+
+@dataclass(frozen=True)
+class ParallelHand:
+    """Two (or more) prismatic fingers on the link `mount`, all moved by one joint: each finger's
+    travel s (mm) along its axis. `opening_mm(s)` is the gap the fingers' frames open (2 s for two
+    fingers that meet at s = 0)."""
+
+    mount: str
+    fingers: tuple[Joint, ...]
+    travel_max_mm: float
+    kind: str = "parallel"
+    n_joints: int = 1
+
+    @property
+    def extent_mm(self) -> float:
+        """Every finger frame's origin lies within this distance of the mount's origin."""
+        return max(f.offset_l1_mm for f in self.fingers) + abs(self.travel_max_mm)
+
+    def opening_mm(self, travel_mm: float) -> float:
+        return len(self.fingers) * travel_mm
+
+
+Hand = BarrettHand | ParallelHand
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot. `joints` is the arm's chain, base link → tool link, fixed joints included; the
+    posture θ lists the moving arm joints in chain order, then the hand's joints (rad, or mm for a
+    prismatic one). The tool frame (`Posture.hand`) is the last link's."""
+
+    name: str
+    base_origin_mm: tuple[float, float, float]
+    base_rotation: tuple[tuple[float, float, float], ...]  # rows of R_world<-base
+    base_link: str
+    joints: tuple[Joint, ...]
+    theta_min_rad: np.ndarray
+    theta_max_rad: np.ndarray
+    theta_home_rad: np.ndarray
+    hand: Hand
     arm_spheres: tuple[SphereSpec, ...]
-    finger_spheres: tuple[SphereSpec, ...]
+    finger_spheres: tuple[SphereSpec, ...]  # Barrett: one finger's, repeated for F1–F3
+    points: tuple[tuple[str, str], ...]  # named points (shoulder, elbow, wrist, hand) → link
     source: Path
+    sha256: str
+    provenance: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def moving(self) -> tuple[Joint, ...]:
+        return tuple(j for j in self.joints if j.moves)
+
+    @property
+    def n_arm(self) -> int:
+        return len(self.moving)
+
+    @property
+    def n_joints(self) -> int:
+        return self.n_arm + self.hand.n_joints
+
+    @property
+    def tool_link(self) -> str:
+        return self.joints[-1].link
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        """The arm's link names, base first; index i is the frame after joint i."""
+        return (self.base_link, *(j.link for j in self.joints))
+
+    def link_index(self, link: str) -> int:
+        return self.links.index(link)
+
+    def point_link(self, name: str) -> str:
+        return dict(self.points)[name]
+
+    @property
+    def n_spheres(self) -> int:
+        copies = 3 if isinstance(self.hand, BarrettHand) else 1
+        return len(self.arm_spheres) + copies * len(self.finger_spheres)
 
     @property
     def reach_mm(self) -> float:
-        """Length of the stretched arm, d3 + d5 + d7 for ARoS (plus any a_i)."""
-        return float(sum(abs(d) for d in self.d_mm) + sum(abs(a) for a in self.a_mm))
+        """Length of the stretched arm: Σ |x| + |y| + |z| of the fixed translations (d3 + d5 + d7
+        for ARoS)."""
+        return float(sum(j.offset_l1_mm for j in self.joints))
 
     @property
     def shoulder_mm(self) -> np.ndarray:
-        """Shoulder S = origin of frame 1, in world coordinates (d1 along z0, a1 along x0)."""
+        """Shoulder S = origin of the shoulder point's link frame, in world coordinates."""
         R = np.array(self.base_rotation)
-        return (
-            np.array(self.base_origin_mm)
-            + R @ np.array([self.a_mm[0], 0.0, 0.0])
-            + R @ (_rotx(self.alpha_rad[0]) @ np.array([0.0, 0.0, self.d_mm[0]]))
-        )
-
-
-def _rotx(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _sphere_specs(tables: list[Table], allowed: tuple[str, ...]) -> tuple[SphereSpec, ...]:
-    specs = []
-    for t in tables:
-        spec = SphereSpec(
-            point_from=t.string("from", choices=allowed),
-            point_to=t.string("to", choices=allowed),
-            at=t.number("at"),
-            radius_mm=t.number("radius_mm", positive=True),
-        )
-        if not 0.0 <= spec.at <= 1.0:
-            raise t.fail("at", f"must lie in [0, 1], got {spec.at}")
-        t.done()
-        specs.append(spec)
-    return tuple(specs)
-
-
-def load_robot(path: Path) -> Robot:
-    """Load and validate a robot file; any defect is a one-line UserError naming file and key."""
-    path = Path(path)
-    top = Table(load_toml(path), path)
-    name = top.string("name")
-    top.string("description", "")
-    base = top.table("base")
-    origin = base.vector3("origin_mm")
-    axes = [base.vector3(k) for k in ("x_axis", "y_axis", "z_axis")]
-    base.done()
-    columns = np.array(axes).T
-    if not np.allclose(columns.T @ columns, np.eye(3), atol=1e-9) or np.linalg.det(columns) < 0:
-        raise base.fail("x_axis", "x_axis, y_axis, z_axis must be orthonormal and right-handed")
-
-    arm = top.table("arm")
-    alpha = arm.numbers("alpha_deg", N_ARM)
-    a = arm.numbers("a_mm", N_ARM)
-    d = arm.numbers("d_mm", N_ARM)
-    arm.done()
-
-    joints = top.table("joints")
-    lo = np.radians(joints.numbers("min_deg", N_JOINTS))
-    hi = np.radians(joints.numbers("max_deg", N_JOINTS))
-    home = np.radians(joints.numbers("home_deg", N_JOINTS))
-    joints.done()
-    if np.any(lo >= hi):
-        raise joints.fail("min_deg", "every minimum must be below its maximum")
-    if np.any(home < lo) or np.any(home > hi):
-        raise joints.fail("home_deg", "the home posture must lie within the joint limits")
-
-    hand = top.table("hand")
-    dims = {k: hand.number(k, positive=True) for k in ("Aw_mm", "A1_mm", "A2_mm", "A3_mm")}
-    D3 = hand.number("D3_mm", nonnegative=True)
-    phi2 = math.radians(hand.number("phi2_deg"))
-    phi3 = math.radians(hand.number("phi3_deg"))
-    coupling = hand.number("distal_coupling", positive=True)
-    finger_r = hand.vector3("finger_r")
-    finger_j = hand.vector3("finger_j")
-    hand.done()
-
-    spheres = top.table("spheres")
-    arm_spheres = _sphere_specs(spheres.tables("arm"), ARM_POINTS)
-    finger_spheres = _sphere_specs(spheres.tables("finger"), FINGER_POINTS)
-    spheres.done()
-    if not arm_spheres or not finger_spheres:
-        raise spheres.fail("arm", "needs at least one arm sphere and one finger sphere")
-    top.done()
-
-    return Robot(
-        name=name,
-        base_origin_mm=origin,
-        base_rotation=tuple((float(a), float(b), float(c)) for a, b, c in columns),
-        alpha_rad=tuple(math.radians(v) for v in alpha),
-        a_mm=a,
-        d_mm=d,
-        theta_min_rad=lo,
-        theta_max_rad=hi,
-        theta_home_rad=home,
-        Aw_mm=dims["Aw_mm"],
-        A1_mm=dims["A1_mm"],
-        A2_mm=dims["A2_mm"],
-        A3_mm=dims["A3_mm"],
-        D3_mm=D3,
-        phi2_rad=phi2,
-        phi3_rad=phi3,
-        distal_coupling=coupling,
-        finger_r=finger_r,
-        finger_j=finger_j,
-        arm_spheres=arm_spheres,
-        finger_spheres=finger_spheres,
-        source=path,
-    )
-
-
-def robot_file(name: str, beside: Path | None) -> Path:
-    """Find `<name>.toml` beside a scene file first, then in the package's problems/."""
-    from .. import problems_dir
-
-    if not name or "/" in name or "\\" in name or name.startswith("."):
-        raise UserError(f"{name!r} is not a plain file stem")
-    candidates = ([beside / f"{name}.toml"] if beside is not None else []) + [problems_dir() / f"{name}.toml"]
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    raise UserError(f"no file {name}.toml beside the scene or in the packaged problems/")
+        position = np.zeros(3)
+        rotation = np.eye(3)
+        for joint in self.joints[: self.link_index(self.point_link("shoulder"))]:
+            position = position + rotation @ np.array(joint.xyz_mm)
+            rotation = rotation @ np.array(joint.rotation)  # θ = 0: the origin does not depend on it
+        return np.array(self.base_origin_mm) + R @ position

@@ -1,20 +1,22 @@
-"""Forward kinematics of the ARoS arm and Barrett hand, written once for every number type.
+"""Forward kinematics of a robot's joint chain and its hand, written once for every number type.
 
-`theta` is a sequence of 11 joint values (rad): floats, numpy arrays (one entry per posture,
-evaluated all at once), Pyomo expressions or casadi symbols. `ops` supplies sin, cos and the
-naming hook (see frames.MathOps). Points are in world coordinates, mm.
+`theta` is a sequence of the robot's joint values (rad; mm for a prismatic joint; ARoS has 11):
+floats, numpy arrays (one entry per posture, evaluated all at once), Pyomo expressions or casadi
+symbols. `ops` supplies sin, cos and the naming hook (see frames.MathOps). Points are in world
+coordinates, mm.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from .data import Robot
-from .frames import Frame, MathOps, Scalar, add, constant_frame, lerp, modified_dh, mul
+from .barrett import finger_points
+from .chain import joint_frame
+from .data import BarrettHand, LinkSphere, Robot, SphereSpec
+from .frames import Frame, MathOps, Scalar, constant_frame, lerp
 
 
 class NumpyOps:
@@ -37,89 +39,66 @@ NUMPY = NumpyOps()
 class Posture:
     """Every frame and point of one posture, world coordinates (mm)."""
 
-    arm: tuple[Frame, ...]  # frames 0 (base) .. 7 (hand)
-    fingers: tuple[dict[str, tuple], ...]  # per finger: knuckle, distal, tip points
+    arm: tuple[Frame, ...]  # the base link's frame, then each joint's link (ARoS: 0 .. 7, the hand)
+    fingers: tuple[dict[str, tuple], ...]  # Barrett: knuckle, distal, tip; parallel: the finger's origin
     spheres: tuple[tuple[tuple, float], ...]  # (centre, radius mm), in the robot's order
+    links: dict[str, Frame]  # every link's frame by name, the fingers' included
+    named: dict[str, str]  # shoulder, elbow, wrist, hand → link
 
     @property
     def hand(self) -> Frame:
-        return self.arm[7]
+        """The tool frame: the last link of the arm's chain (ARoS: frame 7, origin H at the palm)."""
+        return self.arm[-1]
 
     def point(self, name: str) -> tuple:
-        index = {"shoulder": 1, "elbow": 3, "wrist": 5, "hand": 7}[name]
-        return self.arm[index].p
+        """A named point (shoulder, elbow, wrist, hand): the origin of its link's frame."""
+        return self.links[self.named[name]].p
 
 
 def arm_frames(robot: Robot, theta: Sequence[Scalar], ops: MathOps = NUMPY) -> tuple[Frame, ...]:
-    """World frames 0..7 of the arm (0 = base, 7 = hand frame, origin H at the palm)."""
+    """World frames of the base link and of every link of the arm's chain."""
     frame = constant_frame(robot.base_rotation, robot.base_origin_mm)
     frames = [frame]
-    for i in range(7):
-        link = modified_dh(ops, robot.alpha_rad[i], robot.a_mm[i], theta[i], robot.d_mm[i])
-        frame = frame.compose(link).kept(ops, ("arm", i + 1))
+    moving = 0
+    for i, joint in enumerate(robot.joints):
+        q = theta[moving] if joint.moves else 0.0
+        moving += joint.moves
+        frame = frame.compose(joint_frame(ops, joint, q)).kept(ops, ("arm", i + 1))
         frames.append(frame)
     return tuple(frames)
 
 
-def finger_points(
-    robot: Robot, hand: Frame, theta: Sequence[Scalar], finger: int, ops: MathOps = NUMPY
-) -> dict[str, tuple]:
-    """Knuckle, distal and tip points of finger 1, 2 or 3 (Barrett chain from the hand frame)."""
-    r = robot.finger_r[finger - 1]
-    j = robot.finger_j[finger - 1]
-    flex = theta[7 + finger]
-    spread = add(mul(r, theta[7]), -(math.pi / 2) * j)
-    base = hand.compose(modified_dh(ops, 0.0, r * robot.Aw_mm, spread, 0.0)).kept(
-        ops, ("finger", finger, "base")
-    )
-    knuckle = base.compose(modified_dh(ops, math.pi / 2, robot.A1_mm, add(flex, robot.phi2_rad), 0.0)).kept(
-        ops, ("finger", finger, "knuckle")
-    )
-    distal = knuckle.compose(
-        modified_dh(ops, 0.0, robot.A2_mm, add(mul(robot.distal_coupling, flex), robot.phi3_rad), 0.0)
-    ).kept(ops, ("finger", finger, "distal"))
-    tip = distal.compose(modified_dh(ops, -math.pi / 2, robot.A3_mm, 0.0, robot.D3_mm))
-    tip_point = tuple(ops.keep("frame", ("finger", finger, "tip", "xyz"[i]), tip.p[i]) for i in range(3))
-    return {"knuckle": knuckle.p, "distal": distal.p, "tip": tip_point}
+def _sphere_centre(spec: SphereSpec, links: dict[str, Frame], points: dict[str, tuple]) -> tuple:
+    if isinstance(spec, LinkSphere):
+        return links[spec.link].apply(spec.centre_mm)
+    return lerp(points[spec.point_from], points[spec.point_to], spec.at)
 
 
 def posture(robot: Robot, theta: Sequence[Scalar], ops: MathOps = NUMPY) -> Posture:
     """All frames, finger points and the body spheres (centres named through ops.keep)."""
     arm = arm_frames(robot, theta, ops)
-    fingers = tuple(finger_points(robot, arm[7], theta, k, ops) for k in (1, 2, 3))
-    points = {"shoulder": arm[1].p, "elbow": arm[3].p, "wrist": arm[5].p, "hand": arm[7].p}
-    spheres = []
+    links = dict(zip(robot.links, arm, strict=True))
+    first = robot.n_arm  # the hand's first joint
+    centres = []
+    fingers: tuple[dict[str, tuple], ...]
+    if isinstance(robot.hand, BarrettHand):
+        fingers = tuple(finger_points(robot.hand, arm[-1], theta, first, k, ops) for k in (1, 2, 3))
+    else:
+        mount = links[robot.hand.mount]
+        finger_frames = [
+            mount.compose(joint_frame(ops, joint, theta[first])).kept(ops, ("finger", k + 1, "base"))
+            for k, joint in enumerate(robot.hand.fingers)
+        ]
+        links |= {joint.link: frame for joint, frame in zip(robot.hand.fingers, finger_frames, strict=True)}
+        fingers = tuple({"base": frame.p} for frame in finger_frames)
+    points = {name: links[link].p for name, link in robot.points}
     for spec in robot.arm_spheres:
-        spheres.append((lerp(points[spec.point_from], points[spec.point_to], spec.at), spec.radius_mm))
-    for finger in fingers:
+        centres.append((_sphere_centre(spec, links, points), spec.radius_mm))
+    for finger in fingers if isinstance(robot.hand, BarrettHand) else ({},):
         for spec in robot.finger_spheres:
-            spheres.append((lerp(finger[spec.point_from], finger[spec.point_to], spec.at), spec.radius_mm))
+            centres.append((_sphere_centre(spec, links, finger), spec.radius_mm))
     named = tuple(
         (tuple(ops.keep("sphere", (s + 1, "xyz"[i]), centre[i]) for i in range(3)), radius)
-        for s, (centre, radius) in enumerate(spheres)
+        for s, (centre, radius) in enumerate(centres)
     )
-    return Posture(arm=arm, fingers=fingers, spheres=named)
-
-
-def finger_aperture_mm(robot: Robot, flex_rad: float) -> float:
-    """d_FF: aperture of the hand with all fingers flexed by the same angle (docs/model.md §2)."""
-    a = flex_rad + robot.phi2_rad
-    b = (1 + robot.distal_coupling) * flex_rad + robot.phi2_rad + robot.phi3_rad
-    return 2 * (
-        robot.A1_mm + robot.A2_mm * math.cos(a) + robot.A3_mm * math.cos(b) - robot.D3_mm * math.sin(b)
-    )
-
-
-def fingertip_height_mm(robot: Robot, flex_rad: float) -> float:
-    """d_FH: height of the fingertips above the palm at that flexion (docs/model.md §2)."""
-    a = flex_rad + robot.phi2_rad
-    b = (1 + robot.distal_coupling) * flex_rad + robot.phi2_rad + robot.phi3_rad
-    return robot.A2_mm * math.sin(a) + robot.A3_mm * math.sin(b) + robot.D3_mm * math.cos(b)
-
-
-def finger_aperture_slope(robot: Robot, flex_rad: float) -> float:
-    """d(d_FF)/dθ, for Newton's method."""
-    c = 1 + robot.distal_coupling
-    a = flex_rad + robot.phi2_rad
-    b = c * flex_rad + robot.phi2_rad + robot.phi3_rad
-    return 2 * (-robot.A2_mm * math.sin(a) - c * robot.A3_mm * math.sin(b) - c * robot.D3_mm * math.cos(b))
+    return Posture(arm=arm, fingers=fingers, spheres=named, links=links, named=dict(robot.points))

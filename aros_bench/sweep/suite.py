@@ -25,7 +25,7 @@ from ..problem.generate import ROBOT, Candidate, draw_candidate, geometry_defect
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import load_scene
-from ..robot.data import load_robot, robot_file
+from ..robot.robot_file import load_robot, robot_file
 from ..store.files import write_text_atomic
 
 MAX_SCENES = 10_000  # more is a typo, not a suite

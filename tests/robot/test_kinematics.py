@@ -10,7 +10,8 @@ from support.postures import random_postures
 from aros_bench.models.geometry import ellipsoid_margin
 from aros_bench.problem.grip import grip_geometry
 from aros_bench.problem.scene import SceneObject, rotation_rpy
-from aros_bench.robot.kinematics import finger_aperture_mm, posture
+from aros_bench.robot.barrett import finger_aperture_mm
+from aros_bench.robot.kinematics import posture
 
 
 def test_home_posture_hand_matches_model_check_values(robot):

@@ -3,7 +3,24 @@ from aros_bench.robot (it reads the same robot file but shares no code with the 
 
 from __future__ import annotations
 
+import tomllib
+from types import SimpleNamespace
+
 import numpy as np
+
+
+def dh_numbers(robot):
+    """The robot file's modified-DH and Barrett numbers, read from the file itself (rad, mm)."""
+    data = tomllib.loads(robot.source.read_text())
+    arm, hand = data["arm"], data["hand"]
+    return SimpleNamespace(
+        alpha_rad=np.radians(arm["alpha_deg"]),
+        a_mm=arm["a_mm"],
+        d_mm=arm["d_mm"],
+        phi2_rad=np.radians(hand["phi2_deg"]),
+        phi3_rad=np.radians(hand["phi3_deg"]),
+        **{k: hand[k] for k in ("Aw_mm", "A1_mm", "A2_mm", "A3_mm", "D3_mm", "finger_r", "finger_j")},
+    )
 
 
 def rot_x(a):
@@ -32,14 +49,16 @@ def arm(robot, theta):
     T[:3, :3] = np.array(robot.base_rotation)
     T[:3, 3] = robot.base_origin_mm
     out = [T]
+    dh_robot = dh_numbers(robot)
     for i in range(7):
-        T = T @ dh(robot.alpha_rad[i], robot.a_mm[i], theta[i], robot.d_mm[i])
+        T = T @ dh(dh_robot.alpha_rad[i], dh_robot.a_mm[i], theta[i], dh_robot.d_mm[i])
         out.append(T)
     return out
 
 
 def finger(robot, hand, theta, k):
     """Knuckle, distal and tip points of finger k (1..3), world mm."""
+    robot = dh_numbers(robot)
     r, j = robot.finger_r[k - 1], robot.finger_j[k - 1]
     q = theta[7 + k]
     T1 = hand @ dh(0.0, r * robot.Aw_mm, r * theta[7] - np.pi / 2 * j, 0.0)
