@@ -8,7 +8,7 @@ BIN := $(VENV)/bin
 setup:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,global,dask,parquet,dev,docs]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,global,dask,parquet,robots,dev,docs]'
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 

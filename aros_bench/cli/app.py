@@ -19,6 +19,7 @@ from .output import emit_json, emit_table
 from .records import records_command
 from .regress import regress_command
 from .report import plot_command, report_command
+from .robot import robot_command
 from .scenes import scenes_command
 from .solve import bench_command, reference_command, run_command
 from .verify_point import verify_point_command
@@ -42,6 +43,7 @@ COMMANDS = (
     cache_command,
     compare_command,
     records_command,
+    robot_command,
 )
 for command in COMMANDS:
     cli.add_command(command)

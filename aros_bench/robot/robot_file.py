@@ -224,6 +224,11 @@ def _chain_robot(top: Table) -> dict:
     }
 
 
+def is_robot_file(path: Path) -> bool:
+    """A TOML file with an [arm] table (a scene names its robot; a robot file describes one)."""
+    return "arm" in load_toml(path)
+
+
 def load_robot(path: Path) -> Robot:
     """Load and validate a robot file; any defect is a one-line UserError naming file and key."""
     path = Path(path)
