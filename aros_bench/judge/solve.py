@@ -73,6 +73,8 @@ def base_record(
         scene=scene.name,
         scene_file=scene_file_label(scene.file),
         scene_sha256=scene.sha256,
+        robot=scene.robot.name,
+        robot_sha256=scene.robot.sha256,
         part=instance.part,
         dt=steps.dt if steps else None,
         N_T=steps.n_steps if steps else None,

@@ -22,7 +22,7 @@ from .view import record_key
 
 N_JOINTS = 11
 REQUIRED_TEXT = ("run_id", "problem", "scene", "scene_file", "scene_sha256", "solver")
-OPTIONAL_TEXT = ("timestamp", "solver_version", "solver_status", "message", "engine")
+OPTIONAL_TEXT = ("timestamp", "solver_version", "solver_status", "message", "engine", "robot", "robot_sha256")
 OPTIONAL_NUMBERS = (
     "dt",
     "objective",

@@ -26,11 +26,11 @@ if TYPE_CHECKING:  # pandas loads when a table of records is written, not for ev
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 8  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 9  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
 # jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s;
-# 8: + form, bound_contradicted, bound_trace)
+# 8: + form, bound_contradicted, bound_trace; 9: + robot, robot_sha256)
 GRIDS = ("fixed", "adaptive")
 FORMS = ("trig", "poly")  # the algebraic forms a solver may be handed (docs/global.md)
 HARNESS_PACKAGES = ("aros-bench", "pyomo", "casadi", "numpy", "scipy")  # what every solve runs on
@@ -189,6 +189,8 @@ class Record:
     form: str = "trig"  # "trig" | "poly": the algebraic form the solver was handed (docs/global.md)
     bound_contradicted: bool | None = None  # true: dual_bound above a verified objective of the run
     bound_trace: list | None = None  # [[s, primal, dual], …] of a global solver's progress (thinned)
+    robot: str | None = None  # the robot file's `name` (null: a record before schema 9, ARoS's)
+    robot_sha256: str | None = None  # the SHA-256 of the robot file's bytes
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)

@@ -2,6 +2,7 @@
 is refused in one line naming its line and key, a claim without a point is never taken, two sweeps
 in one folder are refused, and what a fresh record says."""
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -10,6 +11,7 @@ import pytest
 from support.cli import aros, assert_one_line_exit_2
 from support.paths import REPO
 
+from aros_bench import problems_dir
 from aros_bench.store.reading import read_records
 from aros_bench.store.records import SCHEMA_VERSION
 
@@ -99,7 +101,11 @@ def test_two_sweeps_in_one_directory_are_refused(p1a_run, tmp_path):
 def test_small_ones(p1a_run):
     record = read_records(p1a_run)[0]
     assert record["scene_file"] == "problems/P1.toml"  # valid on any clone
-    assert record["schema_version"] == SCHEMA_VERSION == 8
+    assert record["schema_version"] == SCHEMA_VERSION == 9
+    assert (
+        record["robot"] == "aros"
+        and record["robot_sha256"] == hashlib.sha256((problems_dir() / "aros.toml").read_bytes()).hexdigest()
+    )
     verified = aros("verify", p1a_run)
     assert verified.code == 0
     assert "dt=None" not in verified.out

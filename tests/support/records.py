@@ -89,6 +89,8 @@ def record(**overrides) -> dict:
         "form": "trig",
         "bound_contradicted": None,
         "bound_trace": None,
+        "robot": "aros",
+        "robot_sha256": None,
     }
     unknown = set(overrides) - set(RECORD_KEYS)
     assert not unknown, unknown
