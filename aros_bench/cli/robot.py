@@ -72,7 +72,8 @@ def list_command() -> None:
             " ".join(v for v in (origin.get("package"), origin.get("version")) if v)
             or "identified (docs/model.md)"
         )
+        static = f" (+{len(robot.static_spheres)} that no joint moves)" if robot.static_spheres else ""
         click.echo(
             f"{robot.name:<8} {path.name:<12} {robot.n_arm} arm joints + {robot.hand.kind} hand "
-            f"({robot.n_joints} joints), {robot.n_spheres} spheres, from {source}"
+            f"({robot.n_joints} joints), {robot.n_spheres} spheres{static}, from {source}"
         )

@@ -21,12 +21,18 @@ def scenes_command() -> None:
     "--out", type=click.Path(path_type=Path), required=True, help="Folder for s000.toml … and README.md."
 )
 @click.option("--force", is_flag=True, help="Replace the scenes (sNNN.toml) of a folder that is not empty.")
-def generate_command(count: int, seed: int, out: Path, force: bool) -> None:
+@click.option(
+    "--robot",
+    default="aros",
+    show_default=True,
+    help="The robot (file stem) the scenes are for: aros, panda.",
+)
+def generate_command(count: int, seed: int, out: Path, force: bool, robot: str) -> None:
     """Draw scenes until N have an optimal reference Pa solve (ipopt, 16 starts); write them all
     at the end, with the rejected candidates counted per reason on stderr."""
     from ..sweep.suite import check_request, draw_suite, write_suite
 
-    check_request(count, seed, out, force)
-    suite = draw_suite(count, seed, out, lambda line: click.echo(line, err=True))
+    check_request(count, seed, out, force, robot)
+    suite = draw_suite(count, seed, out, lambda line: click.echo(line, err=True), robot)
     write_suite(suite, out, shown=out)
     click.echo(suite.summary(out), err=True)

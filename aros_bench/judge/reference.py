@@ -101,8 +101,12 @@ def problem_instance(
     return bounce_posture_instance(scene, grid, theta_f)
 
 
-def reference_table(theta_f_rad: np.ndarray, obtained: str) -> str:
-    degrees = ", ".join(f"{math.degrees(v):.15g}" for v in theta_f_rad)
+def reference_table(theta_f_rad: np.ndarray, obtained: str, sliding: Sequence[bool] = ()) -> str:
+    """The [reference] table: θf in degrees, a sliding joint's value (`sliding`) in mm."""
+    slides = list(sliding) or [False] * len(theta_f_rad)
+    degrees = ", ".join(
+        f"{v if slide else math.degrees(v):.15g}" for v, slide in zip(theta_f_rad, slides, strict=True)
+    )
     quoted = obtained.replace("\\", "\\\\").replace('"', '\\"')
     return f'[reference]\ntheta_f_deg = [{degrees}]\nobtained = "{quoted}"\n'
 
@@ -136,15 +140,17 @@ def write_reference(
     scene = load_scene(path)
     if not os.access(path, os.W_OK):
         raise UserError(f"{scene.shown}: not writable, so its [reference] cannot be written")
-    flag = (
-        f"--problem {problem_name(scene.name, 'a')}"
-        if path.resolve().parent.name == "problems"
-        else f"--scene {path} --part a"
-    )
+    if path.resolve().parent.name == "problems":
+        flag = f"--problem {problem_name(scene.name, 'a')}"
+    else:  # a packaged scene in a folder (problems/panda/P1.toml) as any clone names it
+        flag = f"--scene {scene.shown if scene.shown.startswith('problems/') else path} --part a"
     solve = reference_final_posture(scene, flag, time_limit_s, solver=solver, starts=starts)
     if solve.theta_f_rad is None:
         raise UserError(f"{path}: {solve.reason}")
     write_text_atomic(
-        path, replace_reference(path.read_text(), reference_table(solve.theta_f_rad, solve.obtained))
+        path,
+        replace_reference(
+            path.read_text(), reference_table(solve.theta_f_rad, solve.obtained, list(scene.robot.prismatic))
+        ),
     )
     return solve.obtained

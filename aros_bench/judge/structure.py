@@ -14,7 +14,6 @@ from ..problem.instance import Instance
 from ..store.records import SCHEMA_VERSION
 from .record_view import RecordView
 
-N_JOINTS = 11
 START_TOL = 1e-12  # start points are recomputed by the same code: only rounding may differ
 TAU_TOL = 1e-12
 
@@ -37,7 +36,7 @@ def working_rows(record: dict, instance: Instance) -> tuple[list[RowKey], list[s
     for index, row in enumerate(record.get("working_set") or []):
         tau, sphere, obj = float(row[0]), int(row[1]), str(row[2])
         joint = obj in (JOINT_LOW, JOINT_HIGH)
-        high = N_JOINTS if joint else n_spheres
+        high = instance.scene.robot.n_joints if joint else n_spheres
         if obj not in names and not joint:
             problems.append(f"working_set[{index}] names object {obj!r}, not one of {', '.join(names)}")
         elif not 1 <= sphere <= high:
@@ -118,6 +117,20 @@ def _start(record: dict, prepared: Prepared) -> list[str]:
         return []
     which = f"perturbed copy {copy} of start 0" if copy is not None else f"start {start} of the start set"
     return [f"start_x is not {which}"]
+
+
+def robot_problems(record: dict, instance: Instance) -> list[str]:
+    """A record of another robot than its scene's now: joint lists of another length, another
+    robot file (its sha256); nothing else of it can be re-checked then."""
+    robot = instance.scene.robot
+    wrong = [
+        f"{key} lists {len(record[key])} joint values, but robot {robot.name} has {robot.n_joints}"
+        for key in ("x", "theta_f", "start_x", "joint_excursion_rad")
+        if isinstance(record.get(key), list) and len(record[key]) != robot.n_joints
+    ]
+    if record.get("robot_sha256") not in (None, robot.sha256):
+        wrong.append(f"robot_sha256 is not that of {robot.source.name} (the robot file changed)")
+    return wrong
 
 
 def structure_problems(record: dict, instance: Instance, rows: list[RowKey]) -> list[str]:

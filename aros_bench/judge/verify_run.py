@@ -23,7 +23,7 @@ from .bound_claims import contradictions
 from .independent import verify_point
 from .record_view import RecordView
 from .status import Status
-from .structure import schema_problem, structure_problems, working_rows
+from .structure import robot_problems, schema_problem, structure_problems, working_rows
 
 NEEDS_FEASIBLE = {Status.OPTIMAL, Status.FEASIBLE}
 NEEDS_INFEASIBLE = {Status.INFEASIBLE_POINT, Status.ITERATION_LIMIT, Status.FAILED}  # else `feasible`
@@ -62,6 +62,9 @@ def recheck_record(record: dict) -> list[str]:
     working: list[RowKey] = []
     problems: list[str] = []
     if instance is not None:
+        wrong_robot = robot_problems(record, instance)
+        if wrong_robot:
+            return [f"{label}: {p}" for p in wrong_robot]
         working, problems = working_rows(record, instance) if instance.part == "b" else ([], [])
         problems += structure_problems(record, instance, working)
     return [f"{label}: {p}" for p in problems + _recheck_point(record, instance, working)]

@@ -21,7 +21,10 @@ from ..problem.instance import (
 )
 from ..problem.motion import time_grid
 from ..problem.scene import Scene, SceneWarning, load_scene, packaged_scene_file, scene_warnings
+from ..robot.data import BarrettHand
+from ..robot.kinematics import posture
 from .feasibility import FEAS_TOL, row_violations
+from .geometry import ellipsoid_margin
 from .rows import model_size
 
 PAPER_SCENES = ("P1", "P2", "P3", "P4")
@@ -43,15 +46,21 @@ def parse_problem(name: str) -> tuple[Path, str]:
 
 
 def check_final_posture(scene: Scene, theta_f_rad: np.ndarray, what: str) -> np.ndarray:
-    """A θf for Pb must be a final posture: 11 finite values, θf8 = 0, fingers at θ*, Pa rows hold."""
+    """A θf for Pb must be a final posture: the robot's joint count of finite values, the hand
+    as Pa holds it (ARoS: θf8 = 0, fingers at θ*), Pa rows hold."""
     theta_f = np.asarray(theta_f_rad, dtype=float)
-    if theta_f.shape != (11,) or not np.all(np.isfinite(theta_f)):
-        raise UserError(f"{what}: expected 11 finite joint angles")
+    n = scene.robot.n_joints
+    if theta_f.shape != (n,) or not np.all(np.isfinite(theta_f)):
+        raise UserError(f"{what}: expected {n} finite joint angles")
     instance = final_posture_instance(scene)
-    if abs(theta_f[SPREAD_JOINT - 1]) > 1e-8:
+    if not isinstance(scene.robot.hand, BarrettHand):
+        for j, value in instance.fixed.items():
+            if abs(theta_f[j - 1] - value) > 1e-8:
+                raise UserError(f"{what}: θf{j} must equal the grip's {value:.9g}, got {theta_f[j - 1]:.9g}")
+    elif abs(theta_f[SPREAD_JOINT - 1]) > 1e-8:
         raise UserError(f"{what}: θf8 (spread) must be 0, got {math.degrees(theta_f[7]):.6g}°")
     star = instance.grip.theta_star_rad
-    for j in FINGER_JOINTS:
+    for j in FINGER_JOINTS if isinstance(scene.robot.hand, BarrettHand) else ():
         if abs(theta_f[j - 1] - star) > 1e-8:
             raise UserError(
                 f"{what}: θf{j} must equal the grip's θ* = {math.degrees(star):.9g}°, "
@@ -75,11 +84,30 @@ def resolve_scene(problem: str | None, scene_file: str | Path | None, part: str 
             raise UserError("--scene needs --part a or --part b")
         path = Path(str(scene_file))
     scene = load_scene(path)
+    check_static_spheres(scene)
     for text in scene_warnings(scene):
         warnings.warn(text, SceneWarning, stacklevel=2)
     if part == "b":
         reference_posture(scene)
     return scene, part
+
+
+def check_static_spheres(scene: Scene) -> None:
+    """The spheres no joint moves (a base) are not in the model; a scene whose obstacle or target
+    comes within its clearance of one cannot be solved, and says so."""
+    robot = scene.robot
+    if not robot.static_spheres:
+        return
+    links = posture(robot, list(robot.theta_home_rad)).links
+    for sphere in robot.static_spheres:
+        centre = links[sphere.link].apply(sphere.centre_mm)
+        objects = [(o, scene.obstacle_clearance_mm) for o in scene.obstacles]
+        for obj, clearance in [*objects, (scene.target, scene.target_clearance0_mm)]:
+            if ellipsoid_margin(centre, sphere.radius_mm, obj, clearance) < 1.0:
+                raise UserError(
+                    f"{scene.shown}: {obj.name} comes within its clearance of a sphere of "
+                    f"{sphere.link}, which no joint moves: no posture can clear it"
+                )
 
 
 def reference_posture(scene: Scene) -> np.ndarray | None:
@@ -110,9 +138,7 @@ def resolve_instance(
         raise UserError(f"{problem_name(scene.name, 'b')} needs --dt (e.g. --dt 0.05)")
     grid = time_grid(dt)
     if theta_f_deg is not None:
-        theta_f = check_final_posture(
-            scene, np.radians(np.asarray(theta_f_deg, dtype=float)), "--theta-f-deg"
-        )
+        theta_f = check_final_posture(scene, scene.robot.from_degrees(theta_f_deg), "--theta-f-deg")
     else:
         reference = reference_posture(scene)
         if reference is None:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.instance import Instance
 from ..problem.motion import BOUNCE_TIME, bounce_exponent
 from ..robot.kinematics import NUMPY, posture
 from ..robot.levers import sphere_motion_bounds, sphere_radii
@@ -121,7 +121,7 @@ class _Samples:
 
 def _limit_scale(instance: Instance) -> np.ndarray:
     robot = instance.scene.robot
-    rows = [j - 1 for j in LIMITED_JOINTS]
+    rows = [j - 1 for j in instance.limited_joints]
     return np.array(
         [
             np.maximum(1.0, np.abs(robot.theta_min_rad[rows])),
@@ -158,7 +158,7 @@ def _interval_bounds(
     a2_max = (acceleration[None, :, None, :] + 2 * e * a1_max) / scale
     curvature = 2 * np.sum(a1_max**2 + a_max * a2_max, axis=2)  # O × S × I
     margin_low = np.minimum(left.margins, right.margins) - curvature * width**2 / 8
-    rows = [j - 1 for j in LIMITED_JOINTS]
+    rows = [j - 1 for j in instance.limited_joints]
     joint_curvature = accel[rows][None] / _limit_scale(instance)[..., None]
     slack_low = np.minimum(left.slacks, right.slacks) - joint_curvature * width**2 / 8
     return margin_low, slack_low
@@ -167,7 +167,7 @@ def _interval_bounds(
 def _key(instance: Instance, index: tuple, tau: float, joint: bool) -> RowKey:
     if joint:
         side, j = index
-        return RowKey(tau, LIMITED_JOINTS[j], JOINT_LOW if side == 0 else JOINT_HIGH)
+        return RowKey(tau, instance.limited_joints[j], JOINT_LOW if side == 0 else JOINT_HIGH)
     o, s = index
     return RowKey(tau, int(s) + 1, object_names(instance)[o])
 
@@ -265,8 +265,8 @@ def _static_rows(instance: Instance, theta_b: np.ndarray) -> Certificate | None:
     """Pb's rows that do not depend on τ — θb9 − θb10 = 0, the bounds of θb, θb8 fixed — as a
     counterexample when one is broken beyond CERTIFY_TOL (scaled as the records scale them)."""
     robot = instance.scene.robot
-    limited = [j - 1 for j in LIMITED_JOINTS]
-    checks = [("θb9 − θb10 = 0", 9, abs(theta_b[8] - theta_b[9]))]
+    limited = [j - 1 for j in instance.limited_joints]
+    checks = [(f"θb{j} − θb{k} = 0", j, abs(theta_b[j - 1] - theta_b[k - 1])) for j, k in instance.coupled]
     for j, value in instance.fixed.items():
         checks.append((f"θb{j} fixed at {value:g}", j, abs(theta_b[j - 1] - value) / max(1.0, abs(value))))
     for j in limited:

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.instance import Instance
 from ..robot.kinematics import NUMPY
 from .margins import margins_at, object_names, theta_at
 from .rows import model_rows
@@ -57,7 +57,10 @@ def _each_row(instance: Instance, x: Sequence[float] | np.ndarray) -> tuple[floa
 
 def objective_value(instance: Instance, x: Sequence[float] | np.ndarray) -> float:
     """Σ λ_k (θ0,k − x_k)², λ = 1, over all 11 joints (fixed finger terms included)."""
-    return float(np.sum((instance.scene.robot.theta_home_rad - np.asarray(x, dtype=float)) ** 2))
+    robot = instance.scene.robot
+    squares = (robot.theta_home_rad - np.asarray(x, dtype=float)) ** 2
+    weights = robot.objective_weights
+    return float(np.sum(squares if np.all(weights == 1.0) else weights * squares))
 
 
 def _scaled(values: np.ndarray, lower: np.ndarray | None, upper: np.ndarray | None) -> np.ndarray:
@@ -77,14 +80,15 @@ def bounce_violations(instance: Instance, x: np.ndarray) -> tuple[float, str]:
     steps = np.array(grid.interior)
     taus = grid.interior_taus
     robot = instance.scene.robot
-    limited = [j - 1 for j in LIMITED_JOINTS]
+    limited = [j - 1 for j in instance.limited_joints]
     with np.errstate(all="ignore"):
         theta = theta_at(instance, taus, x)[limited]  # joints × instants
         low = _scaled(theta.T, robot.theta_min_rad[limited], None)  # instants × joints
         high = _scaled(theta.T, None, robot.theta_max_rad[limited])
         margins = margins_at(instance, taus, x)  # objects × spheres × instants
         clear = _scaled(np.moveaxis(margins, -1, 0), np.ones(1), None)  # instants × objects × spheres
-        coupling = _scaled(np.array([x[8] - x[9]]), np.zeros(1), np.zeros(1))
+        coupled = instance.coupled
+        coupling = _scaled(np.array([x[j - 1] - x[k - 1] for j, k in coupled]), np.zeros(1), np.zeros(1))
         bounds = np.stack(
             [
                 _scaled(x[limited], robot.theta_min_rad[limited], None),
@@ -107,11 +111,13 @@ def bounce_violations(instance: Instance, x: np.ndarray) -> tuple[float, str]:
     n_limits, n_clear = low.size * 2, clear.size
     if k < n_limits:
         t, j, side = np.unravel_index(k, (taus.size, len(limited), 2))
-        return worst, row_label("joint_limit", (int(steps[t]), LIMITED_JOINTS[j], ("low", "high")[side]))
+        return worst, row_label(
+            "joint_limit", (int(steps[t]), instance.limited_joints[j], ("low", "high")[side])
+        )
     if k < n_limits + n_clear:
         t, o, s = np.unravel_index(k - n_limits, clear.shape)
         return worst, row_label("obstacle", (int(steps[t]), names[o], int(s) + 1))
-    if k == n_limits + n_clear:
+    if k < n_limits + n_clear + len(coupled):
         return worst, "finger_coupling"
-    j, side = np.unravel_index(k - n_limits - n_clear - 1, (len(limited), 2))
-    return worst, row_label("bounce_limit", (LIMITED_JOINTS[j], ("low", "high")[side]))
+    j, side = np.unravel_index(k - n_limits - n_clear - len(coupled), (len(limited), 2))
+    return worst, row_label("bounce_limit", (instance.limited_joints[j], ("low", "high")[side]))

@@ -25,10 +25,10 @@ import math
 import pyomo.environ as pyo
 
 from ..errors import UserError
-from ..problem.instance import JOINTS, Instance
+from ..problem.instance import Instance
 from ..robot.data import LinkSphere
 from ..robot.frames import Scalar, is_number
-from .pyomo_model import ProblemModel, add_rows
+from .pyomo_model import ProblemModel, add_rows, objective_expression
 from .rows import model_rows
 
 AXES = ("x", "y", "z")
@@ -69,7 +69,7 @@ class LiftedOps:
         self.model, self.theta = model, theta
         self.origin = tuple(float(v) for v in instance.scene.robot.base_origin_mm)
         self.reach = point_bound_mm(instance)
-        self.index = {id(theta[j]): j for j in JOINTS if not theta[j].fixed}
+        self.index = {id(theta[j]): j for j in instance.joints if not theta[j].fixed}
         model.lifted = pyo.Var(pyo.Any, dense=False)
         model.lifted_def = pyo.Constraint(pyo.Any)
 
@@ -114,11 +114,11 @@ def build_poly_model(instance: Instance) -> ProblemModel:
     model = pyo.ConcreteModel(name=f"{instance.name}_poly")
     robot = instance.scene.robot
     start = instance.start_rad
-    theta = pyo.Var(JOINTS, initialize={j: float(start[j - 1]) for j in JOINTS})
+    theta = pyo.Var(instance.joints, initialize={j: float(start[j - 1]) for j in instance.joints})
     model.add_component("theta_f", theta)
     for joint, value in instance.fixed.items():
         theta[joint].fix(value)
-    free = [j for j in JOINTS if not theta[j].fixed]
+    free = [j for j in instance.joints if not theta[j].fixed]
     for j in free:
         theta[j].setlb(float(robot.theta_min_rad[j - 1])), theta[j].setub(float(robot.theta_max_rad[j - 1]))
     limits = {j: (float(robot.theta_min_rad[j - 1]), float(robot.theta_max_rad[j - 1])) for j in free}
@@ -131,11 +131,9 @@ def build_poly_model(instance: Instance) -> ProblemModel:
     model.trig_cos = pyo.Constraint(free, rule=lambda m, j: m.cos_theta[j] == pyo.cos(theta[j]))
     model.trig_circle = pyo.Constraint(free, rule=lambda m, j: m.sin_theta[j] ** 2 + m.cos_theta[j] ** 2 == 1)
     ops = LiftedOps(model, theta, instance)
-    add_rows(model, model_rows(instance, [theta[j] for j in JOINTS], ops))
+    add_rows(model, model_rows(instance, [theta[j] for j in instance.joints], ops))
     theta0 = robot.theta_home_rad
-    model.objective = pyo.Objective(
-        expr=sum((float(theta0[j - 1]) - theta[j]) ** 2 for j in JOINTS), sense=pyo.minimize
-    )
+    model.objective = pyo.Objective(expr=objective_expression(instance, theta0, theta), sense=pyo.minimize)
     return ProblemModel(instance=instance, model=model, variable=theta)
 
 
@@ -144,7 +142,7 @@ def lift_point(model: pyo.ConcreteModel, theta_rad: list[float]) -> None:
     cosines, then each lifted variable from its defining row, in the order they were made. A point
     may lie outside the bounds by a solver's tolerance (IPOPT relaxes them by 1e−8): it is set as
     it is, not refused."""
-    for j in JOINTS:
+    for j in model.theta_f:
         if not model.theta_f[j].fixed:
             model.theta_f[j].set_value(float(theta_rad[j - 1]), skip_validation=True)
     for j in model.sin_theta:

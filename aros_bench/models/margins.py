@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.instance import Instance
 from ..problem.motion import posture_at
 from ..robot.kinematics import NUMPY, posture
 from .geometry import ellipsoid_margin
@@ -79,7 +79,7 @@ def margins_at(instance: Instance, taus: np.ndarray, theta_b: np.ndarray) -> np.
 def joint_slacks(instance: Instance, theta: np.ndarray) -> np.ndarray:
     """θ − θmin and θmax − θ of the limited joints (2 × 10 × len(τ), rad), given θ (11 × len(τ))."""
     robot = instance.scene.robot
-    rows = [j - 1 for j in LIMITED_JOINTS]
+    rows = [j - 1 for j in instance.limited_joints]
     return np.array(
         [theta[rows] - robot.theta_min_rad[rows, None], robot.theta_max_rad[rows, None] - theta[rows]]
     )
@@ -160,7 +160,7 @@ def local_minima(
         if kind == 0:
             key = RowKey(float(tau), j + 1, names[i])
         else:
-            key = RowKey(float(tau), LIMITED_JOINTS[j], JOINT_LOW if i == 0 else JOINT_HIGH)
+            key = RowKey(float(tau), instance.limited_joints[j], JOINT_LOW if i == 0 else JOINT_HIGH)
         found.append((key, float(value)))
     return found
 

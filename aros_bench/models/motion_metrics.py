@@ -22,7 +22,7 @@ import numpy as np
 
 from ..problem.instance import Instance
 from ..problem.motion import DURATION_S, bounce_exponent
-from ..robot.data import N_ARM, Robot
+from ..robot.data import Robot
 from ..robot.kinematics import arm_frames
 
 INTERVALS = 2000  # Simpson on τ_j = j/2000, j = 0 … 2000
@@ -167,18 +167,29 @@ def uniform_taus(intervals: int = INTERVALS) -> np.ndarray:
     return np.arange(intervals + 1) / intervals
 
 
+def tool_on_last_axis(robot: Robot) -> bool:
+    """The tool point lies on the last arm joint's axis: that joint turns about z, and after it
+    come only fixed joints that move along z and turn about z."""
+    last = max(i for i, j in enumerate(robot.joints) if j.moves)
+    if robot.joints[last].kind != "revolute" or robot.joints[last].axis != (0.0, 0.0, 1.0):
+        return False
+    return all(j.xyz_mm[:2] == (0.0, 0.0) and j.rpy_rad[:2] == (0.0, 0.0) for j in robot.joints[last + 1 :])
+
+
 def hand_path(
     robot: Robot, theta0: np.ndarray, theta_f: np.ndarray, theta_b: np.ndarray, intervals: int = INTERVALS
 ) -> HandPath:
     """The hand point H(τ) of the motion θ0 → θb → θf and its derivatives, by Taylor-mode AD."""
     taus = uniform_taus(intervals)
-    # H, the origin of frame 7, does not turn with θ7 (it rotates frame 7 about its own z axis
-    # through H), so θ7 enters as a constant: the same point at a seventh less cost
-    arm = slice(0, N_ARM - 1)
+    # H, the origin of ARoS's frame 7, does not turn with θ7 (it rotates frame 7 about its own z
+    # axis through H), so θ7 enters as a constant: the same point at a seventh less cost (so for
+    # any tool point on the last joint's axis)
+    moving = robot.n_arm - 1 if tool_on_last_axis(robot) else robot.n_arm
+    arm = slice(0, moving)
     ends = [np.asarray(v, dtype=float)[arm] for v in (theta0, theta_f, theta_b)]
     theta = joint_derivatives(taus, *ends) / FACTORIALS[:, None]
-    jets: list[Jet | float] = [Jet(np.ascontiguousarray(theta[:, k, :])) for k in range(N_ARM - 1)]
-    point = arm_frames(robot, [*jets, 0.0], JETS)[7].p
+    jets: list[Jet | float] = [Jet(np.ascontiguousarray(theta[:, k, :])) for k in range(moving)]
+    point = arm_frames(robot, [*jets, *[0.0] * (robot.n_arm - moving)], JETS)[-1].p
     coords = [p if isinstance(p, Jet) else Jet(np.zeros((ORDER + 1, taus.size)) + p) for p in point]
     d = [np.array([c.derivative(k) for c in coords]) for k in range(ORDER + 1)]
     return HandPath(taus, d[0], d[1], d[2], d[3])

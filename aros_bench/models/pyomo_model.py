@@ -13,9 +13,10 @@ from collections import OrderedDict
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+import numpy as np
 import pyomo.environ as pyo
 
-from ..problem.instance import JOINTS, Instance
+from ..problem.instance import Instance
 from ..robot.frames import Scalar, is_number
 from .rows import Row, model_rows, working_rows
 
@@ -72,6 +73,13 @@ class ProblemModel:
         return sum(1 for v in self.variable.values() if not v.fixed)
 
 
+def objective_expression(instance: Instance, theta0: np.ndarray, variable: pyo.Var):
+    """Σ λ_k (θ0,k − θk)² (docs/model.md §7); a weight of 1 is left out, as it always was."""
+    weights = instance.scene.robot.objective_weights
+    terms = ((float(theta0[j - 1]) - variable[j]) ** 2 for j in instance.joints)
+    return sum(t if w == 1.0 else float(w) * t for t, w in zip(terms, weights, strict=True))
+
+
 def _relation(row: Row):
     if row.lower is not None and row.lower == row.upper:
         return row.body == row.lower
@@ -104,18 +112,16 @@ def build_model(instance: Instance) -> ProblemModel:
     model = pyo.ConcreteModel(name=instance.name)
     var_name = "theta_f" if instance.part == "a" else "theta_b"
     start = instance.start_rad
-    variable = pyo.Var(JOINTS, initialize={j: float(start[j - 1]) for j in JOINTS})
+    variable = pyo.Var(instance.joints, initialize={j: float(start[j - 1]) for j in instance.joints})
     model.add_component(var_name, variable)
     for joint, value in instance.fixed.items():
         variable[joint].fix(value)
     for component in KEPT.values():
         model.add_component(component, pyo.Expression(pyo.Any))
-    theta = [variable[j] for j in JOINTS]
+    theta = [variable[j] for j in instance.joints]
     add_rows(model, model_rows(instance, theta, PyomoOps(model)))
     theta0 = instance.scene.robot.theta_home_rad
-    model.objective = pyo.Objective(
-        expr=sum((float(theta0[j - 1]) - variable[j]) ** 2 for j in JOINTS), sense=pyo.minimize
-    )
+    model.objective = pyo.Objective(expr=objective_expression(instance, theta0, variable), sense=pyo.minimize)
     return ProblemModel(instance=instance, model=model, variable=variable)
 
 
@@ -125,6 +131,6 @@ def with_working_rows(problem: ProblemModel, keys: list[tuple[float, int, str]])
     with deep_recursion():
         model = problem.model.clone()
     variable = model.component(problem.variable.local_name)
-    theta = [variable[j] for j in JOINTS]
+    theta = [variable[j] for j in problem.instance.joints]
     add_rows(model, working_rows(problem.instance, keys, theta, PyomoOps(model)))
     return model

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..problem.instance import LIMITED_JOINTS, Instance
+from ..problem.instance import Instance
 from ..problem.motion import joint_at
 from ..robot.frames import MathOps, Scalar
 from ..robot.kinematics import NUMPY, posture
@@ -28,7 +28,7 @@ class Row:
 def _joint_limit_rows(instance: Instance, theta: Sequence[Scalar], block: str) -> list[Row]:
     robot = instance.scene.robot
     rows = []
-    for j in LIMITED_JOINTS:
+    for j in instance.limited_joints:
         rows.append(Row(block, (j, "low"), theta[j - 1], float(robot.theta_min_rad[j - 1]), None))
         rows.append(Row(block, (j, "high"), theta[j - 1], None, float(robot.theta_max_rad[j - 1])))
     return rows
@@ -74,7 +74,7 @@ def target_clearance_mm(instance: Instance, tau: Scalar) -> Scalar:
 
 
 def trajectory_point(instance: Instance, tau: Scalar, theta_b: Sequence[Scalar], ops: MathOps) -> list:
-    """θ(τ) for all 11 joints, each value named through ops."""
+    """θ(τ) for every joint (ARoS: 11), each value named through ops."""
     theta0 = instance.scene.robot.theta_home_rad
     return [
         ops.keep(
@@ -82,7 +82,7 @@ def trajectory_point(instance: Instance, tau: Scalar, theta_b: Sequence[Scalar],
             (j,),
             joint_at(tau, float(theta0[j - 1]), float(instance.final_posture_rad[j - 1]), theta_b[j - 1]),
         )
-        for j in range(1, 12)
+        for j in instance.joints
     ]
 
 
@@ -119,9 +119,11 @@ def bounce_posture_rows(instance: Instance, theta_b: Sequence[Scalar], ops: Math
 
 
 def bounce_tail_rows(instance: Instance, theta_b: Sequence[Scalar]) -> list[Row]:
-    """Pb's rows that belong to no time point: θb9 − θb10 = 0, then the bounds of θb."""
-    coupling = Row("finger_coupling", (), theta_b[8] - theta_b[9], 0.0, 0.0)
-    return [coupling, *_joint_limit_rows(instance, theta_b, "bounce_limit")]
+    """Pb's rows that belong to no time point: θb9 − θb10 = 0 (a Barrett hand), then the bounds of θb."""
+    coupling = [
+        Row("finger_coupling", (), theta_b[j - 1] - theta_b[k - 1], 0.0, 0.0) for j, k in instance.coupled
+    ]
+    return [*coupling, *_joint_limit_rows(instance, theta_b, "bounce_limit")]
 
 
 def model_rows(instance: Instance, x: Sequence[Scalar], ops: MathOps) -> list[Row]:
@@ -154,10 +156,10 @@ def working_row_index(instance: Instance, sphere: int, object_name: str) -> int:
     """Where the row of (sphere or joint, object or joint side) sits among `bounce_point_rows`'
     rows at one instant (joint limits, then objects × spheres)."""
     if object_name in ("joint_low", "joint_high"):
-        return 2 * LIMITED_JOINTS.index(sphere) + (object_name == "joint_high")
+        return 2 * instance.limited_joints.index(sphere) + (object_name == "joint_high")
     names = [*(obj.name for obj in instance.scene.obstacles), instance.scene.target.name]
     n_spheres = instance.scene.robot.n_spheres
-    return 2 * len(LIMITED_JOINTS) + names.index(object_name) * n_spheres + sphere - 1
+    return 2 * len(instance.limited_joints) + names.index(object_name) * n_spheres + sphere - 1
 
 
 def working_rows(

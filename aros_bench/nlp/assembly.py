@@ -17,7 +17,6 @@ import pyomo.environ as pyo
 
 from ..models import rows
 from ..models.pyomo_model import ProblemModel
-from ..robot.data import N_JOINTS
 from .compiled import Bound, Callbacks, CompiledNLP, Expressions
 from .instant_rows import PointShape, fixed_inputs, instants
 from .presolve import RawRow, RowFacts, decide, symbolic_facts
@@ -144,7 +143,7 @@ def assembly(problem: ProblemModel, compiled: CompiledPoint, engine: str = "c") 
     constraints = list(model.component_data_objects(pyo.Constraint, active=True))
     n_points = layout.n_instants * layout.n_rows
     xs = ca.SX.sym("x", n)
-    theta_sx = [xs[free.index(j)] if j in free else float(start[j]) for j in range(N_JOINTS)]
+    theta_sx = [xs[free.index(j)] if j in free else float(start[j]) for j in range(len(start))]
     tail_rows = rows.bounce_tail_rows(instance, theta_sx)
     if len(constraints) != n_points + len(tail_rows):
         raise AssertionError(
@@ -245,7 +244,7 @@ def assemble(
         mapped(compiled.jac, []),
         mapped(compiled.hess, [0]),
     )
-    placement = ca.DM.zeros(N_JOINTS, n)
+    placement = ca.DM.zeros(len(base.fixed_part), n)
     for i, j in enumerate(free):
         placement[j, i] = 1.0
     x = ca.MX.sym("x", n)

@@ -18,9 +18,9 @@ import casadi as ca
 import numpy as np
 
 from ..models.rows import bounce_point_rows
-from ..problem.instance import Instance
+from ..problem.instance import Instance, limited_joints
 from ..problem.motion import bounce_profile, direct_profile, joint_from_profiles
-from ..robot.data import N_JOINTS, Robot
+from ..robot.data import Robot
 
 OBJECT_PARAMS = 15  # centre (3, mm), axes x̂ ŷ ẑ as columns (9), semi-axes (3, mm)
 INPUTS = ("theta_b", "theta_0", "theta_f", "instant", "objects", "clearance")
@@ -131,9 +131,10 @@ _BUILT: dict[tuple[str, int], PointFunctions] = {}
 
 
 def _point_functions(robot: Robot, n_objects: int) -> PointFunctions:
-    theta_b = ca.SX.sym("theta_b", N_JOINTS)
-    theta_0 = ca.SX.sym("theta_0", N_JOINTS)
-    theta_f = ca.SX.sym("theta_f", N_JOINTS)
+    n_joints = robot.n_joints
+    theta_b = ca.SX.sym("theta_b", n_joints)
+    theta_0 = ca.SX.sym("theta_0", n_joints)
+    theta_f = ca.SX.sym("theta_f", n_joints)
     instant = ca.SX.sym("instant", 3)
     objects = ca.SX.sym("objects", OBJECT_PARAMS * n_objects)
     clearance = ca.SX.sym("clearance", 2)
@@ -149,8 +150,9 @@ def _point_functions(robot: Robot, n_objects: int) -> PointFunctions:
         target_clearance0_mm=clearance[1],
     )
     s, q, tau = instant[0], instant[1], instant[2]
-    theta = [joint_from_profiles(s, q, theta_0[j], theta_f[j], theta_b[j]) for j in range(N_JOINTS)]
-    limits, clear = bounce_point_rows(cast(Instance, SimpleNamespace(scene=scene)), tau, theta, CasadiOps())
+    theta = [joint_from_profiles(s, q, theta_0[j], theta_f[j], theta_b[j]) for j in range(n_joints)]
+    at_instant = SimpleNamespace(scene=scene, limited_joints=limited_joints(robot))
+    limits, clear = bounce_point_rows(cast(Instance, at_instant), tau, theta, CasadiOps())
     rows = [*limits, *clear]
     body = ca.vertcat(*[ca.SX(row.body) for row in rows])
     inputs = [theta_b, theta_0, theta_f, instant, objects, clearance]

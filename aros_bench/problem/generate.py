@@ -17,27 +17,72 @@ import numpy as np
 from ..robot.data import Robot
 
 ROBOT = "aros"
-TABLE_Z_MM = 1000.0  # table top (not modelled), mm
-WHEEL_SUPPORT_MM = 8.0  # the wheel rests on a support this far above the table, mm
 OBSTACLE_CLEARANCE_MM = 5.0  # ε_obs, as P1–P4
 TARGET_CLEARANCE0_MM = 10.0  # ε0, as P1–P4
 
-# The distributions, uniform over each range (mm, deg); every value is rounded to 1 mm or 1°.
-TARGET_X_MM = (-720.0, -480.0)
-TARGET_Y_MM = (280.0, 680.0)
-COLUMN_RADIUS_MM = (20.0, 35.0)  # side grip: an upright column, half-sizes (r, r, h)
-COLUMN_HALF_HEIGHT_MM = (50.0, 100.0)
-WHEEL_RADIUS_MM = (35.0, 60.0)  # above grip, precision: a wheel lying flat, half-sizes (r, r, t)
-WHEEL_HALF_THICKNESS_MM = (8.0, 16.0)
-# Above grip, full closure: the palm rests on the top face (d_HO = t), where F3's knuckle sphere
-# (25 mm, 50 mm from the palm centre) clears a disc only when r ≤ 26 mm or so, so a small thick disc.
-DISC_RADIUS_MM = (18.0, 26.0)
-DISC_HALF_THICKNESS_MM = (10.0, 20.0)
+
+@dataclass(frozen=True)
+class Workspace:
+    """Where a robot's scenes are drawn, uniform over each range (mm, deg; every value rounded to
+    1 mm or 1°): the table, the targets, their sizes, and the obstacles' bearing from the target
+    (from world +x: the robot's side of the target and beside it)."""
+
+    robot: str
+    prefix: str  # of the scene names: S000 (ARoS), panda-S000
+    table_z_mm: float  # table top (not modelled)
+    target_x_mm: tuple[float, float]
+    target_y_mm: tuple[float, float]
+    column_radius_mm: tuple[float, float]  # side grip: an upright column, half-sizes (r, r, h)
+    column_half_height_mm: tuple[float, float]
+    disc_radius_mm: tuple[float, float]  # above grip, full closure: a disc, half-sizes (r, r, t)
+    disc_half_thickness_mm: tuple[float, float]
+    wheel_radius_mm: tuple[float, float]  # above grip, precision: a wheel lying flat (r, r, t)
+    wheel_half_thickness_mm: tuple[float, float]
+    obstacle_bearing_deg: tuple[float, float]
+    precision: bool = True  # does the hand have a precision closure (a parallel hand: no)
+
+
+# ARoS: table top at z = 1000 mm, the robot's front towards −x, the right shoulder at about (2, 390,
+# 1502) mm; P1–P4's targets sit at x ≈ −600…−560, y ≈ 420…500 mm, their obstacles' bearings −108°
+# … 106°. Above grip, full closure: the palm rests on the top face (d_HO = t), where F3's knuckle
+# sphere (25 mm, 50 mm from the palm centre) clears a disc only when r ≤ 26 mm or so, so a small
+# thick disc.
+AROS = Workspace(
+    robot="aros",
+    prefix="S",
+    table_z_mm=1000.0,
+    target_x_mm=(-720.0, -480.0),
+    target_y_mm=(280.0, 680.0),
+    column_radius_mm=(20.0, 35.0),
+    column_half_height_mm=(50.0, 100.0),
+    disc_radius_mm=(18.0, 26.0),
+    disc_half_thickness_mm=(10.0, 20.0),
+    wheel_radius_mm=(35.0, 60.0),
+    wheel_half_thickness_mm=(8.0, 16.0),
+    obstacle_bearing_deg=(-120.0, 120.0),
+)
+# The Panda: its base on the table (z = 0), facing +x, as problems/panda/P1–P4. A column ≤ 18 mm in
+# radius (the palm's capsule, 73 mm behind the tool point, must clear it at the grasp), a disc
+# 15–30 mm (an opening 2r + ε0 within the fingers' 80 mm); obstacles on the robot's side (−x).
+PANDA = Workspace(
+    robot="panda",
+    prefix="panda-S",
+    table_z_mm=0.0,
+    target_x_mm=(380.0, 620.0),
+    target_y_mm=(-250.0, 250.0),
+    column_radius_mm=(10.0, 18.0),
+    column_half_height_mm=(50.0, 100.0),
+    disc_radius_mm=(15.0, 30.0),
+    disc_half_thickness_mm=(8.0, 15.0),
+    wheel_radius_mm=(15.0, 30.0),
+    wheel_half_thickness_mm=(8.0, 15.0),
+    obstacle_bearing_deg=(60.0, 300.0),
+    precision=False,
+)
+WORKSPACES = {w.robot: w for w in (AROS, PANDA)}
+WHEEL_SUPPORT_MM = 8.0  # the wheel rests on a support this far above the table, mm
 OBSTACLE_COUNT_WEIGHTS = (0.1, 0.35, 0.35, 0.2)  # P(0), P(1), P(2), P(3 obstacles)
 OBSTACLE_DISTANCE_MM = (120.0, 280.0)  # horizontal, obstacle centre to target centre
-# bearing of the obstacle from the target, from world +x (towards the robot): the robot's side of
-# the target and beside it, where P1–P4's obstacles are (their bearings: −108° … 106°)
-OBSTACLE_BEARING_DEG = (-120.0, 120.0)
 OBSTACLE_HALF_WIDTH_MM = (30.0, 50.0)  # each of the box's x and y half-sizes
 OBSTACLE_HALF_HEIGHT_MM = (40.0, 80.0)
 OBSTACLE_ROLL_DEG = (0.0, 90.0)  # turn of the upright box about the vertical axis
@@ -76,6 +121,7 @@ class Candidate:
     closure: str  # full | precision
     target: Box
     obstacles: tuple[Box, ...]
+    robot: str = ROBOT
 
     @property
     def summary(self) -> str:
@@ -88,38 +134,40 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
     return float(round(rng.uniform(*bounds))) + 0.0
 
 
-def _target(rng: np.random.Generator, grip_type: str, closure: str) -> Box:
-    x, y = _uniform(rng, TARGET_X_MM), _uniform(rng, TARGET_Y_MM)
+def _target(rng: np.random.Generator, grip_type: str, closure: str, ws: Workspace) -> Box:
+    x, y = _uniform(rng, ws.target_x_mm), _uniform(rng, ws.target_y_mm)
+    table = ws.table_z_mm
     if grip_type == "side":
-        r, h = _uniform(rng, COLUMN_RADIUS_MM), _uniform(rng, COLUMN_HALF_HEIGHT_MM)
-        return Box("column", (x, y, TABLE_Z_MM + h), 0.0, (r, r, h))
+        r, h = _uniform(rng, ws.column_radius_mm), _uniform(rng, ws.column_half_height_mm)
+        return Box("column", (x, y, table + h), 0.0, (r, r, h))
     if closure == "full":
-        r, t = _uniform(rng, DISC_RADIUS_MM), _uniform(rng, DISC_HALF_THICKNESS_MM)
-        return Box("disc", (x, y, TABLE_Z_MM + WHEEL_SUPPORT_MM + t), 0.0, (r, r, t))
-    r, t = _uniform(rng, WHEEL_RADIUS_MM), _uniform(rng, WHEEL_HALF_THICKNESS_MM)
-    return Box("wheel", (x, y, TABLE_Z_MM + WHEEL_SUPPORT_MM + t), 0.0, (r, r, t))
+        r, t = _uniform(rng, ws.disc_radius_mm), _uniform(rng, ws.disc_half_thickness_mm)
+        return Box("disc", (x, y, table + WHEEL_SUPPORT_MM + t), 0.0, (r, r, t))
+    r, t = _uniform(rng, ws.wheel_radius_mm), _uniform(rng, ws.wheel_half_thickness_mm)
+    return Box("wheel", (x, y, table + WHEEL_SUPPORT_MM + t), 0.0, (r, r, t))
 
 
-def _obstacle(rng: np.random.Generator, target: Box, number: int) -> Box:
+def _obstacle(rng: np.random.Generator, target: Box, number: int, ws: Workspace) -> Box:
     distance = rng.uniform(*OBSTACLE_DISTANCE_MM)
-    bearing = math.radians(rng.uniform(*OBSTACLE_BEARING_DEG))
+    bearing = math.radians(rng.uniform(*ws.obstacle_bearing_deg))
     x = float(round(target.position_mm[0] + distance * math.cos(bearing))) + 0.0
     y = float(round(target.position_mm[1] + distance * math.sin(bearing))) + 0.0
     sx, sy = _uniform(rng, OBSTACLE_HALF_WIDTH_MM), _uniform(rng, OBSTACLE_HALF_WIDTH_MM)
     sz = _uniform(rng, OBSTACLE_HALF_HEIGHT_MM)
     roll = _uniform(rng, OBSTACLE_ROLL_DEG)
-    return Box(f"O{number}", (x, y, TABLE_Z_MM + sz), roll, (sx, sy, sz))
+    return Box(f"O{number}", (x, y, ws.table_z_mm + sz), roll, (sx, sy, sz))
 
 
-def draw_candidate(rng: np.random.Generator, seed: int, index: int) -> Candidate:
+def draw_candidate(rng: np.random.Generator, seed: int, index: int, ws: Workspace = AROS) -> Candidate:
     """The next candidate from `rng`, drawn in a fixed order: grip type, closure, target (x, y,
-    radius, height), obstacle count, then each obstacle (distance, bearing, half-sizes, roll)."""
+    radius, height), obstacle count, then each obstacle (distance, bearing, half-sizes, roll). A
+    hand without a precision closure draws the closure all the same (the order stays) and grips full."""
     grip_type = "side" if rng.random() < 0.5 else "above"
-    closure = "full" if rng.random() < 0.5 else "precision"
-    target = _target(rng, grip_type, closure)
+    closure = "full" if rng.random() < 0.5 or not ws.precision else "precision"
+    target = _target(rng, grip_type, closure, ws)
     count = int(rng.choice(len(OBSTACLE_COUNT_WEIGHTS), p=OBSTACLE_COUNT_WEIGHTS))
-    obstacles = tuple(_obstacle(rng, target, k + 1) for k in range(count))
-    return Candidate(seed, index, grip_type, closure, target, obstacles)
+    obstacles = tuple(_obstacle(rng, target, k + 1, ws) for k in range(count))
+    return Candidate(seed, index, grip_type, closure, target, obstacles, ws.robot)
 
 
 def geometry_defect(candidate: Candidate, robot: Robot) -> str:
@@ -155,7 +203,13 @@ def _object_lines(box: Box) -> list[str]:
 def scene_text(candidate: Candidate, name: str) -> str:
     """The candidate as a scene file, laid out as problems/P1.toml is (without [reference])."""
     description = f"{candidate.summary}; generated: seed {candidate.seed}, candidate {candidate.index}"
-    lines = [f'name = "{name}"', f'description = "{description}"', f'robot = "{ROBOT}"', "", "[target]"]
+    lines = [
+        f'name = "{name}"',
+        f'description = "{description}"',
+        f'robot = "{candidate.robot}"',
+        "",
+        "[target]",
+    ]
     lines += _object_lines(candidate.target)
     lines += ["", "[grip]", f'type = "{candidate.grip_type}"', f'closure = "{candidate.closure}"']
     lines += ["", "[clearance]", f"obstacle_mm = {OBSTACLE_CLEARANCE_MM!r}"]

@@ -6,15 +6,32 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..robot.data import N_JOINTS
+from ..robot.data import N_JOINTS, BarrettHand, Robot
 from .grip import Grip, grip_geometry
 from .motion import TimeGrid
 from .scene import Scene
 
-SPREAD_JOINT = 8  # θ8, fixed at 0 in both parts
+SPREAD_JOINT = 8  # ARoS's θ8, fixed at 0 in both parts
 FINGER_JOINTS = (9, 10, 11)
-JOINTS = tuple(range(1, N_JOINTS + 1))
-LIMITED_JOINTS = tuple(j for j in JOINTS if j != SPREAD_JOINT)  # joints with limit rows
+JOINTS = tuple(range(1, N_JOINTS + 1))  # ARoS's; a robot's own: robot_joints(robot)
+LIMITED_JOINTS = tuple(j for j in JOINTS if j != SPREAD_JOINT)  # ARoS's joints with limit rows
+
+
+def robot_joints(robot: Robot) -> tuple[int, ...]:
+    """Joints 1 … n of the robot's posture (arm, then hand)."""
+    return tuple(range(1, robot.n_joints + 1))
+
+
+def hand_joints(robot: Robot) -> tuple[int, ...]:
+    return tuple(range(robot.n_arm + 1, robot.n_joints + 1))
+
+
+def limited_joints(robot: Robot) -> tuple[int, ...]:
+    """The joints with limit rows: all but a Barrett hand's spread (held at 0)."""
+    if isinstance(robot.hand, BarrettHand):
+        spread = robot.n_arm + 1
+        return tuple(j for j in robot_joints(robot) if j != spread)
+    return robot_joints(robot)
 
 
 def problem_name(scene_name: str, part: str) -> str:
@@ -50,16 +67,37 @@ class Instance:
         return self.theta_f_rad
 
     @property
+    def joints(self) -> tuple[int, ...]:
+        return robot_joints(self.scene.robot)
+
+    @property
+    def limited_joints(self) -> tuple[int, ...]:
+        return limited_joints(self.scene.robot)
+
+    @property
+    def coupled(self) -> tuple[tuple[int, int], ...]:
+        """Pb's equality rows θb_j − θb_k = 0: a Barrett hand's F1 and F2 flex as one (eq. 10)."""
+        robot = self.scene.robot
+        if isinstance(robot.hand, BarrettHand):
+            return ((robot.n_arm + 2, robot.n_arm + 3),)
+        return ()
+
+    @property
     def fixed(self) -> dict[int, float]:
-        """Joints held fixed (Pyomo `fix`), rad."""
+        """Joints held fixed (Pyomo `fix`): Barrett: the spread at 0, in Pa the flexions at θ*
+        (rad); parallel: in Pa the fingers' travel at s* (mm)."""
+        robot = self.scene.robot
+        hand = hand_joints(robot)
+        if not isinstance(robot.hand, BarrettHand):
+            return {j: self.grip.theta_star_rad for j in hand} if self.part == "a" else {}
         if self.part == "a":
             star = self.grip.theta_star_rad
-            return {SPREAD_JOINT: 0.0, **{j: star for j in FINGER_JOINTS}}
-        return {SPREAD_JOINT: 0.0}
+            return {hand[0]: 0.0, **{j: star for j in hand[1:]}}
+        return {hand[0]: 0.0}
 
     @property
     def free_joints(self) -> tuple[int, ...]:
-        return tuple(j for j in JOINTS if j not in self.fixed)
+        return tuple(j for j in self.joints if j not in self.fixed)
 
     @property
     def start_rad(self) -> np.ndarray:

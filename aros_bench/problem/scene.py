@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import problems_dir
 from ..errors import UserError
-from ..robot.data import N_JOINTS, Robot
+from ..robot.data import Robot
 from ..robot.robot_file import load_robot, robot_file
 from .tomlcheck import Table, load_toml
 
@@ -139,19 +139,18 @@ def load_scene(path: Path | str) -> Scene:
     reserved = sorted(set(names) & RESERVED_NAMES)
     if reserved:
         raise top.fail("obstacles", f"{reserved[0]!r} names a joint-limit row, not an object: rename it")
-    reference = None
-    if top.has("reference"):
-        ref = top.table("reference")
-        theta_f = np.radians(ref.numbers("theta_f_deg", N_JOINTS))
-        reference = Reference(theta_f_rad=theta_f, obtained=ref.string("obtained", ""))
-        ref.done()
-    top.done()
-
     try:
         found = robot_file(robot_name, path.parent)
     except UserError as exc:
         raise top.fail("robot", str(exc)) from None
     robot = load_robot(found)
+    reference = None
+    if top.has("reference"):
+        ref = top.table("reference")
+        theta_f = robot.from_degrees(ref.numbers("theta_f_deg", robot.n_joints))  # a slide's in mm
+        reference = Reference(theta_f_rad=theta_f, obtained=ref.string("obtained", ""))
+        ref.done()
+    top.done()
     distance = float(np.linalg.norm(np.array(target.position_mm) - robot.shoulder_mm))
     if distance >= robot.reach_mm:
         metres = looks_like_metres((target, *obstacles))

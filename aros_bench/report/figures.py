@@ -57,8 +57,7 @@ TARGET_COLOUR = "#f28e2b"
 OBSTACLE_COLOUR = "#7f7f7f"
 COLLISION_COLOUR = "#d62728"
 PATH_COLOUR = "black"
-ARM_JOINTS = range(7)
-HAND_JOINTS = range(7, 11)
+HAND_JOINTS = range(7, 11)  # a Barrett hand's, on ARoS
 HAND_NAMES = {7: "θ8 spread", 8: "θ9 finger 1", 9: "θ10 finger 2", 10: "θ11 finger 3"}
 
 
@@ -99,7 +98,7 @@ class Snapshot:
     """What the scene draws of one posture: the arm chain, the fingers, the spheres."""
 
     chain: np.ndarray  # 3 × 4: shoulder, elbow, wrist, hand
-    fingers: tuple[np.ndarray, ...]  # per finger 3 × 4: hand, knuckle, distal, tip
+    fingers: tuple[np.ndarray, ...]  # per finger: hand, then its points (Barrett: knuckle, distal, tip)
     spheres: tuple[tuple[np.ndarray, float], ...]
 
 
@@ -108,8 +107,7 @@ def snapshots(body: Posture, count: int) -> list[Snapshot]:
     chain = np.stack([_coords(body.point(n), count) for n in ("shoulder", "elbow", "wrist", "hand")], axis=1)
     fingers = [
         np.stack(
-            [_coords(body.point("hand"), count)]
-            + [_coords(f[n], count) for n in ("knuckle", "distal", "tip")],
+            [_coords(body.point("hand"), count)] + [_coords(point, count) for point in f.values()],
             axis=1,
         )
         for f in body.fingers
@@ -238,7 +236,7 @@ def scene_figure(
         Patch(
             color=sphere_colour,
             alpha=0.25,
-            label=f"21 body spheres at τ = {worst_tau:.3f} (closest approach)",
+            label=f"{scene.robot.n_spheres} body spheres at τ = {worst_tau:.3f} (closest approach)",
         ),
         Line2D([], [], color=sphere_colour, lw=1.5, ls="--", label=f"links at τ = {worst_tau:.3f}"),
         Line2D([], [], color=PATH_COLOUR, lw=1.4, label="hand path H(τ)"),
@@ -284,34 +282,41 @@ def _mark_time(ax, data: Motion) -> None:
 def joints_figure(
     instance: Instance, theta_b: np.ndarray, label: str, stem: Path, data: Motion | None = None
 ) -> list[Path]:
-    """θ1…θ7 and θ8…θ11 (deg) over τ; returns [png, pdf]."""
+    """The arm's joints (ARoS: θ1…θ7) and the hand's (θ8…θ11; a parallel hand's travel in mm)
+    over τ, in degrees; returns [png, pdf]."""
     theta_b = check_instance(instance, theta_b)
     data = data or motion(instance, theta_b)
-    degrees = np.degrees(data.theta)
+    robot = instance.scene.robot
+    degrees = np.where(robot.prismatic[:, None], data.theta, np.degrees(data.theta))
     fig = Figure(figsize=(9.0, 7.0))
     arm, hand = fig.subplots(2, 1, sharex=True, height_ratios=(1.6, 1.0))
     colours = matplotlib.colormaps["tab10"](np.arange(10))
-    for j in ARM_JOINTS:
-        arm.plot(data.taus, degrees[j], color=colours[j], lw=1.6, label=f"θ{j + 1}")
-    spread_moves = bool(np.any(np.abs(degrees[7]) > 1e-9))
-    shown = [j for j in HAND_JOINTS if j != 7 or spread_moves]
-    styles = {7: "-", 8: "-", 9: "--", 10: ":"}
+    for j in range(robot.n_arm):
+        arm.plot(data.taus, degrees[j], color=colours[j % 10], lw=1.6, label=f"θ{j + 1}")
+    barrett = robot.hand.kind == "barrett"
+    if barrett:
+        spread_moves = bool(np.any(np.abs(degrees[7]) > 1e-9))
+        shown = [j for j in HAND_JOINTS if j != 7 or spread_moves]
+        styles, names = {7: "-", 8: "-", 9: "--", 10: ":"}, HAND_NAMES
+    else:
+        shown, spread_moves = list(range(robot.n_arm, robot.n_joints)), False
+        styles, names = dict.fromkeys(shown, "-"), dict.fromkeys(shown, "finger travel")
     for n, j in enumerate(shown):
-        hand.plot(data.taus, degrees[j], color=colours[n], lw=1.8, ls=styles[j], label=HAND_NAMES[j])
+        hand.plot(data.taus, degrees[j], color=colours[n], lw=1.8, ls=styles[j], label=names[j])
     low, high = float(degrees[shown].min()), float(degrees[shown].max())
     if high - low < 10.0:  # flat fingers stay flat on the page
         middle = (low + high) / 2
         hand.set_ylim(middle - 6.0, middle + 6.0)
-    for ax, what in ((arm, "arm joints"), (hand, "hand joints")):
+    for ax, what in ((arm, "arm joints (deg)"), (hand, "hand joints (deg)" if barrett else "fingers (mm)")):
         _mark_time(ax, data)
-        ax.set_ylabel(f"{what} (deg)")
+        ax.set_ylabel(what)
         ax.grid(True, lw=0.4, alpha=0.6)
         ax.ticklabel_format(axis="y", useOffset=False)
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8.5, frameon=False)
     hand.set_xlabel("normalised time τ = t/T")
     hand.set_xlim(0.0, 1.0)
     note = f"dotted line: t_b = {BOUNCE_TIME:g} (bounce posture)"
-    if not spread_moves:
+    if barrett and not spread_moves:
         note += "; θ8 (spread) = 0° throughout, not drawn"
     if data.clash.any():
         note += "; red band: some sphere inside an object"

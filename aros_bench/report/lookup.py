@@ -83,5 +83,7 @@ def record_instance(record: dict) -> tuple[Instance, np.ndarray]:
     if record.get("x") is None or record.get("theta_f") is None:
         raise UserError(f"{name}: the record has no point (status {record.get('status')})")
     scene = record_scene(record)
-    instance = resolve_instance(scene, "b", float(record["dt"]), list(np.degrees(record["theta_f"])))
+    instance = resolve_instance(
+        scene, "b", float(record["dt"]), list(scene.robot.to_degrees(record["theta_f"]))
+    )
     return instance, np.asarray(record["x"], dtype=float)

@@ -63,7 +63,8 @@ def clearance_text(instance: Instance) -> str:
 def margins_caption(instance: Instance) -> str:
     """The page's caption under the margins figure: which curve uses which clearance."""
     return (
-        "Clearance margins: per object, the smallest Σ(…)² over the 21 spheres. Solid: the model's "
+        f"Clearance margins: per object, the smallest Σ(…)² over the {instance.scene.robot.n_spheres} "
+        "spheres. Solid: the model's "
         f"clearances ({clearance_text(instance)}), which Pb's rows ask to be ≥ 1 at the grid's "
         "instants (and the certificate on all of [0, 1]); dashed: clearance 0, the dense check that "
         f"the text above quotes. Curves above {SHOWN_ABOVE:g} leave the top edge."
@@ -146,7 +147,7 @@ def margins_figure(
     ax.set_ylim(min(0.9, float(np.nanmin(curves.model)) - 0.05), SHOWN_ABOVE)
     ax.set_xlim(0.0, 1.0)
     ax.set_xlabel("normalised time τ = t/T")
-    ax.set_ylabel("smallest margin Σ(...)² over the 21 spheres")
+    ax.set_ylabel(f"smallest margin Σ(...)² over the {instance.scene.robot.n_spheres} spheres")
     ax.grid(True, lw=0.4, alpha=0.5)
     fig.legend(loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     ax.set_title(f"Clearance margins — {title(instance, label)}", fontsize=11)

@@ -47,8 +47,9 @@ def check_instance(instance: Instance, theta_b: np.ndarray) -> np.ndarray:
     if instance.part != "b" or instance.theta_f_rad is None or instance.grid is None:
         raise ValueError(f"{instance.name}: motion figures need a Pb instance (θf and a time grid)")
     theta_b = np.asarray(theta_b, dtype=float)
-    if theta_b.shape != (11,):
-        raise ValueError(f"θb must hold 11 joint angles, got shape {theta_b.shape}")
+    n = instance.scene.robot.n_joints
+    if theta_b.shape != (n,):
+        raise ValueError(f"θb must hold {n} joint values, got shape {theta_b.shape}")
     return theta_b
 
 

@@ -167,6 +167,7 @@ class Robot:
     source: Path
     sha256: str
     provenance: tuple[tuple[str, str], ...] = ()
+    static_spheres: tuple[LinkSphere, ...] = ()  # no joint moves them: not in the model
 
     @property
     def moving(self) -> tuple[Joint, ...]:
@@ -194,6 +195,27 @@ class Robot:
 
     def point_link(self, name: str) -> str:
         return dict(self.points)[name]
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Per posture entry: True where the joint slides (its value in mm, not rad)."""
+        arm = [j.kind == "prismatic" for j in self.moving]
+        return np.array(arm + [isinstance(self.hand, ParallelHand)] * self.hand.n_joints, dtype=bool)
+
+    @property
+    def objective_weights(self) -> np.ndarray:
+        """λ_k of Σ λ_k (θ0,k − θk)²: 1 (the paper's), and for a slide 1e−6, its travel counted in
+        metres: a fixed finger term of (29 mm)² would otherwise swamp the arm's rad²."""
+        return np.where(self.prismatic, 1e-6, 1.0)
+
+    def from_degrees(self, values: object) -> np.ndarray:
+        """A posture as files write it (deg; mm for a sliding joint) in rad (mm)."""
+        given = np.asarray(values, dtype=float)
+        return np.where(self.prismatic, given, np.radians(given))
+
+    def to_degrees(self, theta: object) -> np.ndarray:
+        given = np.asarray(theta, dtype=float)
+        return np.where(self.prismatic, given, np.degrees(given))
 
     @property
     def n_spheres(self) -> int:

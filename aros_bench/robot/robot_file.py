@@ -7,6 +7,7 @@ URDF's joints, as `aros-bench robot import` writes them). docs/model.md §13 des
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from pathlib import Path
@@ -242,7 +243,7 @@ def load_robot(path: Path) -> Robot:
     parts = _dh_robot(top) if arm.has("alpha_deg") else _chain_robot(top)
     top.done()
     lo, hi, home = parts.pop("limits")
-    return Robot(
+    robot = Robot(
         name=name,
         base_origin_mm=origin,
         base_rotation=rotation,
@@ -254,6 +255,33 @@ def load_robot(path: Path) -> Robot:
         provenance=given,
         **parts,
     )
+    return _without_static_spheres(robot)
+
+
+STATIC_SAMPLES, STATIC_TOL_MM = 16, 1e-9
+
+
+def _without_static_spheres(robot: Robot) -> Robot:
+    """The robot with the arm spheres no joint moves (a base's; one where axes cross) set apart:
+    a row on one could never change, so the model leaves them out and the scene checks them
+    (models/catalog.py). Found by moving every joint: a centre that stays put is static."""
+    from .kinematics import posture
+
+    if not any(isinstance(s, LinkSphere) for s in robot.arm_spheres):
+        return robot  # ARoS: every sphere moves
+    rng = np.random.default_rng(0)
+    thetas = rng.uniform(robot.theta_min_rad, robot.theta_max_rad, size=(STATIC_SAMPLES, robot.n_joints))
+    links = posture(robot, list(thetas.T)).links
+    static = []
+    for sphere in robot.arm_spheres:
+        if isinstance(sphere, LinkSphere):
+            centre = np.array(
+                [np.broadcast_to(v, STATIC_SAMPLES) for v in links[sphere.link].apply(sphere.centre_mm)]
+            )
+            if np.ptp(centre, axis=1).max() <= STATIC_TOL_MM:
+                static.append(sphere)
+    moving = tuple(s for s in robot.arm_spheres if s not in static)
+    return dataclasses.replace(robot, arm_spheres=moving, static_spheres=tuple(static))
 
 
 def robot_file(name: str, beside: Path | None) -> Path:

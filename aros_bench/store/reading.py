@@ -18,9 +18,9 @@ from typing import Any
 
 from ..errors import UserError
 from .records import FORMS, GRIDS, RECORDS_JSONL, Status
-from .view import record_key
+from .view import joint_count, record_key
 
-N_JOINTS = 11
+MAX_JOINTS = 64  # a record's posture lists one value per joint of its robot (ARoS: 11)
 REQUIRED_TEXT = ("run_id", "problem", "scene", "scene_file", "scene_sha256", "solver")
 OPTIONAL_TEXT = ("timestamp", "solver_version", "solver_status", "message", "engine", "robot", "robot_sha256")
 OPTIONAL_NUMBERS = (
@@ -126,7 +126,7 @@ def _number_or_null(value: Any) -> bool:
 
 
 def _joint_list(value: Any) -> bool:
-    return isinstance(value, list) and len(value) == N_JOINTS and all(_number(v) for v in value)
+    return isinstance(value, list) and 1 <= len(value) <= MAX_JOINTS and all(_number(v) for v in value)
 
 
 # (keys, may it be null?, test, what it must be)
@@ -138,7 +138,7 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
     (OPTIONAL_NUMBERS, True, _number, "a finite number"),
     (COUNTS, False, _count, "a whole number ≥ 0"),
     (OPTIONAL_COUNTS, True, _count, "a whole number ≥ 0"),
-    (JOINT_LISTS, True, _joint_list, f"{N_JOINTS} finite joint angles (rad)"),
+    (JOINT_LISTS, True, _joint_list, "finite joint values, one per joint (rad; mm for a slide)"),
     (("options",), False, lambda v: isinstance(v, dict), "a table of options"),
     (("evaluations",), True, lambda v: isinstance(v, dict), "a table"),
     (("dense_where", "certified_where"), True, _where, "a table {tau, sphere, object}"),
@@ -163,7 +163,7 @@ RULES: tuple[tuple[tuple[str, ...], bool, Callable[[Any], bool], str], ...] = (
         ("joint_excursion_rad",),
         True,
         lambda v: _joint_list(v) and all(e >= 0 for e in v),
-        f"{N_JOINTS} excursions ≥ 0 (rad)",
+        "excursions ≥ 0, one per joint",
     ),
     (("instants",), True, lambda v: isinstance(v, list) and all(_number(t) for t in v), "a list of instants"),
 )
@@ -177,7 +177,19 @@ def _check_values(data: dict) -> None:
                 continue
             shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
             raise BadRecord(key, f"expected {what}{' or null' if nullable else ''}, got {shown}")
+    _check_joint_counts(data)
     _check_grid(data)
+
+
+def _check_joint_counts(data: dict) -> None:
+    """Every posture list holds one value per joint of the record's robot (ARoS's 11 before schema 8)."""
+    count = joint_count(data)
+    for key in (*JOINT_LISTS, "joint_excursion_rad"):
+        value = data.get(key)
+        if isinstance(value, list) and count is not None and len(value) != count:
+            raise BadRecord(
+                key, f"expected {count} joint values (as the record's other postures), got {len(value)}"
+            )
 
 
 def _check_grid(data: dict) -> None:

@@ -15,7 +15,18 @@ from typing import Any, Self
 from ..models.feasibility import FEAS_TOL
 from .records import number_or_none, resume_key
 
-N_JOINTS = 11
+AROS_JOINTS = 11  # every record without `robot` (before schema 8) is ARoS's
+
+
+def joint_count(record: dict) -> int | None:
+    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 8,
+    else as its start point or θf lists them (None: neither is there)."""
+    if record.get("robot") is None:
+        return AROS_JOINTS
+    for key in ("start_x", "theta_f"):
+        if isinstance(record.get(key), list):
+            return len(record[key])
+    return None
 
 
 def _whole(value: object, default: int = 0) -> int:
@@ -103,7 +114,7 @@ class StoredRecord:
             jobs=_whole(record.get("jobs"), 1),
             scene_sha256=None if sha is None else str(sha),
             scene_file=None if scene_file is None else str(scene_file),
-            has_point=isinstance(x, list) and len(x) == N_JOINTS,
+            has_point=isinstance(x, list) and len(x) == joint_count(record),
         )
 
     def get(self, key: str, default: Any = None) -> Any:

@@ -21,7 +21,7 @@ from ..judge.independent import ends_violated
 from ..judge.reference import reference_final_posture, reference_table, replace_reference
 from ..models.catalog import resolve_scene
 from ..models.feasibility import objective_value
-from ..problem.generate import ROBOT, Candidate, draw_candidate, geometry_defect, scene_text
+from ..problem.generate import ROBOT, WORKSPACES, Candidate, draw_candidate, geometry_defect, scene_text
 from ..problem.instance import bounce_posture_instance, final_posture_instance
 from ..problem.motion import time_grid
 from ..problem.scene import load_scene
@@ -54,6 +54,7 @@ class KeptScene:
 class Suite:
     count: int
     seed: int
+    robot: str = ROBOT
     scenes: list[KeptScene] = field(default_factory=list)
     rejected: Counter[str] = field(default_factory=Counter)
 
@@ -79,9 +80,12 @@ def plural(count: int, word: str) -> str:
     return f"{count} {word}{'' if count == 1 else 's'}"
 
 
-def check_request(count: int, seed: int, out_dir: Path, force: bool) -> None:
+def check_request(count: int, seed: int, out_dir: Path, force: bool, robot: str = ROBOT) -> None:
     """Bad input, before anything is drawn or solved: a count outside 1 … MAX_SCENES, a negative
-    seed, an --out that is a file, not empty (without --force) or not writable."""
+    seed, a robot without a workspace to draw in, an --out that is a file, not empty (without
+    --force) or not writable."""
+    if robot not in WORKSPACES:
+        raise UserError(f"--robot {robot!r}: scenes are drawn for {', '.join(WORKSPACES)}")
     if not 1 <= count <= MAX_SCENES:
         raise UserError(f"--n must be between 1 and {MAX_SCENES:,}, got {count}")
     if seed < 0:
@@ -118,7 +122,9 @@ def _judge(candidate: Candidate, name: str, path: Path) -> tuple[str, KeptScene 
         return NO_POSTURE, None
     if ends_violated(bounce_posture_instance(scene, time_grid(CHECK_DT), solve.theta_f_rad)):
         return END_IN_TARGET, None
-    final = replace_reference(text, reference_table(solve.theta_f_rad, solve.obtained))
+    final = replace_reference(
+        text, reference_table(solve.theta_f_rad, solve.obtained, list(scene.robot.prismatic))
+    )
     path.write_text(final, encoding="utf-8")
     try:
         scene, _ = resolve_scene(None, path, "b")  # the loader's own check of [reference]
@@ -130,28 +136,36 @@ def _judge(candidate: Candidate, name: str, path: Path) -> tuple[str, KeptScene 
     return "", KeptScene(name, path.name, final, candidate, objective)
 
 
-def draw_suite(count: int, seed: int, out_dir: Path, progress: Callable[[str], None] | None = None) -> Suite:
+def draw_suite(
+    count: int,
+    seed: int,
+    out_dir: Path,
+    progress: Callable[[str], None] | None = None,
+    robot_name: str = ROBOT,
+) -> Suite:
     """Draw candidates from numpy.random.default_rng(seed) until `count` are kept (at most
     CANDIDATES_PER_SCENE · count of them, else UserError); writes nothing in `out_dir`."""
-    suite = Suite(count, seed)
+    suite = Suite(count, seed, robot_name)
+    workspace = WORKSPACES[robot_name]
     rng = np.random.default_rng(seed)
     width = max(3, len(str(count - 1)))
-    robot_path = robot_file(ROBOT, Path(out_dir))  # the robot the suite's files will load
+    robot_path = robot_file(robot_name, Path(out_dir))  # the robot the suite's files will load
     robot = load_robot(robot_path)
     with tempfile.TemporaryDirectory(prefix="aros-bench-suite-") as scratch:
-        shutil.copyfile(robot_path, Path(scratch) / f"{ROBOT}.toml")
+        shutil.copyfile(robot_path, Path(scratch) / f"{robot_name}.toml")
         while len(suite.scenes) < count:
             if suite.candidates >= CANDIDATES_PER_SCENE * count:
                 raise UserError(
                     f"stopped after {suite.candidates} candidates with {len(suite.scenes)} of {count} "
                     f"scenes kept ({suite.rejections()}); nothing written"
                 )
-            candidate = draw_candidate(rng, seed, suite.candidates)
+            candidate = draw_candidate(rng, seed, suite.candidates, workspace)
             number = f"{len(suite.scenes):0{width}d}"
             reason = geometry_defect(candidate, robot)
             kept = None
             if not reason:
-                reason, kept = _judge(candidate, f"S{number}", Path(scratch) / f"s{number}.toml")
+                name = f"{workspace.prefix}{number}"
+                reason, kept = _judge(candidate, name, Path(scratch) / f"s{number}.toml")
             if kept is None:
                 suite.rejected[reason] += 1
                 continue
@@ -161,8 +175,9 @@ def draw_suite(count: int, seed: int, out_dir: Path, progress: Callable[[str], N
     return suite
 
 
-def command_line(count: int, seed: int, out_dir: Path | str) -> str:
-    return f"aros-bench scenes generate --n {count} --seed {seed} --out {out_dir}"
+def command_line(count: int, seed: int, out_dir: Path | str, robot: str = ROBOT) -> str:
+    flag = "" if robot == ROBOT else f" --robot {robot}"
+    return f"aros-bench scenes generate --n {count} --seed {seed}{flag} --out {out_dir}"
 
 
 def readme_text(suite: Suite, out_dir: Path | str) -> str:
@@ -172,7 +187,7 @@ def readme_text(suite: Suite, out_dir: Path | str) -> str:
     lines = [
         "# Generated scenes",
         "",
-        f"Made by `{command_line(suite.count, suite.seed, out_dir)}` ({versions}).",
+        f"Made by `{command_line(suite.count, suite.seed, out_dir, suite.robot)}` ({versions}).",
         f"{plural(len(suite.scenes), 'scene')} kept of {plural(suite.candidates, 'candidate')} drawn from "
         f"numpy.random.default_rng({suite.seed}){rejected}.",
         "A candidate is kept when the reference Pa solve (ipopt, 16 starts) finds an optimal final",

@@ -77,8 +77,10 @@ def test_spheres_cover_every_collision_shape_of_the_urdf(panda, oracle):
     ours = posture(panda, list(thetas[k]))
     specs = [*panda.arm_spheres, *panda.finger_spheres]
     links = np.array([s.link for s in specs])
-    centres = np.array([c for c, _ in ours.spheres], dtype=float)
-    radii = np.array([r for _, r in ours.spheres])
+    static = [(ours.links[s.link].apply(s.centre_mm), s.radius_mm) for s in panda.static_spheres]
+    links = np.array([*links, *(s.link for s in panda.static_spheres)])  # the base's, which no joint moves
+    centres = np.array([c for c, _ in [*ours.spheres, *static]], dtype=float)
+    radii = np.array([r for _, r in [*ours.spheres, *static]])
     for shape, placed in shapes[k]:
         link = model.frames[shape.parentFrame].name
         kind = type(shape.geometry).__name__

@@ -75,4 +75,4 @@ def test_robot_list_names_both_robots():
     assert ran.code == 0
     lines = ran.out.splitlines()
     assert [line.split()[0] for line in lines] == ["aros", "panda"]
-    assert "example-robot-data 6.0.0" in lines[1] and "40 spheres" in lines[1]
+    assert "example-robot-data 6.0.0" in lines[1] and "32 spheres (+8 that no joint moves)" in lines[1]

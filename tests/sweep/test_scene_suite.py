@@ -186,7 +186,9 @@ def test_the_committed_suite_loads_with_references():
             generate.COMFORT * scene.robot.reach_mm
         )
         bottom = target.position_mm[2] - target.half_size_mm[2]
-        assert bottom in (generate.TABLE_Z_MM, generate.TABLE_Z_MM + generate.WHEEL_SUPPORT_MM), path
+        assert bottom in (generate.AROS.table_z_mm, generate.AROS.table_z_mm + generate.WHEEL_SUPPORT_MM), (
+            path
+        )
         assert len(scene.obstacles) <= 3
         end = bounce_posture_instance(scene, time_grid(0.1), scene.reference.theta_f_rad)
         assert ends_violated(end) == "", path  # θ0 and θf clear: Pb can hold in continuous time
