@@ -153,6 +153,7 @@ class CellGrid:
     columns: list[Column]
     cells: dict[tuple[str, Column], Cell]
     jobs: int  # the largest `jobs` among the records behind the table
+    robots: tuple[str, ...] = ("aros",)  # the robots of its records (a record before schema 8: ARoS)
 
     def cell(self, solver: str, column: Column) -> Cell:
         return self.cells[(solver, column)]
@@ -325,7 +326,8 @@ def _build(number: int, records: list[RecordView], starts: str) -> CellGrid:
                 c.best = within_tie(c.shown_if_eligible, low)
 
     jobs = highest_jobs(records)
-    return CellGrid(number, starts, solvers, list(columns.values()), cells, jobs)
+    robots = tuple(sorted({str(r.get("robot") or "aros") for r in records})) or ("aros",)
+    return CellGrid(number, starts, solvers, list(columns.values()), cells, jobs, robots)
 
 
 def cells(

@@ -142,7 +142,11 @@ def caption(table: CellGrid) -> str:
     span = _span(table.columns)
     which = "start 0" if table.starts == "first" else "each solver's best verified start"
     layout = ", cells Obj./CPU(sec.)" if table.number == 2 and table.columns else ""
-    return f"Numerical results for the {scale}-scale problems {span}{layout} ({which})".replace("  ", " ")
+    # ARoS's tables read as they always did; another robot is named (issue 26)
+    robot = "" if table.robots == ("aros",) else f" on {', '.join(table.robots)}"
+    return f"Numerical results for the {scale}-scale problems {span}{robot}{layout} ({which})".replace(
+        "  ", " "
+    )
 
 
 def footnotes(table: CellGrid) -> list[str]:
