@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
-from .records import FORMS, GRIDS, RECORDS_JSONL, Status
-from .view import joint_count, record_key
+from .records import FORMS, GRIDS, RECORDS_JSONL, Status, joint_count
+from .view import record_key
 
 MAX_JOINTS = 64  # a record's posture lists one value per joint of its robot (ARoS: 11)
 REQUIRED_TEXT = ("run_id", "problem", "scene", "scene_file", "scene_sha256", "solver")

@@ -274,13 +274,27 @@ def append_record(out_dir: Path, record: Record) -> None:
     append_line_atomic(out_dir / RECORDS_JSONL, record.to_json())
 
 
+AROS_JOINTS = 11  # every record without `robot` (before schema 8) is ARoS's
+
+
+def joint_count(record: dict) -> int | None:
+    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 8,
+    else as its start point or θf lists them (None: neither is there)."""
+    if record.get("robot") is None:
+        return AROS_JOINTS
+    for key in ("start_x", "theta_f"):
+        if isinstance(record.get(key), list):
+            return len(record[key])
+    return None
+
+
 def _flat(record: dict) -> dict:
     row = {}
     for key, value in record.items():
         if key in ("x", "theta_f") and isinstance(value, list):
             row.update({f"{key}{i + 1}": v for i, v in enumerate(value)})
         elif key in ("x", "theta_f"):
-            row.update({f"{key}{i + 1}": None for i in range(11)})
+            row.update({f"{key}{i + 1}": None for i in range(joint_count(record) or 11)})
         elif isinstance(value, dict | list):
             row[key] = json.dumps(value)
         else:

@@ -13,20 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Self
 
 from ..models.feasibility import FEAS_TOL
-from .records import number_or_none, resume_key
-
-AROS_JOINTS = 11  # every record without `robot` (before schema 8) is ARoS's
-
-
-def joint_count(record: dict) -> int | None:
-    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 8,
-    else as its start point or θf lists them (None: neither is there)."""
-    if record.get("robot") is None:
-        return AROS_JOINTS
-    for key in ("start_x", "theta_f"):
-        if isinstance(record.get(key), list):
-            return len(record[key])
-    return None
+from .records import joint_count, number_or_none, resume_key
 
 
 def _whole(value: object, default: int = 0) -> int:
