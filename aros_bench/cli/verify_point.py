@@ -19,7 +19,8 @@ from .options import parse_angles, path_option, problem_options
 @path_option(
     "--x",
     "x_file",
-    help="Joint angles (rad): all 11, or the free ones (Pa 7, Pb 10) in joint order; '#' comments.",
+    help="Joint values (rad; a slide's mm): all (ARoS 11), or the free ones (ARoS Pa 7, Pb 10) in joint "
+    "order; '#' comments.",
 )
 @click.option("--solver-name", default=None, help="Record the solver as outside:NAME (default: outside).")
 @click.option("--json", "as_json", is_flag=True, help="The record as one JSON line on stdout.")

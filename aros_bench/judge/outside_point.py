@@ -114,7 +114,7 @@ def read_x_file(path: Path) -> list[float]:
 
 
 def x_point(values: list[float], instance: Instance, where: str) -> OutsidePoint:
-    """11 joint angles, or the free ones in joint order (fixed joints at their values)."""
+    """Every joint's value (ARoS: 11), or the free ones in joint order (fixed joints at their values)."""
     free = instance.free_joints
     if len(values) == len(instance.start_rad):
         return OutsidePoint(np.array(values, dtype=float))
@@ -122,7 +122,8 @@ def x_point(values: list[float], instance: Instance, where: str) -> OutsidePoint
         return OutsidePoint(full_x(instance, np.array(values, dtype=float)))
     joints = ", ".join(f"θ{j}" for j in free)
     raise UserError(
-        f"{where}: expected 11 joint angles (rad) or the {len(free)} free ones of {instance.name} "
+        f"{where}: expected {len(instance.start_rad)} joint values (rad; mm for a slide) or the "
+        f"{len(free)} free ones of {instance.name} "
         f"({joints}), got {len(values)} values"
     )
 
