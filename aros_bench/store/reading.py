@@ -182,7 +182,7 @@ def _check_values(data: dict) -> None:
 
 
 def _check_joint_counts(data: dict) -> None:
-    """Every posture list holds one value per joint of the record's robot (ARoS's 11 before schema 8)."""
+    """Every posture list holds one value per joint of the record's robot (ARoS's 11 before schema 9)."""
     count = joint_count(data)
     for key in (*JOINT_LISTS, "joint_excursion_rad"):
         value = data.get(key)

@@ -274,11 +274,11 @@ def append_record(out_dir: Path, record: Record) -> None:
     append_line_atomic(out_dir / RECORDS_JSONL, record.to_json())
 
 
-AROS_JOINTS = 11  # every record without `robot` (before schema 8) is ARoS's
+AROS_JOINTS = 11  # every record without `robot` (before schema 9) is ARoS's
 
 
 def joint_count(record: dict) -> int | None:
-    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 8,
+    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 9,
     else as its start point or θf lists them (None: neither is there)."""
     if record.get("robot") is None:
         return AROS_JOINTS
