@@ -26,11 +26,11 @@ if TYPE_CHECKING:  # pandas loads when a table of records is written, not for ev
 
 RECORDS_JSONL = "records.jsonl"
 RECORDS_CSV = "records.csv"
-SCHEMA_VERSION = 8  # bumped when record keys change (1: the first build; 2: + schema_version;
+SCHEMA_VERSION = 9  # bumped when record keys change (1: the first build; 2: + schema_version;
 # 3: + check_s, eval_s, solver_s, engine; 4: + grid, certified, certified_min_margin, rounds,
 # working_set, instants, rows_final; 5: + perturbation, straightness, speed_peak_tau, speed_skew,
 # jerk_cost, joint_excursion_rad, time_limit_s; 6: + certified_where; 7: + plan_s, judge_s;
-# 8: + form, bound_contradicted, bound_trace)
+# 8: + form, bound_contradicted, bound_trace; 9: + robot, robot_sha256)
 GRIDS = ("fixed", "adaptive")
 FORMS = ("trig", "poly")  # the algebraic forms a solver may be handed (docs/global.md)
 HARNESS_PACKAGES = ("aros-bench", "pyomo", "casadi", "numpy", "scipy")  # what every solve runs on
@@ -189,6 +189,8 @@ class Record:
     form: str = "trig"  # "trig" | "poly": the algebraic form the solver was handed (docs/global.md)
     bound_contradicted: bool | None = None  # true: dual_bound above a verified objective of the run
     bound_trace: list | None = None  # [[s, primal, dual], …] of a global solver's progress (thinned)
+    robot: str | None = None  # the robot file's `name` (null: a record before schema 9, ARoS's)
+    robot_sha256: str | None = None  # the SHA-256 of the robot file's bytes
 
     def to_json(self) -> str:
         return json.dumps(clean(asdict(self)), allow_nan=False, sort_keys=False)
@@ -272,13 +274,27 @@ def append_record(out_dir: Path, record: Record) -> None:
     append_line_atomic(out_dir / RECORDS_JSONL, record.to_json())
 
 
+AROS_JOINTS = 11  # every record without `robot` (before schema 9) is ARoS's
+
+
+def joint_count(record: dict) -> int | None:
+    """How many joint values the record's postures hold: ARoS's 11 for a record before schema 9,
+    else as its start point or θf lists them (None: neither is there)."""
+    if record.get("robot") is None:
+        return AROS_JOINTS
+    for key in ("start_x", "theta_f"):
+        if isinstance(record.get(key), list):
+            return len(record[key])
+    return None
+
+
 def _flat(record: dict) -> dict:
     row = {}
     for key, value in record.items():
         if key in ("x", "theta_f") and isinstance(value, list):
             row.update({f"{key}{i + 1}": v for i, v in enumerate(value)})
         elif key in ("x", "theta_f"):
-            row.update({f"{key}{i + 1}": None for i in range(11)})
+            row.update({f"{key}{i + 1}": None for i in range(joint_count(record) or 11)})
         elif isinstance(value, dict | list):
             row[key] = json.dumps(value)
         else:

@@ -13,9 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Self
 
 from ..models.feasibility import FEAS_TOL
-from .records import number_or_none, resume_key
-
-N_JOINTS = 11
+from .records import joint_count, number_or_none, resume_key
 
 
 def _whole(value: object, default: int = 0) -> int:
@@ -103,7 +101,7 @@ class StoredRecord:
             jobs=_whole(record.get("jobs"), 1),
             scene_sha256=None if sha is None else str(sha),
             scene_file=None if scene_file is None else str(scene_file),
-            has_point=isinstance(x, list) and len(x) == N_JOINTS,
+            has_point=isinstance(x, list) and len(x) == joint_count(record),
         )
 
     def get(self, key: str, default: Any = None) -> Any:
