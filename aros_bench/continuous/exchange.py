@@ -3,10 +3,11 @@ any solver plugin (docs/continuous.md §1).
 
 Round 1 solves the starting grid. After each round the rows are scanned in τ (the one-point
 functions on τ = j/1000 and every instant in use), each local minimum of each row that is violated
-or nearly active is located precisely (golden section), and those (τ, sphere, object) rows join a
+or nearly active is located precisely (parabolic steps), and those (τ, sphere, object) rows join a
 working set that only grows; the next round re-solves, warm-started from the last point. The loop
-stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails
-(after one cold retry), when the time runs out, when nothing new is found, or at `max_rounds`.
+stops when the scan finds no row violated (the proof on all of [0, 1] is then the judgement's
+certificate, models/certificate.py, computed once, in judge/), when a round fails (after one cold
+retry), when the time runs out, when nothing new is found, or at `max_rounds`.
 The time is the job's CPU limit, spent by the whole loop (rounds, builds and scans): each round's
 solver gets what is left of it.
 """
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..models.certificate import CERTIFY_TOL, Certificate, certify
+from ..models.certificate import CERTIFY_TOL
 from ..models.feasibility import FEAS_TOL
 from ..models.margins import JOINT_HIGH, JOINT_LOW, Evaluate, RowKey, local_minima, object_names
 from ..models.pyomo_model import with_working_rows
@@ -58,8 +59,8 @@ class Rounds:
     build_s: float = 0.0
     check_s: float = 0.0
     eval_s: float | None = None
-    certificate: Certificate | None = None
-    stop: str = ""  # why the loop ended, when it was not a certificate
+    clean: bool = False  # the last round's scan found no row violated (the loop's own stop)
+    stop: str = ""  # why the loop ended, when it was not a clean scan
     timed_out: bool = False  # the job's time limit ended the loop
     solved_rows: int = 0  # the working-set rows (a prefix of keys) that x was solved with
     iterations: int | None = None  # summed over rounds
@@ -113,15 +114,15 @@ def new_rows(found: list[tuple[RowKey, float]], keys: list[RowKey]) -> list[RowK
 
 def fill_holes(
     instance: Instance,
-    evaluate: Evaluate,
+    margins: np.ndarray,
     taus: np.ndarray,
     found: list[tuple[RowKey, float]],
     held: list[RowKey],
 ) -> list[RowKey]:
     """Rows across each hole: where a clearance row is violated by more than HOLE, its minimum
     would only move within the hole, so rows go in every SPACING over the stretch of τ where the
-    row is below 1 (one exchange instead of a round per move)."""
-    margins, _ = evaluate(taus)
+    row is below 1 (one exchange instead of a round per move). `margins`: the scan's clearance
+    rows at `taus` (objects × spheres × len(taus))."""
     names = object_names(instance)
     chosen: list[RowKey] = []
     for key, value in found:
@@ -310,38 +311,30 @@ class Loop:
         return rounds
 
     def _stop(self, rounds: Rounds, added: list[RowKey], began: float) -> str | None:
-        """None: certified; "": go on; else why the loop ends uncertified."""
-        if rounds.certificate is not None and rounds.certificate.certified:
+        """None: the scan is clean; "": go on; else why the loop ends unproven."""
+        if rounds.clean:
             return None
         if not added:
-            return f"round {rounds.rounds} found no row to add, and the certificate fails"
+            return f"round {rounds.rounds} found no row to add, yet the scan finds a row violated"
         if rounds.rounds >= self.max_rounds:
-            return f"not certified after {rounds.rounds} rounds (the round limit)"
+            return f"not done after {rounds.rounds} rounds (the round limit)"
         if _cpu() - began >= self.limits.time_s:
             rounds.timed_out = True
             return f"the time limit ran out after {rounds.rounds} rounds"
         return ""
 
     def _exchange(self, rounds: Rounds, keys: list[RowKey]) -> list[RowKey]:
-        """The rows the next round needs (none when the point is certified)."""
+        """The rows the next round needs; rounds.clean when the scan finds no row violated (then
+        the loop ends: the proof is the judgement's certificate, judge/independent.py, which
+        would only repeat one computed here)."""
         assert rounds.x is not None
-        theta_b = full_x(self.prepared.instance, rounds.x)
-        evaluate: Evaluate = grid_rows(self.base, theta_b)
+        instance = self.prepared.instance
+        evaluate: Evaluate = grid_rows(self.base, full_x(instance, rounds.x))
         taus = scan_taus(keys, self.base.taus)
-        found = local_minima(self.prepared.instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD)
+        sampled = evaluate(taus)  # once: the minima and the holes read the same samples
+        found = local_minima(instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD, sampled)
+        rounds.clean = not _violated(found)
+        if rounds.clean:
+            return []
         added = new_rows(found, keys)
-        added += fill_holes(self.prepared.instance, evaluate, taus, found, [*keys, *added])
-        rounds.certificate = None
-        if not _violated(found):
-            hints = np.concatenate([self.base.taus, [k.tau for k in keys]])
-            rounds.certificate = certify(self.prepared.instance, theta_b, hints)
-            if rounds.certificate.certified:
-                return []
-            if not added:
-                where = rounds.certificate.where
-                near = np.clip(where.tau + np.array([-1e-3, 0.0, 1e-3]), 0.0, 1.0)
-                found = local_minima(self.prepared.instance, evaluate, np.unique(near), np.inf, np.inf)
-                added = new_rows(
-                    [(k, v) for k, v in found if k.object == where.object and k.sphere == where.sphere], keys
-                )
-        return added
+        return added + fill_holes(instance, sampled[0], taus, found, [*keys, *added])

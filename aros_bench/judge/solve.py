@@ -264,7 +264,7 @@ def solve_adaptive(
     held = rounds.keys[: rounds.solved_rows]  # the rows the kept point was solved with
     record.build_s = prepared.build_s + base_s + rounds.build_s
     record.cpu_s, record.wall_s = rounds.cpu_s, rounds.wall_s
-    record.plan_s = rounds.cpu_s + rounds.check_s  # the solves and the method's own scans, certificates
+    record.plan_s = rounds.cpu_s + rounds.check_s  # the solves and the method's own scans
     record.rounds, record.rows_final = rounds.rounds, rounds.rows_final
     record.rows_to_solver, record.M = rounds.rows_final, prepared.problem.M + len(held)
     record.working_set = [k.to_json() for k in held]

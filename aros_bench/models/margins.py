@@ -136,15 +136,21 @@ def _sampled(margins: np.ndarray, slacks: np.ndarray, rows: np.ndarray, at: np.n
 
 
 def local_minima(
-    instance: Instance, evaluate: Evaluate, taus: np.ndarray, below_margin: float, below_slack_rad: float
+    instance: Instance,
+    evaluate: Evaluate,
+    taus: np.ndarray,
+    below_margin: float,
+    below_slack_rad: float,
+    sampled: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[tuple[RowKey, float]]:
     """Every local minimum in τ of every row that is below the given level on the sample `taus`
-    (sorted, inside [0, 1]), refined by parabolic interpolation between its neighbours: (row, its value)."""
-    margins, slacks = evaluate(taus)
+    (sorted, inside [0, 1]), refined by parabolic interpolation between its neighbours: (row, its value).
+    `sampled`: evaluate(taus) when the caller already has it."""
+    margins, slacks = evaluate(taus) if sampled is None else sampled
     candidates = []  # (kind, i, j, sample index)
-    for kind, values, level in ((0, margins, below_margin), (1, slacks, below_slack_rad)):
-        inner = values[..., 1:-1]
-        is_min = (inner <= values[..., :-2]) & (inner <= values[..., 2:]) & (inner < level)
+    for kind, rows_at, level in ((0, margins, below_margin), (1, slacks, below_slack_rad)):
+        inner = rows_at[..., 1:-1]
+        is_min = (inner <= rows_at[..., :-2]) & (inner <= rows_at[..., 2:]) & (inner < level)
         for i, j, t in zip(*np.nonzero(is_min), strict=True):
             candidates.append((kind, int(i), int(j), int(t) + 1))
     if not candidates:
@@ -152,8 +158,8 @@ def local_minima(
     rows = np.array([c[:3] for c in candidates])
     at = np.array([c[3] for c in candidates])
     around = np.vstack([taus[at - 1], taus[at], taus[at + 1]])
-    sampled = np.vstack([_sampled(margins, slacks, rows, at + d) for d in (-1, 0, 1)])
-    best_tau, best = _parabolic(evaluate, rows, around, sampled)
+    values = np.vstack([_sampled(margins, slacks, rows, at + d) for d in (-1, 0, 1)])
+    best_tau, best = _parabolic(evaluate, rows, around, values)
     names = object_names(instance)
     found = []
     for (kind, i, j, _), tau, value in zip(candidates, best_tau, best, strict=True):

@@ -166,7 +166,7 @@ class Record:
     provenance: dict = field(default_factory=dict)
     schema_version: int = SCHEMA_VERSION  # a record without it is of version 1
     check_s: float | None = None  # CPU of our verification (dense check included; adaptive: + the loop's)
-    plan_s: float | None = None  # CPU a planner pays: cpu_s + the adaptive method's own scans, certificates
+    plan_s: float | None = None  # CPU a planner pays: cpu_s + the adaptive method's own scans
     judge_s: float | None = None  # CPU of the independent judgement alone (re-check, dense, certificate, …)
     eval_s: float | None = None  # CPU inside our callbacks, or the solver's evaluation statistic
     solver_s: float | None = None  # cpu_s − eval_s

@@ -191,3 +191,24 @@ def test_the_scans_minima_are_the_rows_own_minima(problem):
             assert abs(fine[np.argmin(row)] - key.tau) <= 2e-7, key  # the fine grid's own spacing: 1e-7
             checked += 1
     assert checked >= 5
+
+
+def test_the_certificate_is_computed_once_by_the_judgement(monkeypatch):
+    """The loop stops on a clean scan and leaves the proof to the judgement: one certificate per
+    adaptive solve (not the loop's and then the judgement's), and it proves the answer."""
+    import aros_bench.models.certificate as certificate
+    from aros_bench.judge.solve import solve_one
+    from aros_bench.nlp.prepared import prepare
+
+    calls, static_rows = [], certificate._static_rows  # every certify() starts there, however imported
+
+    def counted(instance, theta_b):
+        calls.append(theta_b)
+        return static_rows(instance, theta_b)
+
+    monkeypatch.setattr(certificate, "_static_rows", counted)
+    prepared = prepare(resolve_instance(resolve_scene("P1b", None, None)[0], "b", 0.1))
+    record = solve_one(prepared, "ipopt", None, 60.0, "test", grid="adaptive")
+    assert record.certified and record.rounds >= 2
+    assert len(calls) == 1 and np.allclose(calls[0], record.x)
+    assert record.plan_s is not None and record.judge_s is not None and record.plan_s >= record.cpu_s
