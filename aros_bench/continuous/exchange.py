@@ -28,11 +28,13 @@ from ..models.margins import JOINT_HIGH, JOINT_LOW, Evaluate, RowKey, local_mini
 from ..models.pyomo_model import with_working_rows
 from ..models.rows import WORKING_MARGIN, working_row_index
 from ..nlp.assembly import Extra, assemble, grid_rows
-from ..nlp.prepared import Prepared, full_x
+from ..nlp.prepared import Prepared, full_x, prepared_for
 from ..problem.instance import Instance
+from ..problem.motion import time_grid
 from ..solvers.base import Claim, Limits, Solver, SolveResult
 
 ADAPTIVE_DT = 0.1  # s: the starting grid when none is given
+FIRST_DT = 0.05  # s: round 1 solves this finer fixed grid when the starting grid is coarser
 MAX_ROUNDS = 30
 MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
 SCAN_POINTS = 1000  # τ = j/1000 between the instants in use
@@ -203,8 +205,19 @@ def process_cpu() -> float:
 _cpu = process_cpu
 
 
+def finer_grid(prepared: Prepared, first_dt: float | None) -> Prepared | None:
+    """The instance on the fixed grid Δ = first_dt, when that is finer than its own (else None);
+    prepared once per process."""
+    grid = prepared.instance.grid
+    if first_dt is None or grid is None or grid.dt <= first_dt * (1 + 1e-9):
+        return None
+    return prepared_for(dataclasses.replace(prepared.instance, grid=time_grid(first_dt)))
+
+
 class Loop:
-    """The exchange method for one solver, start and instance."""
+    """The exchange method for one solver, start and instance. With `first_dt` (finer than the
+    starting grid), round 1 solves that fixed grid; its answer is round 2's start, and the scan of
+    it seeds the working set (the later rounds are the starting grid plus the working set)."""
 
     def __init__(
         self,
@@ -213,6 +226,7 @@ class Loop:
         options: dict,
         limits: Limits,
         max_rounds: int,
+        first_dt: float | None = FIRST_DT,
     ):
         self.prepared = prepared
         self.base = prepared.assembly
@@ -220,6 +234,7 @@ class Loop:
         self.options = options
         self.limits = limits
         self.max_rounds = max_rounds
+        self.first_dt = first_dt
 
     def _nlp(self, keys: list[RowKey], x0: np.ndarray, last: SolveResult | None = None):
         """The round's NLP from x0; the last round's multipliers carried over (its rows are a prefix
@@ -270,8 +285,11 @@ class Loop:
         wall0, began = time.perf_counter(), _cpu()
         build0 = _cpu()
         keys: list[RowKey] = []
-        nlp = self._nlp(keys, start_free)
-        rounds = Rounds(None, None, keys, 0, nlp.m, self.base.engine, build_s=_cpu() - build0)
+        rounds = Rounds(None, None, keys, 0, 0, self.base.engine, build_s=_cpu() - build0)
+        x0 = self._first_round(rounds, start_free, began)
+        build0 = _cpu()
+        nlp = self._nlp(keys, start_free if x0 is None else x0)
+        rounds.rows_final, rounds.build_s = nlp.m, rounds.build_s + _cpu() - build0
         while True:
             rounds.rounds += 1
             result = self._solve_round(rounds, nlp, rounds.rounds, began)
@@ -309,6 +327,28 @@ class Loop:
             rounds.build_s += _cpu() - build0
         rounds.wall_s = time.perf_counter() - wall0
         return rounds
+
+    def _first_round(self, rounds: Rounds, start_free: np.ndarray, began: float) -> np.ndarray | None:
+        """Round 1 on the finer fixed grid (none: None): its point, with the working set seeded
+        (rounds.keys) by the rows its scan finds violated or nearly active. None when it has no
+        usable point: round 2 then starts from the job's start with no rows, as without it."""
+        build0 = _cpu()
+        finer = finer_grid(self.prepared, self.first_dt)
+        if finer is None:
+            return None
+        nlp = dataclasses.replace(finer.nlp, x0=np.asarray(start_free, dtype=float).copy())
+        rounds.build_s += _cpu() - build0
+        rounds.rounds += 1
+        result = self._solve_round(rounds, nlp, rounds.rounds, began)
+        if unusable(result, nlp):
+            return None
+        x = np.asarray(result.x, dtype=float)
+        check0 = _cpu()
+        rounds.x = x  # scanned on the starting grid's rows, as every round's point
+        rounds.keys.extend(self._exchange(rounds, []))
+        rounds.x, rounds.clean = None, False  # its rows are not the later rounds' rows
+        rounds.check_s += _cpu() - check0
+        return x
 
     def _stop(self, rounds: Rounds, added: list[RowKey], began: float) -> str | None:
         """None: the scan is clean; "": go on; else why the loop ends unproven."""
