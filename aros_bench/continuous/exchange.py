@@ -43,7 +43,7 @@ NEAR_SLACK_RAD = 1e-3
 SPACING = 1e-2  # … unless the working set holds that row within this distance in τ
 HOLE = 0.3  # a clearance row below 1 − this is a hole to fill, not a dip to pin
 SAME_TAU = 1e-9  # a row this close to one already held is that row
-NEIGHBOURS: tuple[float, ...] = (2e-3,)  # a drifting row gets twins this far either side
+NEIGHBOURS: tuple[float, ...] = (5e-4, 1e-3, 2e-3, 4e-3)  # a drifting row gets twins this far either side
 
 
 @dataclass
