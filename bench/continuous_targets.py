@@ -97,12 +97,20 @@ def report(before: dict, after: dict, fine: dict) -> None:
         f" {'after/before':>12} {'plan/f025 ≤ 1':>13} {'f/f005 ≤ 1.005':>14}"
     )
     quality_met = quality_cells = plan_met = plan_cells = 0
+    before_quality = before_plan = before_plan_cells = 0
     for problem in PROBLEMS:
         for solver in CERTIFYING:
             old, new = before.get((problem, solver)), after.get((problem, solver))
             if new is None:
                 continue
             old = old or {}
+            if old.get("certified"):
+                before_plan_cells += 1
+                old_plan = _ratio(old.get("plan_s"), old.get("fixed_025_cpu_s"))
+                before_plan += old_plan is not None and old_plan <= 1.0
+                if solver in QUALITY_SOLVERS and (solver, problem) not in QUALITY_LEFT_OUT:
+                    old_quality = _ratio(old.get("objective"), fine.get((problem, solver)))
+                    before_quality += old_quality is not None and old_quality <= OBJECTIVE_RATIO
             certified = bool(new["certified"])
             plan_ratio = _ratio(new["plan_s"], new["fixed_025_cpu_s"]) if certified else None
             if certified:
@@ -121,11 +129,20 @@ def report(before: dict, after: dict, fine: dict) -> None:
                 f" {_number(plan_ratio, 2):>13} {_number(objective_ratio, 4):>14}"
             )
     print()
-    print(f"plan_s ≤ the solver's fixed Δ = 0.025 cpu_s: {plan_met} of {plan_cells} certified cells")
     print(
-        f"objective ≤ {OBJECTIVE_RATIO} × fixed Δ = 0.005: {quality_met} of {quality_cells} cells"
-        " (target ≥ 9)"
+        f"plan_s ≤ the solver's fixed Δ = 0.025 cpu_s: after {plan_met} of {plan_cells} certified cells"
+        f" (before {before_plan} of {before_plan_cells}, against its own tree's fixed solve)"
     )
+    print(
+        f"objective ≤ {OBJECTIVE_RATIO} × fixed Δ = 0.005: after {quality_met} of {quality_cells} cells"
+        f" (before {before_quality}; target ≥ 9)"
+    )
+    for label, rows in (("before", before), ("after", after)):
+        certified = [r for r in rows.values() if r["certified"]]
+        print(
+            f"{label}: rounds {sum(r['rounds'] or 0 for r in certified)},"
+            f" rows {sum(r['rows_final'] or 0 for r in certified)} over {len(certified)} certified cells"
+        )
     print()
     print(f"{'problem':7} {'fastest certified plan_s: before':>32} {'after':>24}  target")
     for problem in PROBLEMS:
