@@ -331,9 +331,10 @@ class Loop:
     def _first_round(self, rounds: Rounds, start_free: np.ndarray, began: float) -> np.ndarray | None:
         """Round 1 on the finer fixed grid (none: None): its point, with the working set seeded
         (rounds.keys) by the rows its scan finds violated or nearly active. None when it has no
-        usable point: round 2 then starts from the job's start with no rows, as without it."""
+        usable point: round 2 then starts from the job's start with no rows, as without it. A
+        one-round limit solves the starting grid alone."""
         build0 = _cpu()
-        finer = finer_grid(self.prepared, self.first_dt)
+        finer = finer_grid(self.prepared, self.first_dt) if self.max_rounds > 1 else None
         if finer is None:
             return None
         nlp = dataclasses.replace(finer.nlp, x0=np.asarray(start_free, dtype=float).copy())

@@ -212,3 +212,39 @@ def test_the_certificate_is_computed_once_by_the_judgement(monkeypatch):
     assert record.certified and record.rounds >= 2
     assert len(calls) == 1 and np.allclose(calls[0], record.x)
     assert record.plan_s is not None and record.judge_s is not None and record.plan_s >= record.cpu_s
+
+
+def test_a_first_round_on_the_finer_grid_finds_the_fine_grids_basin():
+    """Round 1 on the fixed Δ = 0.05 grid (exchange.FIRST_DT) starts the loop where the fine grids
+    go: on P1b uno-filtersqp reaches the fixed Δ = 0.005 objective's basin (0.0122, results/continuous)
+    with it, and another one (0.0211) from the coarse round 1; both answers are certified."""
+    from aros_bench.continuous.exchange import FIRST_DT, Loop
+    from aros_bench.judge.independent import verify_point
+    from aros_bench.nlp.prepared import full_x, prepare
+    from aros_bench.solvers import registry
+    from aros_bench.solvers.base import Limits
+
+    prepared = prepare(resolve_instance(resolve_scene("P1b", None, None)[0], "b", 0.1))
+    solver = registry.get("uno-filtersqp")
+    objectives = {}
+    for first_dt in (FIRST_DT, None):
+        rounds = Loop(prepared, solver, solver.options.defaults, Limits(time_s=60.0), 30, first_dt).solve(
+            prepared.nlp.x0
+        )
+        held = rounds.keys[: rounds.solved_rows]
+        instants = np.array(sorted({*prepared.assembly.taus.tolist(), *(k.tau for k in held)}))
+        check = verify_point(prepared.instance, full_x(prepared.instance, rounds.x), held, instants)
+        assert check.certificate is not None and check.certificate.certified, first_dt
+        objectives[first_dt] = check.objective
+    assert objectives[FIRST_DT] < 0.013 < 0.02 < objectives[None], objectives
+
+
+def test_one_round_is_one_round():
+    """max_rounds = 1 solves the starting grid once: no finer round 1 before it."""
+    from aros_bench.judge.solve import solve_one
+    from aros_bench.nlp.prepared import prepare
+
+    prepared = prepare(resolve_instance(resolve_scene("P1b", None, None)[0], "b", 0.1))
+    record = solve_one(prepared, "uno-filtersqp", None, 60.0, "test", grid="adaptive", max_rounds=1)
+    assert record.rounds == 1 and record.rows_final == prepared.nlp.m
+    assert record.certified is False and "round limit" in record.message
