@@ -6,8 +6,9 @@ Both trees — the package at --baseline (checked out with `git archive`) and th
 bench/continuous_child.py in a child process each, one after the other on the same machine: per Pb
 and solver, the adaptive exchange method from Δ = 0.1 (start 0) and the fixed Δ = 0.025 solve, the
 least of `--repeats` each. It prints, per problem and solver, before and after: planning CPU
-(`plan_s`: the solves plus the method's own scans and certificates, never the judgement), rounds,
-rows, objective; after/before; and the targets:
+(`plan_s`: the solves plus the method's own scans — and, in trees before the loop stopped on a clean
+scan, its certificates — never the judgement), rounds, rows, objective; after/before; and the
+targets:
 
 - plan_s ≤ the same solver's fixed Δ = 0.025 cpu_s (every solver that certifies);
 - objective ≤ 1.005 × the same solver's fixed Δ = 0.005 objective, from the committed run
