@@ -3,10 +3,11 @@ any solver plugin (docs/continuous.md §1).
 
 Round 1 solves the starting grid. After each round the rows are scanned in τ (the one-point
 functions on τ = j/1000 and every instant in use), each local minimum of each row that is violated
-or nearly active is located precisely (golden section), and those (τ, sphere, object) rows join a
+or nearly active is located precisely (parabolic steps), and those (τ, sphere, object) rows join a
 working set that only grows; the next round re-solves, warm-started from the last point. The loop
-stops when the certificate (models/certificate.py) proves every row on [0, 1], when a round fails
-(after one cold retry), when the time runs out, when nothing new is found, or at `max_rounds`.
+stops when the scan finds no row violated (the proof on all of [0, 1] is then the judgement's
+certificate, models/certificate.py, computed once, in judge/), when a round fails (after one cold
+retry), when the time runs out, when nothing new is found, or at `max_rounds`.
 The time is the job's CPU limit, spent by the whole loop (rounds, builds and scans): each round's
 solver gets what is left of it.
 """
@@ -21,17 +22,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..models.certificate import CERTIFY_TOL, Certificate, certify
+from ..models.certificate import CERTIFY_TOL
 from ..models.feasibility import FEAS_TOL
 from ..models.margins import JOINT_HIGH, JOINT_LOW, Evaluate, RowKey, local_minima, object_names
 from ..models.pyomo_model import with_working_rows
 from ..models.rows import WORKING_MARGIN, working_row_index
 from ..nlp.assembly import Extra, assemble, grid_rows
-from ..nlp.prepared import Prepared, full_x
+from ..nlp.prepared import Prepared, full_x, prepared_for
 from ..problem.instance import Instance
+from ..problem.motion import time_grid
 from ..solvers.base import Claim, Limits, Solver, SolveResult
 
 ADAPTIVE_DT = 0.1  # s: the starting grid when none is given
+FIRST_DT = 0.05  # s: round 1 solves this finer fixed grid when the starting grid is coarser
 MAX_ROUNDS = 30
 MAX_ROUNDS_LIMIT = 1000  # more is not a round limit but a typo
 SCAN_POINTS = 1000  # τ = j/1000 between the instants in use
@@ -40,7 +43,7 @@ NEAR_SLACK_RAD = 1e-3
 SPACING = 1e-2  # … unless the working set holds that row within this distance in τ
 HOLE = 0.3  # a clearance row below 1 − this is a hole to fill, not a dip to pin
 SAME_TAU = 1e-9  # a row this close to one already held is that row
-NEIGHBOURS: tuple[float, ...] = (2e-3,)  # a drifting row gets twins this far either side
+NEIGHBOURS: tuple[float, ...] = (5e-4, 1e-3, 2e-3, 4e-3)  # a drifting row gets twins this far either side
 
 
 @dataclass
@@ -58,8 +61,8 @@ class Rounds:
     build_s: float = 0.0
     check_s: float = 0.0
     eval_s: float | None = None
-    certificate: Certificate | None = None
-    stop: str = ""  # why the loop ended, when it was not a certificate
+    clean: bool = False  # the last round's scan found no row violated (the loop's own stop)
+    stop: str = ""  # why the loop ended, when it was not a clean scan
     timed_out: bool = False  # the job's time limit ended the loop
     solved_rows: int = 0  # the working-set rows (a prefix of keys) that x was solved with
     iterations: int | None = None  # summed over rounds
@@ -113,15 +116,15 @@ def new_rows(found: list[tuple[RowKey, float]], keys: list[RowKey]) -> list[RowK
 
 def fill_holes(
     instance: Instance,
-    evaluate: Evaluate,
+    margins: np.ndarray,
     taus: np.ndarray,
     found: list[tuple[RowKey, float]],
     held: list[RowKey],
 ) -> list[RowKey]:
     """Rows across each hole: where a clearance row is violated by more than HOLE, its minimum
     would only move within the hole, so rows go in every SPACING over the stretch of τ where the
-    row is below 1 (one exchange instead of a round per move)."""
-    margins, _ = evaluate(taus)
+    row is below 1 (one exchange instead of a round per move). `margins`: the scan's clearance
+    rows at `taus` (objects × spheres × len(taus))."""
     names = object_names(instance)
     chosen: list[RowKey] = []
     for key, value in found:
@@ -202,8 +205,19 @@ def process_cpu() -> float:
 _cpu = process_cpu
 
 
+def finer_grid(prepared: Prepared, first_dt: float | None) -> Prepared | None:
+    """The instance on the fixed grid Δ = first_dt, when that is finer than its own (else None);
+    prepared once per process."""
+    grid = prepared.instance.grid
+    if first_dt is None or grid is None or grid.dt <= first_dt * (1 + 1e-9):
+        return None
+    return prepared_for(dataclasses.replace(prepared.instance, grid=time_grid(first_dt)))
+
+
 class Loop:
-    """The exchange method for one solver, start and instance."""
+    """The exchange method for one solver, start and instance. With `first_dt` (finer than the
+    starting grid), round 1 solves that fixed grid; its answer is round 2's start, and the scan of
+    it seeds the working set (the later rounds are the starting grid plus the working set)."""
 
     def __init__(
         self,
@@ -212,6 +226,7 @@ class Loop:
         options: dict,
         limits: Limits,
         max_rounds: int,
+        first_dt: float | None = FIRST_DT,
     ):
         self.prepared = prepared
         self.base = prepared.assembly
@@ -219,6 +234,7 @@ class Loop:
         self.options = options
         self.limits = limits
         self.max_rounds = max_rounds
+        self.first_dt = first_dt
 
     def _nlp(self, keys: list[RowKey], x0: np.ndarray, last: SolveResult | None = None):
         """The round's NLP from x0; the last round's multipliers carried over (its rows are a prefix
@@ -269,8 +285,11 @@ class Loop:
         wall0, began = time.perf_counter(), _cpu()
         build0 = _cpu()
         keys: list[RowKey] = []
-        nlp = self._nlp(keys, start_free)
-        rounds = Rounds(None, None, keys, 0, nlp.m, self.base.engine, build_s=_cpu() - build0)
+        rounds = Rounds(None, None, keys, 0, 0, self.base.engine, build_s=_cpu() - build0)
+        x0 = self._first_round(rounds, start_free, began)
+        build0 = _cpu()
+        nlp = self._nlp(keys, start_free if x0 is None else x0)
+        rounds.rows_final, rounds.build_s = nlp.m, rounds.build_s + _cpu() - build0
         while True:
             rounds.rounds += 1
             result = self._solve_round(rounds, nlp, rounds.rounds, began)
@@ -309,39 +328,54 @@ class Loop:
         rounds.wall_s = time.perf_counter() - wall0
         return rounds
 
+    def _first_round(self, rounds: Rounds, start_free: np.ndarray, began: float) -> np.ndarray | None:
+        """Round 1 on the finer fixed grid (none: None): its point, with the working set seeded
+        (rounds.keys) by the rows its scan finds violated or nearly active. None when it has no
+        usable point: round 2 then starts from the job's start with no rows, as without it. A
+        one-round limit solves the starting grid alone."""
+        build0 = _cpu()
+        finer = finer_grid(self.prepared, self.first_dt) if self.max_rounds > 1 else None
+        if finer is None:
+            return None
+        nlp = dataclasses.replace(finer.nlp, x0=np.asarray(start_free, dtype=float).copy())
+        rounds.build_s += _cpu() - build0
+        rounds.rounds += 1
+        result = self._solve_round(rounds, nlp, rounds.rounds, began)
+        if unusable(result, nlp):
+            return None
+        x = np.asarray(result.x, dtype=float)
+        check0 = _cpu()
+        rounds.x = x  # scanned on the starting grid's rows, as every round's point
+        rounds.keys.extend(self._exchange(rounds, []))
+        rounds.x, rounds.clean = None, False  # its rows are not the later rounds' rows
+        rounds.check_s += _cpu() - check0
+        return x
+
     def _stop(self, rounds: Rounds, added: list[RowKey], began: float) -> str | None:
-        """None: certified; "": go on; else why the loop ends uncertified."""
-        if rounds.certificate is not None and rounds.certificate.certified:
+        """None: the scan is clean; "": go on; else why the loop ends unproven."""
+        if rounds.clean:
             return None
         if not added:
-            return f"round {rounds.rounds} found no row to add, and the certificate fails"
+            return f"round {rounds.rounds} found no row to add, yet the scan finds a row violated"
         if rounds.rounds >= self.max_rounds:
-            return f"not certified after {rounds.rounds} rounds (the round limit)"
+            return f"not done after {rounds.rounds} rounds (the round limit)"
         if _cpu() - began >= self.limits.time_s:
             rounds.timed_out = True
             return f"the time limit ran out after {rounds.rounds} rounds"
         return ""
 
     def _exchange(self, rounds: Rounds, keys: list[RowKey]) -> list[RowKey]:
-        """The rows the next round needs (none when the point is certified)."""
+        """The rows the next round needs; rounds.clean when the scan finds no row violated (then
+        the loop ends: the proof is the judgement's certificate, judge/independent.py, which
+        would only repeat one computed here)."""
         assert rounds.x is not None
-        theta_b = full_x(self.prepared.instance, rounds.x)
-        evaluate: Evaluate = grid_rows(self.base, theta_b)
+        instance = self.prepared.instance
+        evaluate: Evaluate = grid_rows(self.base, full_x(instance, rounds.x))
         taus = scan_taus(keys, self.base.taus)
-        found = local_minima(self.prepared.instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD)
+        sampled = evaluate(taus)  # once: the minima and the holes read the same samples
+        found = local_minima(instance, evaluate, taus, 1.0 + NEAR_MARGIN, NEAR_SLACK_RAD, sampled)
+        rounds.clean = not _violated(found)
+        if rounds.clean:
+            return []
         added = new_rows(found, keys)
-        added += fill_holes(self.prepared.instance, evaluate, taus, found, [*keys, *added])
-        rounds.certificate = None
-        if not _violated(found):
-            hints = np.concatenate([self.base.taus, [k.tau for k in keys]])
-            rounds.certificate = certify(self.prepared.instance, theta_b, hints)
-            if rounds.certificate.certified:
-                return []
-            if not added:
-                where = rounds.certificate.where
-                near = np.clip(where.tau + np.array([-1e-3, 0.0, 1e-3]), 0.0, 1.0)
-                found = local_minima(self.prepared.instance, evaluate, np.unique(near), np.inf, np.inf)
-                added = new_rows(
-                    [(k, v) for k, v in found if k.object == where.object and k.sphere == where.sphere], keys
-                )
-        return added
+        return added + fill_holes(instance, sampled[0], taus, found, [*keys, *added])
