@@ -44,6 +44,14 @@ def test_a_global_row_solves_the_poly_form_and_the_judge_sees_theta(name, p1a_pr
     assert times == sorted(times) and times[-1] <= SHORT_S + 5.0
 
 
+def test_a_record_made_without_a_solve_counts_the_rows_of_the_form(p1a_prepared):
+    from aros_bench.judge.solve import base_record
+
+    lost = base_record(p1a_prepared, "scip-global", "test")  # as a sweep writes a worker lost to its limit
+    assert (lost.form, lost.rows_to_solver) == ("poly", p1a_prepared.poly.nlp.m)
+    assert base_record(p1a_prepared, "ipopt", "test").rows_to_solver == p1a_prepared.nlp.m
+
+
 @pytest.mark.parametrize("name", GLOBAL_ROWS)
 def test_a_pb_is_skipped_by_a_global_row(name, p1a_prepared):
     installed(name)
