@@ -29,7 +29,7 @@ docs:
 
 # Each committed run's page, generated from its records (results/<run>/README.md; no figures).
 results-pages:
-	for run in paper continuous robustness suite global; do \
+	for run in paper continuous robustness suite global global-suite; do \
 	  $(BIN)/aros-bench report results/$$run --no-figures --force --out results/$$run/README.md && \
 	  rm -f results/$$run/README.html; \
 	done

@@ -5,7 +5,7 @@ import pytest
 from support.cli import aros
 from support.paths import REPO
 
-RUNS = ("paper", "continuous", "robustness", "suite")
+RUNS = ("paper", "continuous", "robustness", "suite", "global", "global-suite")
 
 
 @pytest.mark.parametrize("run", RUNS)
