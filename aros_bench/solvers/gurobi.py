@@ -16,9 +16,9 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
 - `incumbent = true` hands Gurobi the scene's verified reference posture, lifted, as its start.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
-- **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi: it
-  allows models of up to 2000 variables and rows, and nonlinear models of up to 200 variables (what
-  the prototype found), which a lifted Pa (55) fits. Anything larger is refused by the license:
+- **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi ("solve
+  problems of limited size", its PyPI page); issue 25's prototype found it takes nonlinear models
+  of up to 200 variables, which a lifted Pa (55) fits. Anything larger is refused by the license:
   the record is skipped (‡) with Gurobi's words as its message. Research at scale needs an academic
   or commercial license (GRB_LICENSE_FILE), which gurobipy picks up unchanged.
 - The trig model (a Pb, or any NLP without polynomial rows) is refused: skipped (‡).
