@@ -80,7 +80,7 @@ def base_record(
         N_T=steps.n_steps if steps else None,
         n_vars=prepared.problem.n_vars,
         M=prepared.problem.M,
-        rows_to_solver=_rows_to_solver(prepared, form),
+        rows_to_solver=prepared.rows_for(form),  # a record written without a solve says it too
         solver=solver,
         solver_version=None,
         options=options or {},
@@ -114,14 +114,6 @@ def base_record(
         perturbation=perturbation,
         form=form,
     )
-
-
-def _rows_to_solver(prepared: Prepared, form: str) -> int:
-    """The rows the solver is handed: the poly form's (lifting rows included) for a Pa of a poly row,
-    so that a record written without a solve (a worker lost to its limit) says what it would be."""
-    if form == "poly" and prepared.instance.part == "a":
-        return prepared.poly.nlp.m
-    return prepared.nlp.m
 
 
 def _form_of(solver: str) -> str:
@@ -214,7 +206,6 @@ def solve_one(
     if grid == "adaptive":
         return solve_adaptive(prepared, record, solver, options, limits, start_free, max_rounds)
     nlp = prepared.nlp_for(solver.form, start_free)
-    record.rows_to_solver = nlp.m  # the poly form's rows include its lifting rows; M stays the model's
     form_s = prepared.poly.build_s if solver.form == "poly" else 0.0
     try:
         with interrupts_reraised():

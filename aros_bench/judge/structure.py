@@ -51,9 +51,7 @@ def working_rows(record: dict, instance: Instance) -> tuple[list[RowKey], list[s
 
 def _counts(record: dict, prepared: Prepared, rows: list[RowKey]) -> list[str]:
     """M, rows_to_solver and n_vars, and for adaptive the loop's own counts."""
-    base_m, base_rows = prepared.problem.M, prepared.nlp.m
-    if record.get("form") == "poly" and prepared.instance.part == "a":
-        base_rows = prepared.poly.nlp.m  # the lifted QCQP's rows (docs/global.md)
+    base_m, base_rows = prepared.problem.M, prepared.rows_for(str(record.get("form") or "trig"))
     problems = []
     if record["n_vars"] != prepared.problem.n_vars:
         problems.append(f"n_vars {record['n_vars']}, but the instance has {prepared.problem.n_vars}")

@@ -40,6 +40,13 @@ class Prepared:
             self._poly = poly_form(self.instance, self.nlp.var_names)
         return self._poly
 
+    def rows_for(self, form: str) -> int:
+        """The rows a solver of this form is handed: the poly NLP's (its lifting rows included) for
+        a Pa, else the trig NLP's (a poly row skips a Pb, whose record counts the trig rows)."""
+        if form == "poly" and self.instance.part == "a":
+            return self.poly.nlp.m
+        return self.nlp.m
+
     def nlp_for(self, form: str, start_free: np.ndarray) -> CompiledNLP:
         """The NLP a solver of this form is handed, from the start `start_free` (the trig form's
         free joints, rad): the trig NLP itself, or the poly NLP from the lifted start."""

@@ -57,11 +57,19 @@ def _key(view: RecordView) -> InstanceKey:
     return (view.problem, view.scene_sha256)
 
 
+def judged_pa(records: list[RecordView]) -> tuple[list[RecordView], set[int]]:
+    """The Pa records (scenes told apart) and the ids of those whose dual bound is contradicted."""
+    pa = [r for r in distinguish_scenes(records) if r.part == "a"]
+    return pa, {id(c.record.raw) for c in contradictions(pa, pa)}
+
+
 def proofs(records: list[RecordView]) -> dict[InstanceKey, Proof]:
     """Every Pa instance of the records with a verified point or a dual bound, in record order."""
-    pa = [r for r in distinguish_scenes(records) if r.part == "a"]
+    return _proofs(*judged_pa(records))
+
+
+def _proofs(pa: list[RecordView], refuted: set[int]) -> dict[InstanceKey, Proof]:
     best = {(k[0][0], k[1]): v for k, v in best_verified(pa).items()}
-    refuted = {id(c.record.raw) for c in contradictions(pa, pa)}
     bounds: dict[InstanceKey, tuple[float, str]] = {}
     for view in pa:
         bound = number_or_none(view.get("dual_bound"))
@@ -140,12 +148,11 @@ class GlobalTableSpec(RecordTable[GlobalModel]):
     def build(self, records: list[RecordView], starts: str) -> GlobalModel:
         import pandas as pd
 
-        pa = [r for r in distinguish_scenes(records) if r.part == "a"]
-        refuted = {id(c.record.raw) for c in contradictions(pa, pa)}
+        pa, refuted = judged_pa(records)  # once, for the proofs and the traces
         traced = [r for r in pa if r.get("bound_trace") is not None and r.start == 0 and r.repeat == 0]
         solvers = solver_order(dict.fromkeys(r.solver for r in traced))
         rows = []
-        for key, proof in proofs(records).items():
+        for key, proof in _proofs(pa, refuted).items():
             row: dict[str, object] = {
                 "problem": proof.problem,
                 "objective": proof.objective,
