@@ -27,12 +27,14 @@ lint:
 docs:
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir .cache/site
 
-# Each committed run's page, generated from its records (results/<run>/README.md; no figures).
+# Each committed run's page, generated from its records (results/<run>/README.md; no figures), and
+# the tables of results/robots.md, each from the command it names (scripts/generated_blocks.py).
 results-pages:
-	for run in paper continuous robustness suite global global-suite; do \
+	for run in paper continuous robustness suite global global-suite panda panda-suite; do \
 	  $(BIN)/aros-bench report results/$$run --no-figures --force --out results/$$run/README.md && \
 	  rm -f results/$$run/README.html; \
 	done
+	$(BIN)/python scripts/generated_blocks.py results/robots.md
 
 clean:
 	rm -rf .cache build dist *.egg-info .pytest_cache .ruff_cache

@@ -165,14 +165,15 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, form, out, f
 
 
 @cli.command("table")
-@click.argument("run_dir", type=click.Path(path_type=Path))
+@click.argument("run_dirs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option(
     "--table",
     "which",
-    type=click.Choice(["1", "2", "3", "4", "stats", "motion", "global"]),
+    type=click.Choice(["1", "2", "3", "4", "stats", "motion", "global", "robots"]),
     default=None,
     help="Default: 1 and 2; 3 = continuous time; 4 or stats = verdicts over starts (Table 4); "
-    "motion = human-likeness of each Pb motion; global = Pa's best objective, bound and gap.",
+    "motion = human-likeness of each Pb motion; global = Pa's best objective, bound and gap; "
+    "robots = each robot's solver ranking side by side.",
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["markdown", "csv", "latex"]), default="markdown", show_default=True
@@ -185,9 +186,9 @@ def export_command(problem, scene_file, part, dt, theta_f_deg, fmt, form, out, f
     help="Start 0 only, or each solver's best verified start.",
 )
 @record_filters
-def table_command(run_dir, which, fmt, starts, only_problems, only_solvers) -> None:
+def table_command(run_dirs, which, fmt, starts, only_problems, only_solvers) -> None:
     """Tables 1–2 of the paper (Table 3: Pb in continuous time; stats: verdict statistics; motion:
-    human-likeness) from a run directory's records."""
+    human-likeness; robots: rankings per robot) from the records of one run directory or several."""
     from ..report.tables import render, starts_refusal
     from ..store.reading import read_run_records
 
@@ -195,11 +196,11 @@ def table_command(run_dir, which, fmt, starts, only_problems, only_solvers) -> N
     refusal = starts_refusal(which, starts)
     if refusal:
         raise UserError(refusal)
-    records = kept_records(read_run_records(run_dir), only_problems, only_solvers)
+    read = [record for run_dir in run_dirs for record in read_run_records(run_dir)]
+    records = kept_records(read, only_problems, only_solvers)
     if starts == "best" and max((r.get("start") or 0 for r in records), default=0) == 0:
-        click.echo(
-            f"note: {run_dir} has one start per solve (start 0): --starts best shows start 0", err=True
-        )
+        shown = ", ".join(str(run_dir) for run_dir in run_dirs)
+        click.echo(f"note: {shown} has one start per solve (start 0): --starts best shows start 0", err=True)
     table = int(which) if which in ("1", "2", "3") else which
     click.echo(render(records, table=table, fmt=fmt, starts=starts))
 

@@ -4,7 +4,9 @@ holds a point (repeat 0 only: a repeat re-times the same solve).
 Columns: problem, Δ and grid, solver, start (with "pk" for a perturbed copy k of start 0), status,
 collision-free on the dense check, straightness (path length / distance), τ of the speed peak,
 speed skew, jerk cost in m²/s⁵ (the record keeps mm²/s⁵; 1 m² = 10⁶ mm²) and the largest joint
-excursion in degrees with its joint. CSV keeps the record's units and all 11 excursions (rad). The
+excursion in degrees with its joint, over the revolute joints (a sliding joint's excursion is in mm:
+the Panda's fingers, issue 26). CSV keeps the record's units and every joint's excursion (rad, mm for
+a sliding joint; ARoS's 11 columns, more for a robot with more joints). The
 note under the table gives the minimum-jerk reference values and what human reaching looks like.
 `MOTION`, a spec of report/spec.py, writes it.
 """
@@ -12,6 +14,8 @@ note under the table gives the minimum-jerk reference values and what human reac
 from __future__ import annotations
 
 import math
+from functools import cache
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..judge.record_view import Records, RecordView, grid_label
@@ -25,7 +29,7 @@ from .spec import Block, RecordTable
 if TYPE_CHECKING:  # pandas loads when the table is built, not with the registry of tables
     import pandas as pd
 
-N_JOINTS = 11
+N_JOINTS = 11  # ARoS's: the CSV's excursion columns at least
 METRICS = ("straightness", "speed_peak_tau", "speed_skew", "jerk_cost")
 COLUMNS = (
     "Problem",
@@ -53,8 +57,13 @@ CSV_COLUMNS = (
     *METRICS,
     "excursion_max_deg",
     "excursion_joint",
-    *(f"joint_excursion_rad{k}" for k in range(1, N_JOINTS + 1)),
 )
+
+
+def excursion_columns(count: int) -> tuple[str, ...]:
+    return tuple(f"joint_excursion_rad{k}" for k in range(1, max(count, N_JOINTS) + 1))
+
+
 NOTES = (
     "Straightness - hand-path length over the straight-line distance ‖H(1) − H(0)‖ (1 = straight); "
     "Peak τ - when the hand is fastest (fraction of T); Skew - skewness of the hand-speed profile "
@@ -65,10 +74,28 @@ NOTES = (
 )
 
 
-def _largest(excursion: list | None) -> tuple[float | None, int | None]:
-    """(degrees, joint number 1…11) of the largest excursion."""
+@cache
+def sliding_joints(robot: str | None, scene_dir: str | None) -> frozenset[int]:
+    """The posture entries (0-based) of a robot's sliding joints, whose excursion is in mm; none when
+    its robot file is not found (a record before schema 9 is ARoS's, which has none)."""
+    if robot is None:
+        return frozenset()
+    from ..errors import UserError
+    from ..robot.robot_file import load_robot, robot_file
+
+    try:
+        loaded = load_robot(robot_file(robot, Path(scene_dir) if scene_dir else None))
+    except (UserError, OSError, ValueError):
+        return frozenset()
+    return frozenset(int(k) for k in loaded.prismatic.nonzero()[0])
+
+
+def _largest(
+    excursion: list | None, sliding: frozenset[int] = frozenset()
+) -> tuple[float | None, int | None]:
+    """(degrees, joint number 1…n) of the largest excursion of a revolute joint."""
     values = [number_or_none(v) for v in excursion or []]
-    known = [(v, k + 1) for k, v in enumerate(values) if v is not None]
+    known = [(v, k + 1) for k, v in enumerate(values) if v is not None and k not in sliding]
     if not known:
         return None, None
     value, joint = max(known)
@@ -89,10 +116,12 @@ def rows(records: Records) -> pd.DataFrame:
     rank = {s: i for i, s in enumerate(solver_order(r.solver for r in chosen))}
     chosen.sort(key=lambda r: (instance_sort_key(r.instance), rank[r.solver], r.start))
     found = []
-    for r in chosen:
-        excursion = r.get("joint_excursion_rad")
-        degrees, joint = _largest(excursion)
-        spans = list(excursion) if isinstance(excursion, list) and len(excursion) == N_JOINTS else []
+    spans_of = [r.get("joint_excursion_rad") for r in chosen]
+    columns = excursion_columns(max((len(v) for v in spans_of if isinstance(v, list)), default=0))
+    for r, excursion in zip(chosen, spans_of, strict=True):
+        scene_dir = str(Path(r.scene_file).parent) if r.scene_file else None
+        degrees, joint = _largest(excursion, sliding_joints(r.get("robot"), scene_dir))
+        spans = list(excursion) if isinstance(excursion, list) else []
         found.append(
             {
                 "problem": r.problem,
@@ -108,14 +137,14 @@ def rows(records: Records) -> pd.DataFrame:
                 "excursion_max_deg": degrees,
                 "excursion_joint": joint,
                 **{
-                    f"joint_excursion_rad{k + 1}": number_or_none(spans[k]) if spans else None
-                    for k in range(N_JOINTS)
+                    name: number_or_none(spans[k]) if k < len(spans) else None
+                    for k, name in enumerate(columns)
                 },
             }
         )
     import pandas as pd
 
-    return pd.DataFrame(found, columns=list(CSV_COLUMNS))
+    return pd.DataFrame(found, columns=[*CSV_COLUMNS, *columns])
 
 
 def _texts(row: pd.Series) -> list[str]:

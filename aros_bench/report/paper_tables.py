@@ -14,7 +14,8 @@ Layout decisions:
   the value. A coin-flip's ? (a run with perturbed copies whose start-0 verdict they do not share, by
   Table 4's rule) comes last, after the other marks; the legend explains it only when a cell has it.
 - Footnotes (markdown, LaTeX) explain the marks as the paper does; Table 1's leaves out °, which
-  cannot occur for Pa. A line warns when any record behind the table ran under -j > 1.
+  cannot occur for Pa. A line warns when any record behind the table ran under -j > 1. Records of
+  several robots make a table each, ARoS's first, its LaTeX label suffixed -<robot> (issue 26).
 - LaTeX is written here (booktabs \\toprule/\\midrule/\\bottomrule, one table float with one tabular
   per table; needs \\usepackage{booktabs}) rather than by pandas' Styler.to_latex, which needs jinja2:
   one code path, the same output everywhere, and the multi-row headers and halves the paper uses.
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
-from ..judge.record_view import Records, RecordView, views
+from ..judge.record_view import RecordView
 from .cells import (
     ABSENT,
     COIN_FLIP_MARK,
@@ -45,8 +46,9 @@ from .cells import (
 )
 from .format import EMPTY, float_head, latex_escape, latex_mark, latex_symbol, latex_text, markdown_grid
 from .global_table import proof_note, proofs
+from .robots_table import by_robot
 from .spec import RecordTable
-from .stats import COIN_FLIP, stats_rows
+from .table4 import coin_flip_cells
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -288,19 +290,6 @@ def _latex(table: CellGrid, caption_tex: str, label: str, notes: list[str]) -> s
     return "\n".join(out) + "\n"
 
 
-def coin_flip_cells(records: Records) -> frozenset[CellId]:
-    """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip."""
-    records = views(records)
-    if all(r.unperturbed for r in records):
-        return frozenset()
-    rows = stats_rows(records)
-    flips = rows[(rows["verdict"] == COIN_FLIP) & (rows["grid"] == "fixed")]
-    return frozenset(
-        (row.solver, row.problem, None if row.dt is None or row.dt != row.dt else row.dt)
-        for row in flips.itertuples(index=False)
-    )
-
-
 # --------------------------------------------------------------------------------------------- specs
 
 
@@ -315,6 +304,14 @@ class PaperModel:
     @cached_property
     def tables(self) -> dict[int, CellGrid]:
         return build_tables(self.records, self.starts, self.flips)
+
+    @cached_property
+    def by_robot(self) -> list[tuple[list[RecordView], dict[int, CellGrid]]]:
+        """(records, tables) per robot, ARoS first: no robot's column ranked against another's."""
+        groups = by_robot(self.records)
+        if len(groups) < 2:
+            return [(self.records, self.tables)]
+        return [(mine, build_tables(mine, self.starts, self.flips)) for mine in groups.values()]
 
 
 def paper_model(records: list[RecordView], starts: str) -> PaperModel:
@@ -340,20 +337,35 @@ class PaperTableSpec(RecordTable[PaperModel]):
     def caption(self, model: PaperModel) -> str:
         return caption(model.tables[self.number])
 
-    def caption_tex(self, model: PaperModel) -> str:
-        return latex_escape(self.caption(model)).replace("–", "--")
-
     def notes(self, model: PaperModel) -> list[str]:
-        lines = footnotes(model.tables[self.number])
-        proven = proof_note(proofs(model.records)) if self.number == 1 else None
+        return self._notes(model.records, model.tables[self.number])
+
+    def _notes(self, records: list[RecordView], table: CellGrid) -> list[str]:
+        lines = footnotes(table)
+        proven = proof_note(proofs(records)) if self.number == 1 else None
         return [*lines, proven] if proven else lines
 
+    def _shown(self, model: PaperModel) -> list[tuple[list[RecordView], CellGrid]]:
+        """The table of each robot that has columns in it (every robot's, when none has)."""
+        grids = [(records, tables[self.number]) for records, tables in model.by_robot]
+        return [(records, grid) for records, grid in grids if grid.columns] or grids[:1]
+
     def markdown(self, model: PaperModel) -> str:
-        return _markdown(model.tables[self.number], self.title(model), self.notes(model))
+        return "\n".join(
+            _markdown(grid, f"**{self.name}.** {caption(grid)}.", self._notes(records, grid))
+            for records, grid in self._shown(model)
+        )
 
     def latex(self, model: PaperModel) -> str:
-        table = model.tables[self.number]
-        return _latex(table, self.caption_tex(model), self.label, self.notes(model))
+        several = len(model.by_robot) > 1  # a label each: tab:aros-table1-panda
+        shown = self._shown(model)
+        labels = [f"{self.label}-{grid.robots[0]}" if several else self.label for _, grid in shown]
+        parts = zip(shown, labels, strict=True)
+        return "\n".join(_latex(g, _tex(caption(g)), label, self._notes(r, g)) for (r, g), label in parts)
+
+
+def _tex(text: str) -> str:
+    return latex_escape(text).replace("–", "--")
 
 
 TABLE_1 = PaperTableSpec(1)

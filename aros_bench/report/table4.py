@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
-from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, RecordView, instance_label
-from .cells import MARKS
+from ..judge.record_view import ABSENT, COLLIDES, FAILED, Records, RecordView, instance_label, views
+from .cells import MARKS, CellId
 from .format import EMPTY, fixed, missing, share, text_or_empty
 from .spec import Block, RecordTable
 from .stats import COIN_FLIP, COLUMNS, stats_rows
@@ -131,6 +131,20 @@ def start0_status(row: pd.Series) -> str:
     if missing(row["_start0_kind"]):
         return EMPTY
     return f"{row['start0_status']}{'°' if int(row['_start0_kind']) == COLLIDES else ''}"
+
+
+def coin_flip_cells(records: Records) -> frozenset[CellId]:
+    """(solver, problem, Δ) of the fixed-grid cells whose start-0 verdict is a coin-flip (the ?
+    of Tables 1–2)."""
+    records = views(records)
+    if all(r.unperturbed for r in records):
+        return frozenset()
+    rows = stats_rows(records)
+    flips = rows[(rows["verdict"] == COIN_FLIP) & (rows["grid"] == "fixed")]
+    return frozenset(
+        (row.solver, row.problem, None if row.dt is None or row.dt != row.dt else row.dt)
+        for row in flips.itertuples(index=False)
+    )
 
 
 SUMMARY_COLUMNS = ["problem", "dt", "grid", "solver", "start 0", "success", "best", "at best", "stability"]

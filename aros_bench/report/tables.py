@@ -8,6 +8,7 @@
 | stats | the verdicts over starts and perturbed copies (Table 4) | table4.TABLE4 |
 | motion | the motion metrics | motion_table.MOTION |
 | global | Pa's best verified objective, best bound and gap (docs/global.md) | global_table.GLOBAL |
+| robots | each robot's SGM, rank and solved pairs side by side, with coin-flip rates | robots_table.ROBOTS |
 
 Every one is a `RecordTable` (report/spec.py): `render` refuses a run with contradictions, looks
 the table up, builds its model from the records (read once) and writes the format asked for.
@@ -24,12 +25,13 @@ from .faces import refuse_contradictions
 from .global_table import GLOBAL
 from .motion_table import MOTION
 from .paper_tables import TABLE_1, TABLE_2, TABLES_1_2
+from .robots_table import ROBOTS
 from .spec import RecordTable, check_format
 from .table3 import TABLE3
 from .table4 import TABLE4
 
 TABLES: dict[str, RecordTable[Any]] = {
-    spec.key: spec for spec in (TABLES_1_2, TABLE_1, TABLE_2, TABLE3, TABLE4, MOTION, GLOBAL)
+    spec.key: spec for spec in (TABLES_1_2, TABLE_1, TABLE_2, TABLE3, TABLE4, MOTION, GLOBAL, ROBOTS)
 }
 DEFAULT = TABLES_1_2.key
 
