@@ -243,8 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("aros-bench: interrupted", err=True)
         return 130
-    except click.ClickException as exc:
-        click.echo(f"aros-bench: error: {exc.format_message()}", err=True)
+    except click.ClickException as exc:  # click lists a choice's values on lines of their own
+        click.echo(f"aros-bench: error: {' '.join(exc.format_message().split())}", err=True)
         return 2
     except KeyboardInterrupt:
         click.echo("aros-bench: interrupted", err=True)

@@ -227,5 +227,6 @@ def summary(record: Record, passed: bool) -> list[str]:
         lines.append(f"  solver said     {record.solver_status}")
     if record.message:
         lines.append(f"  note            {record.message}")
-    lines.append("  x (rad)         " + ", ".join(f"{v:.9g}" for v in record.x or []))
+    unit = "rad" if record.robot in (None, "aros") else "rad; mm"  # mm: a sliding joint (the Panda's fingers)
+    lines.append(f"  x ({unit})".ljust(18) + ", ".join(f"{v:.9g}" for v in record.x or []))
     return lines

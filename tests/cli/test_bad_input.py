@@ -73,6 +73,9 @@ def cases(tmp):
         ["run", "--scene", str(tmp / "huge.toml"), "--part", "a", "--out", out],
         ["bench", "--config", str(tmp / "same.toml"), "--out", out],
         ["bench", "--config", str(tmp / "forever.toml"), "--out", out],
+        ["export", "--problem", "P1a", "--out", str(tmp / "x.nl")],  # click lists the choices on lines
+        ["table"],
+        ["table", "results/paper", NOWHERE, "--table", "robots"],
     ]
 
 
