@@ -196,6 +196,8 @@ def table_command(run_dirs, which, fmt, starts, only_problems, only_solvers) -> 
     refusal = starts_refusal(which, starts)
     if refusal:
         raise UserError(refusal)
+    if len({Path(run_dir).resolve() for run_dir in run_dirs}) < len(run_dirs):
+        raise UserError("a run directory is given twice: its records would count twice")
     read = [record for run_dir in run_dirs for record in read_run_records(run_dir)]
     records = kept_records(read, only_problems, only_solvers)
     if starts == "best" and max((r.get("start") or 0 for r in records), default=0) == 0:

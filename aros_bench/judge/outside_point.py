@@ -6,9 +6,9 @@ Two ways in:
   .nl's variable order, which the .col file written beside the .nl names (`theta_f[j]` for Pa,
   `theta_b[j]` for Pb), so they are mapped to joints by name. The .sol's solve_result_num is the
   outside solver's claim (solvers/ampl.py's map), judged by judge/status.py like any other.
-- a text file of joint angles (rad): all 11 joints, or the free ones only (Pa 7, Pb 10) in joint
-  order; whitespace or commas between values, `#` starts a comment. It carries no claim, so its
-  status is `feasible` or `failed`, never `optimal`.
+- a text file of joint values (rad; mm for a sliding joint): every joint (ARoS 11), or the free
+  ones only (ARoS: Pa 7, Pb 10) in joint order; whitespace or commas between values, `#` starts
+  a comment. It carries no claim, so its status is `feasible` or `failed`, never `optimal`.
 
 Every problem with the input is a UserError (one line, exit 2): a missing or unreadable file, a
 count of values that fits neither form, a value that is not a finite angle, a .sol whose primals
@@ -52,7 +52,7 @@ class SolAnswer:
 
 @dataclass(frozen=True)
 class OutsidePoint:
-    """All 11 joints (rad) and what the outside solver said about them (claim None: nothing)."""
+    """Every joint (rad; mm sliding) and what the outside solver said about them (claim None: nothing)."""
 
     theta: np.ndarray
     claim: Claim | None = None

@@ -75,9 +75,10 @@ NOTES = (
 
 
 @cache
-def sliding_joints(robot: str | None, scene_dir: str | None) -> frozenset[int]:
-    """The posture entries (0-based) of a robot's sliding joints, whose excursion is in mm; none when
-    its robot file is not found (a record before schema 9 is ARoS's, which has none)."""
+def sliding_joints(robot: str | None, scene_dir: str | None) -> frozenset[int] | None:
+    """The posture entries (0-based) of a robot's sliding joints, whose excursion is in mm (a record
+    before schema 9 is ARoS's, which has none); None when its robot file is not found, so that mm
+    are never ranked as rad."""
     if robot is None:
         return frozenset()
     from ..errors import UserError
@@ -86,14 +87,16 @@ def sliding_joints(robot: str | None, scene_dir: str | None) -> frozenset[int]:
     try:
         loaded = load_robot(robot_file(robot, Path(scene_dir) if scene_dir else None))
     except (UserError, OSError, ValueError):
-        return frozenset()
+        return None
     return frozenset(int(k) for k in loaded.prismatic.nonzero()[0])
 
 
 def _largest(
-    excursion: list | None, sliding: frozenset[int] = frozenset()
+    excursion: list | None, sliding: frozenset[int] | None = frozenset()
 ) -> tuple[float | None, int | None]:
     """(degrees, joint number 1…n) of the largest excursion of a revolute joint."""
+    if sliding is None:
+        return None, None
     values = [number_or_none(v) for v in excursion or []]
     known = [(v, k + 1) for k, v in enumerate(values) if v is not None and k not in sliding]
     if not known:

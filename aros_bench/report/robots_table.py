@@ -3,10 +3,13 @@ robots`, issue 26).
 
 From the records of two or more robots (a record without `robot` is ARoS's, before schema 9), read
 from one run or several (`table A B`):
-- **Matched.** Only what every robot has: the instance kinds (part, Δ, grid) that each robot has a
-  record of, and the solvers that each robot has a record of that is not absent (not installed,
-  skipped). The rest is left out and named in the notes, so that no robot is ranked on instances
-  or rivals the other has not met.
+- **Matched.** Only what every robot has: the instance kinds (part, Δ, grid), the starts (0 … K−1)
+  and the solvers that each robot has a record of that is not absent (not installed, skipped); the
+  perturbed copies of start 0 stay. The rest is left out and named in the notes, so that no robot
+  is ranked on instances, starts or rivals the other has not met. The notes also give each robot's
+  time limits and copies per verdict, which the matching cannot equalise.
+- Records of one robot, or of robots with no instance kind, start or solver in common, are refused
+  (UserError): there is nothing to set side by side.
 - **Per robot**, over its matched records: the shifted geometric mean of CPU time of report/sgm.py
   (its common set, its shift, a failure charged at the pair's time limit), the solver's rank by it
   (1 = fastest; ties share the lower rank) and how many of its pairs it solved (judge/record_view.py
@@ -15,9 +18,10 @@ from one run or several (`table A B`):
   other's, over the solvers both rank; 1 = the same order, −1 = reversed.
 - **Coin-flips**: per robot, the share of its verdicts with perturbed copies that are coin-flips
   (report/stats.py: fewer than 7/8 of the copies agree with start 0); none without perturbed copies.
-- **Certified motions**: per robot, the medians of the motion metrics (docs/motion.md) over its
-  matched records that are optimal and certified collision-free in continuous time (repeat 0,
-  unperturbed): how human-like each robot's planned reaches are, beside each other.
+- **Certified motions**: per robot, the motion metrics (docs/motion.md) of its matched records that
+  are optimal and certified collision-free in continuous time (repeat 0, unperturbed), as the
+  median over instances of each instance's median: solvers that land on the same motion count once
+  per instance, not once each.
 The first robot is ARoS when it is among them, the others follow in name order.
 """
 
@@ -28,6 +32,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
 
+from ..errors import UserError
 from ..judge.record_view import ABSENT, RecordView
 from .cells import highest_jobs, solver_order
 from .format import EMPTY, fixed
@@ -99,6 +104,8 @@ class RobotsModel:
     solvers: tuple[str, ...]
     left_kinds: tuple[tuple[str, Kind], ...]  # (robot, kind) another robot has no record of
     left_solvers: tuple[tuple[str, str], ...]  # (robot, solver) absent on another robot
+    left_starts: tuple[tuple[str, int], ...]  # (robot, start) another robot has no record of
+    absent_everywhere: tuple[str, ...]  # solvers with records on no robot but absent ones
     jobs: int
 
     @cached_property
@@ -124,19 +131,38 @@ class RobotsModel:
         return out
 
     @cached_property
-    def motions(self) -> dict[str, tuple[int, dict[str, float]]]:
-        """{robot: (certified motions, {metric: median})}, for the robots that have any."""
+    def motions(self) -> dict[str, tuple[int, int, dict[str, float]]]:
+        """{robot: (certified motions, instances, {metric: median over instances of each instance's
+        median})}, for the robots that have any."""
         out = {}
         for robot in self.robots:
-            chosen = [
-                r
-                for r in self.matched[robot]
-                if r.solved and r.get("certified") is True and r.repeat == 0 and r.unperturbed
-            ]
-            values = {k: [float(v) for r in chosen if (v := r.get(k)) is not None] for k in MOTION_METRICS}
-            if chosen and all(values.values()):
-                out[robot] = (len(chosen), {k: statistics.median(v) for k, v in values.items()})
+            per_instance: dict[tuple, list[RecordView]] = {}
+            for r in self.matched[robot]:
+                if r.solved and r.get("certified") is True and r.repeat == 0 and r.unperturbed:
+                    per_instance.setdefault(r.instance, []).append(r)
+            medians: dict[str, list[float]] = {k: [] for k in MOTION_METRICS}
+            for chosen in per_instance.values():
+                for k in MOTION_METRICS:
+                    values = [float(v) for r in chosen if (v := r.get(k)) is not None]
+                    if values:
+                        medians[k].append(statistics.median(values))
+            if per_instance and all(medians.values()):
+                count = sum(len(chosen) for chosen in per_instance.values())
+                out[robot] = (count, len(per_instance), {k: statistics.median(v) for k, v in medians.items()})
         return out
+
+    def limits(self, robot: str) -> str:
+        """The time limits its matched records ran under (s), as text."""
+        found = sorted({r.time_limit_s for r in self.matched[robot] if r.time_limit_s is not None})
+        return (", ".join(f"{t:g}" for t in found) + " s") if found else "not recorded"
+
+    def copies(self, robot: str) -> int:
+        """The most perturbed copies of start 0 any of its verdicts has."""
+        counts: dict[tuple, set] = {}
+        for r in self.matched[robot]:
+            if not r.unperturbed:
+                counts.setdefault((r.instance, r.solver), set()).add(r.perturbation)
+        return max((len(c) for c in counts.values()), default=0)
 
     def row(self, robot: str, solver: str) -> SgmRow | None:
         return next((row for row in self.sgm[robot].rows if row.solver == solver), None)
@@ -145,12 +171,27 @@ class RobotsModel:
 def robots_model(records: list[RecordView]) -> RobotsModel:
     groups = by_robot(records)
     robots = tuple(groups)
-    kinds_of = {robot: {kind_of(r) for r in mine} for robot, mine in groups.items()}
-    present = {robot: {r.solver for r in mine if r.kind != ABSENT} for robot, mine in groups.items()}
-    kinds = set.intersection(*kinds_of.values()) if groups else set()
-    solvers = set.intersection(*present.values()) if groups else set()
+    if len(robots) < 2:
+        raise UserError(
+            f"--table robots sets robots side by side; these records are {', '.join(robots) or 'none'}'s "
+            "alone: give the run directories of two robots"
+        )
+    run = {robot: [r for r in mine if r.kind != ABSENT] for robot, mine in groups.items()}
+    kinds_of = {robot: {kind_of(r) for r in mine} for robot, mine in run.items()}
+    starts_of = {robot: {r.start for r in mine} for robot, mine in run.items()}
+    present = {robot: {r.solver for r in mine} for robot, mine in run.items()}
+    kinds = set.intersection(*kinds_of.values())
+    starts = set.intersection(*starts_of.values())
+    solvers = set.intersection(*present.values())
+    if not (kinds and starts and solvers):
+        have = "; ".join(
+            f"{robot}: {', '.join(sorted(map(kind_label, kinds_of[robot])))}" for robot in robots
+        )
+        raise UserError(
+            f"--table robots: the robots have no instance kind, start and solver in common ({have})"
+        )
     matched = {
-        robot: [r for r in mine if kind_of(r) in kinds and r.solver in solvers]
+        robot: [r for r in mine if kind_of(r) in kinds and r.solver in solvers and r.start in starts]
         for robot, mine in groups.items()
     }
     order = sorted(kinds, key=lambda k: (k[0], k[2] != "fixed", -(k[1] or 0.0)))
@@ -159,6 +200,8 @@ def robots_model(records: list[RecordView]) -> RobotsModel:
     left_solvers = tuple(
         sorted((robot, s) for robot in robots for s in every - solvers if s in present[robot])
     )
+    left_starts = tuple(sorted((robot, k) for robot in robots for k in starts_of[robot] - starts))
+    nowhere = tuple(solver_order(every - {s for mine in present.values() for s in mine}))
     return RobotsModel(
         robots,
         matched,
@@ -166,6 +209,8 @@ def robots_model(records: list[RecordView]) -> RobotsModel:
         tuple(solver_order(solvers)),
         left_kinds,
         left_solvers,
+        left_starts,
+        nowhere,
         highest_jobs(records),
     )
 
@@ -179,7 +224,6 @@ class _SideBySide(TableSpec[RobotsModel]):
         self.spec = spec
         self.name = spec.name
         self.label = spec.label
-        self.empty = spec.empty
         self.columns = (
             "Solver",
             *(f"{robot} {what}" for robot in model.robots for what in ("SGM CPU (s)", "rank", "solved")),
@@ -200,7 +244,6 @@ class RobotsSpec(RecordTable[RobotsModel]):
     key = "robots"
     name = "Robots"
     label = "tab:aros-robots"
-    empty = "The records are of one robot: nothing to set beside it (give runs of two robots)."
     starts_refusal = "sets every start of each robot side by side already"
 
     def build(self, records: list[RecordView], starts: str) -> RobotsModel:
@@ -213,12 +256,7 @@ class RobotsSpec(RecordTable[RobotsModel]):
             f"its rank and the pairs solved, per robot, over what every robot has (instances: {kinds})"
         )
 
-    def _alone(self, model: RobotsModel) -> bool:
-        return len(model.robots) < 2 or not model.kinds
-
     def blocks(self, model: RobotsModel) -> list[Block]:
-        if self._alone(model):
-            return [Block(None, [])]
         rows = []
         for solver in model.solvers:
             texts = [solver]
@@ -234,8 +272,6 @@ class RobotsSpec(RecordTable[RobotsModel]):
         return [Block(None, rows)]
 
     def notes(self, model: RobotsModel) -> list[str]:
-        if self._alone(model):
-            return []
         first = model.robots[0]
         lines = []
         for robot in model.robots:
@@ -247,9 +283,11 @@ class RobotsSpec(RecordTable[RobotsModel]):
                 if verdicts
                 else "no perturbed copies, so no coin-flip rate"
             )
+            copies = model.copies(robot)
             lines.append(
                 f"{robot}: {len(model.matched[robot])} records, {len(table.common)} common (instance, "
-                f"start) pairs of {len(table.pairs)}; {flip_text}."
+                f"start) pairs of {len(table.pairs)}, time limits {model.limits(robot)}; {flip_text}"
+                + (f" (up to {copies} perturbed copies per verdict)." if copies else ".")
             )
         for robot in model.robots[1:]:
             tau, count = kendall_tau(model.ranks[first], model.ranks[robot])
@@ -257,18 +295,24 @@ class RobotsSpec(RecordTable[RobotsModel]):
             lines.append(
                 f"Kendall's τ-b of the SGM orders, {first} against {robot}: {said} over {count} solvers."
             )
-        for robot, (count, median) in model.motions.items():
+        for robot, (count, instances, median) in model.motions.items():
             lines.append(
-                f"{robot}'s {count} certified motions, medians: straightness {median['straightness']:.3f}, "
-                f"speed peak at τ = {median['speed_peak_tau']:.3f}, skew {median['speed_skew']:+.3f} "
-                "(a minimum-jerk reach: 1, 0.5, 0; human reaching peaks at about a third, docs/motion.md)."
+                f"{robot}'s {count} certified motions on {instances} instances, the median over instances "
+                f"of each one's median: straightness {median['straightness']:.3f}, speed peak at "
+                f"τ = {median['speed_peak_tau']:.3f}, skew {median['speed_skew']:+.3f} (a minimum-jerk "
+                "reach: 1, 0.5, 0; human reaching peaks at about a third, docs/motion.md)."
             )
         if model.left_kinds:
             left = "; ".join(f"{robot} {kind_label(k)}" for robot, k in model.left_kinds)
             lines.append(f"Left out, as not every robot has them: {left}.")
+        if model.left_starts:
+            left = "; ".join(f"{robot} {k}" for robot, k in model.left_starts)
+            lines.append(f"Starts left out, as not every robot has them: {left}.")
         if model.left_solvers:
             left = "; ".join(f"{robot} {s}" for robot, s in model.left_solvers)
             lines.append(f"Solvers left out, absent on another robot: {left}.")
+        if model.absent_everywhere:
+            lines.append(f"Not available on any robot: {', '.join(model.absent_everywhere)}.")
         lines.append(
             "SGM as in the SGM table (report/sgm.py: s = 0.1 s, over each robot's common set, a failure "
             "charged at the pair's time limit); rank 1 = fastest; solved = pairs solved of pairs run "

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 from support.cli import aros, assert_one_line_exit_2
+from support.paths import REPO
 
 NOWHERE = "/nonexistent/aros-bench-test"
 
@@ -75,7 +76,9 @@ def cases(tmp):
         ["bench", "--config", str(tmp / "forever.toml"), "--out", out],
         ["export", "--problem", "P1a", "--out", str(tmp / "x.nl")],  # click lists the choices on lines
         ["table"],
-        ["table", "results/paper", NOWHERE, "--table", "robots"],
+        ["table", str(REPO / "results" / "paper"), NOWHERE, "--table", "robots"],
+        ["table", str(REPO / "results" / "paper"), "--table", "robots"],  # one robot: nothing beside it
+        ["table", str(REPO / "results" / "paper"), str(REPO / "results" / "paper" / ".")],
     ]
 
 

@@ -10,6 +10,7 @@ import pytest
 from support.records import record
 
 from aros_bench.cli.app import main
+from aros_bench.errors import UserError
 from aros_bench.judge.record_view import views
 from aros_bench.report.robots_table import kendall_tau, ranks, robots_model
 from aros_bench.report.sgm import SgmRow
@@ -95,11 +96,28 @@ def test_the_coin_flip_rate_counts_verdicts_whose_copies_disagree():
     assert "1 of 2 verdicts with perturbed copies are coin-flips (50%)" in render(records, table="robots")
 
 
-def test_records_of_one_robot_say_there_is_nothing_to_compare():
-    text = render(
-        [r for r in _runs(*({s: 1.0 for s in SOLVERS},) * 2) if r["robot"] == "aros"], table="robots"
-    )
-    assert "of one robot" in text and "Kendall" not in text
+def test_records_of_one_robot_or_of_robots_with_nothing_in_common_are_refused():
+    records = _runs({s: 1.0 for s in SOLVERS}, {s: 1.0 for s in SOLVERS})
+    with pytest.raises(UserError, match="aros's alone"):
+        render([r for r in records if r["robot"] == "aros"], table="robots")
+    apart = [r for r in records if r["robot"] == "aros" and r["part"] == "a"]
+    apart += [r for r in records if r["robot"] == "panda" and r["part"] == "b"]
+    with pytest.raises(UserError, match="no instance kind, start and solver in common"):
+        render(apart, table="robots")
+
+
+def test_only_the_starts_every_robot_has_are_ranked():
+    records = _runs({s: 1.0 for s in SOLVERS}, {s: 1.0 for s in SOLVERS})
+    records += [  # the Panda's start 1 is slow for ipopt; ARoS has no start 1
+        record(
+            scene="panda-P1", part="a", solver=s, robot="panda", start=1, cpu_s=50.0 if s == "ipopt" else 1.0
+        )
+        for s in SOLVERS
+    ]
+    model = robots_model(views(records))
+    assert model.left_starts == (("panda", 1),)
+    row = model.row("panda", "ipopt")
+    assert row is not None and row.sgm_s == pytest.approx(1.0)
 
 
 def test_tables_1_2_give_each_robot_its_own_table():
@@ -138,6 +156,8 @@ def test_the_largest_excursion_is_a_revolute_joints_not_the_fingers_travel_in_mm
         found["panda-P1b"].joint_excursion_rad9
     )
     assert found["P1b"].excursion_joint == 11 and found["P1b"].joint_excursion_rad11 == 2.0
+    unknown = record(scene="X1", robot="nosuchrobot", joint_excursion_rad=spans)
+    assert motion_rows([unknown]).iloc[0]["excursion_max_deg"] is None  # no unit known: no angle
 
 
 def test_certified_motions_are_summarised_per_robot_and_uncertified_ones_left_out():
@@ -159,6 +179,24 @@ def test_certified_motions_are_summarised_per_robot_and_uncertified_ones_left_ou
                 )
             )
     model = robots_model(views(records))
-    assert model.motions["aros"][0] == 2 and model.motions["aros"][1]["straightness"] == pytest.approx(1.3)
-    assert model.motions["panda"][1]["straightness"] == pytest.approx(1.05)
-    assert "panda's 2 certified motions, medians: straightness 1.050" in render(records, table="robots")
+    assert model.motions["aros"][:2] == (2, 1) and model.motions["aros"][2]["straightness"] == pytest.approx(
+        1.3
+    )
+    assert model.motions["panda"][2]["straightness"] == pytest.approx(1.05)
+    assert "panda's 2 certified motions on 1 instances" in render(records, table="robots")
+
+
+def test_a_motion_many_solvers_land_on_counts_once_per_instance():
+    records = []
+    metrics = {"certified": True, "grid": "adaptive", "speed_peak_tau": 0.5, "speed_skew": 0.0}
+    for robot in ("aros", "panda"):
+        scene = "P1" if robot == "aros" else "panda-P1"
+        for solver in SOLVERS:  # three solvers on the same P1 motion, one on P2
+            records.append(record(scene=scene, robot=robot, solver=solver, straightness=1.1, **metrics))
+        other = scene.replace("P1", "P2")
+        records.append(record(scene=other, robot=robot, solver="ipopt", straightness=2.0, **metrics))
+        copy = record(scene=scene, robot=robot, solver="ipopt", straightness=9.0, perturbation=0, **metrics)
+        records.append(copy)
+    count, instances, median = robots_model(views(records)).motions["panda"]
+    assert (count, instances) == (4, 2)  # the perturbed copy is not a motion of its own
+    assert median["straightness"] == pytest.approx((1.1 + 2.0) / 2)  # not the pooled median, 1.1
