@@ -17,7 +17,12 @@ scratch log, is quoted). No probe solve: setParam judges every value.
 The run's time limit goes to limits/time on SCIP's CPU clock (timing/clocktype = 1, "CPU user
 seconds"; SCIP's default, 2, is the wall clock), with the time spent reading the .nl counted in it
 (timing/reading; reading a Pb at Δ = 0.025 takes about 6 s, which SCIP's default leaves outside its
-limit). SCIP checks its clock between its steps, not inside one (its root multistart heuristic has
+limit). SCIP's clock counts user time only, and SCIP spends a sixth to a fifth of its time in the
+kernel: at a 60 s limit that is more than the worker's allowance, and RLIMIT_CPU (user + system
+time) would end the solve, and its point, before SCIP's own limit did. So an event handler also
+stops SCIP (interruptSolve) once the process has spent the limit in user + system time since the
+.nl began to be read, at every solved node and new incumbent: claim time_limit, with SCIP's best
+point. SCIP checks both between its steps, not inside one (its root multistart heuristic has
 overrun the limit by seconds); the worker's RLIMIT_CPU ends any solve that overruns by more than
 its allowance. SCIP's log goes to the run's log file (setLogfile, with hideOutput). `iterations`
 is the number of branch-and-bound nodes (over all restarts), not an iteration count. Without a
@@ -29,6 +34,8 @@ from __future__ import annotations
 import functools
 import math
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -36,6 +43,7 @@ from typing import TYPE_CHECKING, Any
 from .ampl import StagedNL, to_nlp_order
 from .base import (
     Claim,
+    CpuBudget,
     KnownFailure,
     Limits,
     Solver,
@@ -172,6 +180,7 @@ class Scip(StagedNL, Solver):
         with self.staged_nl(nlp) as folder:
             path = folder / "problem.nl"
             model = pyscipopt.Model()
+            self._budget = CpuBudget(float(limits.time_s))  # reading the .nl counts, as in SCIP's
             with solver_output_to(limits.log_path):  # anything SCIP prints past its message handler
                 if limits.log_path is not None:
                     model.setLogfile(str(limits.log_path))
@@ -187,9 +196,13 @@ class Scip(StagedNL, Solver):
         return self.result(model, nlp)
 
     def configure(self, model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> None:
-        """SCIP's parameters from the options, once the problem is read."""
+        """SCIP's parameters from the options, once the problem is read, and the CPU watch."""
         for key, value in options.items():
             model.setParam(PARAMETERS.get(key, key), value)
+        watch(model, self._budget, self.on_event)
+
+    def on_event(self, model: Any, spent_s: float) -> None:
+        """What a plugin records at each watched event (CPU s of the solve so far): nothing here."""
 
     def result(self, model: Any, nlp: CompiledNLP) -> SolveResult:
         """The answer of a finished solve, in the NLP's variable order."""
@@ -201,13 +214,35 @@ class Scip(StagedNL, Solver):
             x = to_nlp_order(nlp, values)
         return SolveResult(
             x=x,
-            claim=STATUS.claim(status),
+            claim=Claim.TIME_LIMIT if self._budget.ran_out else STATUS.claim(status),
             solver_status=status,
             iterations=int(model.getNTotalNodes()),
             primal_bound=finite_or_none(model.getPrimalbound()),
             dual_bound=finite_or_none(model.getDualbound()),
             gap=finite_or_none(model.getGap()),
         )
+
+
+def watch(model: Any, budget: CpuBudget, each: Callable[[Any, float], None]) -> None:
+    """At every solved node and new incumbent: `each(model, CPU s spent)`, then stop SCIP once the
+    budget is spent (user + system time; see the module docstring)."""
+    import pyscipopt
+
+    events = pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND | pyscipopt.SCIP_EVENTTYPE.NODESOLVED
+
+    class Watch(pyscipopt.Eventhdlr):
+        def eventinit(self) -> None:
+            self.model.catchEvent(events, self)
+
+        def eventexit(self) -> None:
+            self.model.dropEvent(events, self)
+
+        def eventexec(self, event: Any) -> None:
+            each(self.model, time.process_time() - budget.start)
+            if budget.spent():
+                self.model.interruptSolve()
+
+    model.includeEventhdlr(Watch(), "aros-cpu-watch", "the run's CPU limit in user + system time")
 
 
 def register_all(register: Any) -> None:

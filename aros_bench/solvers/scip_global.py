@@ -10,11 +10,10 @@ branch-and-bound relaxes bilinear terms in boxes it knows. The harness lifts the
 - `incumbent = true` gives SCIP the scene's verified reference posture (the best of 16 IPOPT
   starts, problems/*.toml [reference]) as a first solution, lifted: SCIP then spends its time on
   the bound. SCIP checks it against its own tolerances and may reject it.
-- `bound_trace`: an event handler records (CPU seconds of the solve, primal, dual bound) at every
-  new incumbent and every solved node, thinned (base.BoundTrace), so the report can say how long
-  SCIP took to each gap. The same handler ends the solve at its CPU limit (user + system time;
-  SCIP's own limit, on its user-time clock, stays as a second stop): claim time_limit, with
-  SCIP's best point.
+- `bound_trace`: plugin `scip`'s event handler, which stops SCIP at its CPU limit in user + system
+  time, also records (CPU seconds of the solve, primal, dual bound) at every new incumbent and
+  every solved node, thinned (base.BoundTrace), so the report can say how long SCIP took to each
+  gap.
 - A Pb is skipped (‡): the poly form is of Pa only.
 """
 
@@ -24,11 +23,11 @@ import time
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from .base import BoundTrace, Claim, CpuBudget, Limits, Refused, SolveResult
+from .base import BoundTrace, Limits, Refused, SolveResult
 from .describe import module_doc
 from .options import Option, OptionSpec
 from .scip import OPTIONS as SCIP_OPTIONS
-from .scip import PARAMETERS, SET_HERE, Scip, finite_or_none, probe
+from .scip import PARAMETERS, SET_HERE, Scip, finite_or_none, probe, watch
 
 if TYPE_CHECKING:
     from ..nlp.compiled import CompiledNLP
@@ -69,15 +68,16 @@ class ScipGlobal(Scip):
                 model.setParam(PARAMETERS.get(key, key), value)
         if options.get(INCUMBENT.key) and nlp.incumbent is not None:
             _offer(model, nlp, nlp.incumbent)
-        self._trace, self._budget = BoundTrace(), CpuBudget(float(model.getParam("limits/time")))
-        _watch(model, self._trace, self._budget)
+        self._trace = BoundTrace()
+        watch(model, self._budget, self.on_event)
+
+    def on_event(self, model: Any, spent_s: float) -> None:
+        self._trace.add(spent_s, finite_or_none(model.getPrimalbound()), finite_or_none(model.getDualbound()))
 
     def result(self, model: Any, nlp: CompiledNLP) -> SolveResult:
         result = super().result(model, nlp)
         self._trace.add(time.process_time() - self._budget.start, result.primal_bound, result.dual_bound)
         result.bound_trace = self._trace.close()
-        if self._budget.ran_out:
-            result.claim = Claim.TIME_LIMIT
         return result
 
 
@@ -90,32 +90,6 @@ def _offer(model: Any, nlp: CompiledNLP, x: Any) -> None:
         name = var.name
         model.setSolVal(solution, var, values[name] if name in values else float(nlp.f(x)))
     model.addSol(solution, free=True)
-
-
-def _watch(model: Any, trace: BoundTrace, budget: CpuBudget) -> None:
-    """Record the bounds at every new incumbent and solved node, and stop SCIP once the process
-    has spent its CPU limit (user and system time: SCIP's own CPU clock counts user time alone,
-    and on the lifted form SCIP spends a fifth of its time in the kernel, which would let the
-    worker's RLIMIT_CPU end the solve, and its point, first)."""
-    import pyscipopt
-
-    events = pyscipopt.SCIP_EVENTTYPE.BESTSOLFOUND | pyscipopt.SCIP_EVENTTYPE.NODESOLVED
-
-    class Watch(pyscipopt.Eventhdlr):
-        def eventinit(self) -> None:
-            self.model.catchEvent(events, self)
-
-        def eventexit(self) -> None:
-            self.model.dropEvent(events, self)
-
-        def eventexec(self, event: Any) -> None:
-            scip = self.model
-            spent_s = time.process_time() - budget.start
-            trace.add(spent_s, finite_or_none(scip.getPrimalbound()), finite_or_none(scip.getDualbound()))
-            if budget.spent():
-                scip.interruptSolve()
-
-    model.includeEventhdlr(Watch(), "aros-bound-trace", "primal and dual bound over time")
 
 
 def register_all(register: Any) -> None:

@@ -100,6 +100,22 @@ def test_scip_hs071(nlp, tmp_path):
     assert (tmp_path / "scip.log").stat().st_size > 0
 
 
+def test_scip_stops_at_the_cpu_watch_not_only_at_its_own_user_time_clock(nlp, tmp_path, monkeypatch):
+    """The watch (scip.watch) stops SCIP when the process has spent its limit in user + system
+    time, which RLIMIT_CPU counts and SCIP's own clock does not: here a budget spent at once must
+    interrupt SCIP at its first event, long before its own 30 s limit, and the claim be
+    time_limit."""
+
+    class SpentAtOnce(scip.CpuBudget):
+        def spent(self) -> bool:
+            self.ran_out = True
+            return True
+
+    monkeypatch.setattr(scip, "CpuBudget", SpentAtOnce)
+    result = solve(usable(scip.Scip()), nlp, tmp_path, time_s=30.0)
+    assert (result.claim, result.solver_status) == (Claim.TIME_LIMIT, "userinterrupt")
+
+
 def test_ripopt_hs071(nlp, tmp_path):
     solver = usable(AmplSolver("ripopt"))
     assert solver.version().startswith("ripopt")
