@@ -17,9 +17,10 @@ scratch log, is quoted). No probe solve: setParam judges every value.
 The run's time limit goes to limits/time on SCIP's CPU clock (timing/clocktype = 1, "CPU user
 seconds"; SCIP's default, 2, is the wall clock), with the time spent reading the .nl counted in it
 (timing/reading; reading a Pb at Δ = 0.025 takes about 6 s, which SCIP's default leaves outside its
-limit). SCIP's clock counts user time only, and SCIP spends a sixth to a fifth of its time in the
-kernel: at a 60 s limit that is more than the worker's allowance, and RLIMIT_CPU (user + system
-time) would end the solve, and its point, before SCIP's own limit did. So an event handler also
+limit). SCIP's clock counts user time only, and RLIMIT_CPU counts user + system time: on the
+lifted form of plugin scip-global SCIP spent a fifth of its time in the kernel, and RLIMIT_CPU
+ended a 60 s solve, and its point, at 66 s; on the trig P1a at the 60 s default it is 4 s of 68 s
+(one run each way, 2026-12-21: time_limit either way). So an event handler also
 stops SCIP (interruptSolve) once the process has spent the limit in user + system time since the
 .nl began to be read, at every solved node and new incumbent: claim time_limit, with SCIP's best
 point. SCIP checks both between its steps, not inside one (its root multistart heuristic has
