@@ -11,7 +11,10 @@ another number type (`LiftedOps`), so the kinematics are not written twice:
   quadratic becomes a variable with a defining row `lifted[key] = its expression`, bounded:
   rotation entries in [−1, 1], points within the chain's total length of the base (the triangle
   inequality); an affine one stays an expression of the variables already made;
-- joint limits stay rows (M counts them) and become the θ variables' bounds too.
+- joint limits stay rows (M counts them) and become the θ variables' bounds too;
+- every frame with a lifted entry gets its orthonormality rows RᵀR = I, RRᵀ = I (`orthonormal`):
+  redundant at every lifted θ, but a relaxation without them holds boxes of "frames" that are no
+  rotation. On P2a they take Gurobi's gap at 120 s from 0.19 to 0.003 (docs/global.md).
 
 Every defining row is then at most bilinear (an entry of the parent frame times s_j, c_j or a
 constant), and so is every model row (palm position, orientation, ellipsoid margins). Joints that
@@ -23,15 +26,17 @@ from __future__ import annotations
 import math
 
 import pyomo.environ as pyo
+from pyomo.repn import generate_standard_repn
 
 from ..errors import UserError
 from ..problem.instance import Instance
 from ..robot.data import LinkSphere
-from ..robot.frames import Scalar, is_number
+from ..robot.frames import Scalar, is_number, mul
 from .pyomo_model import ProblemModel, add_rows, objective_expression
 from .rows import model_rows
 
 AXES = ("x", "y", "z")
+ORTHONORMAL = True  # the poly form adds each lifted frame's RᵀR = I and RRᵀ = I (docs/global.md)
 
 
 def sin_range(low: float, high: float) -> tuple[float, float]:
@@ -70,6 +75,8 @@ class LiftedOps:
         self.origin = tuple(float(v) for v in instance.scene.robot.base_origin_mm)
         self.reach = point_bound_mm(instance)
         self.index = {id(theta[j]): j for j in instance.joints if not theta[j].fixed}
+        self.rotations: dict[tuple, dict[tuple[int, int], Scalar]] = {}  # frame key → (i, j) → entry
+        self.lifted_frames: set[tuple] = set()  # the frames with an entry made a variable
         model.lifted = pyo.Var(pyo.Any, dense=False)
         model.lifted_def = pyo.Constraint(pyo.Any)
 
@@ -90,6 +97,15 @@ class LiftedOps:
         return self.model.cos_theta[self._joint(angle)]
 
     def keep(self, kind: str, key: tuple, value: Scalar) -> Scalar:
+        kept = self._keep(kind, key, value)
+        entry = str(key[-1])
+        if kind == "frame" and entry.startswith("R"):
+            self.rotations.setdefault(key[:-1], {})[(int(entry[1]) - 1, int(entry[2]) - 1)] = kept
+            if kept is not value:
+                self.lifted_frames.add(key[:-1])
+        return kept
+
+    def _keep(self, kind: str, key: tuple, value: Scalar) -> Scalar:
         if is_number(value) or value.polynomial_degree() <= 1:
             return value  # a number or affine in variables already made: a product of two stays quadratic
         index = (kind, *key)
@@ -105,8 +121,33 @@ class LiftedOps:
     def at(self, prefix: tuple) -> LiftedOps:
         return self  # Pa has no time points
 
+    def add_orthonormality(self) -> None:
+        """Rows RᵀR = I and RRᵀ = I of every frame with a lifted entry: redundant (they hold at every
+        lifted θ, a product of rotations being one) but, bilinear in the lifted entries, they cut
+        off points of the relaxation that the defining rows alone allow. A row whose body is
+        constant (a column of constants) is left out."""
+        rows = self.model.orthonormal = pyo.Constraint(pyo.Any)
+        for key, entries in self.rotations.items():
+            R = [[entries[(i, j)] for j in range(3)] for i in range(3)]
+            if key not in self.lifted_frames:
+                continue  # every entry a number or an angle's sine or cosine: trig_circle says it
+            for a in range(3):
+                for b in range(a, 3):
+                    target = 1.0 if a == b else 0.0
+                    column = sum(mul(R[i][a], R[i][b]) for i in range(3))
+                    row = sum(mul(R[a][j], R[b][j]) for j in range(3))
+                    for kind, body in (("column", column), ("row", row)):
+                        if not is_number(body) and _varies(body):
+                            rows[(*key, kind, a + 1, b + 1)] = body == target
 
-def build_poly_model(instance: Instance) -> ProblemModel:
+
+def _varies(body: Scalar) -> bool:
+    """Whether an expression has a term with a nonzero coefficient (it is not a constant)."""
+    repn = generate_standard_repn(body, compute_values=True, quadratic=True)
+    return any(c != 0 for c in (*repn.linear_coefs, *repn.quadratic_coefs)) or repn.nonlinear_expr is not None
+
+
+def build_poly_model(instance: Instance, orthonormal: bool = ORTHONORMAL) -> ProblemModel:
     """The ConcreteModel of a Pa in the poly form: the trig model's rows and objective over the
     lifted variables (module docstring), rows in docs/model.md's order, then the lifting rows."""
     if instance.part != "a":
@@ -132,6 +173,8 @@ def build_poly_model(instance: Instance) -> ProblemModel:
     model.trig_circle = pyo.Constraint(free, rule=lambda m, j: m.sin_theta[j] ** 2 + m.cos_theta[j] ** 2 == 1)
     ops = LiftedOps(model, theta, instance)
     add_rows(model, model_rows(instance, [theta[j] for j in instance.joints], ops))
+    if orthonormal:
+        ops.add_orthonormality()
     theta0 = robot.theta_home_rad
     model.objective = pyo.Objective(expr=objective_expression(instance, theta0, theta), sense=pyo.minimize)
     return ProblemModel(instance=instance, model=model, variable=theta)

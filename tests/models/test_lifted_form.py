@@ -47,7 +47,7 @@ def test_the_lifted_rows_at_the_lifted_point_are_the_trig_rows(problem):
             assert lifted is not None, row.name
             want = pyo.value(row.body)
             assert pyo.value(lifted.body) == pytest.approx(want, rel=1e-12, abs=1e-9), row.name
-        for block in ("lifted_def", "trig_sin", "trig_cos", "trig_circle"):
+        for block in ("lifted_def", "trig_sin", "trig_cos", "trig_circle", "orthonormal"):
             for row in getattr(poly, block).values():
                 assert pyo.value(row.body) == pytest.approx(pyo.value(row.upper), abs=1e-9), row.name
         assert pyo.value(poly.objective) == pytest.approx(pyo.value(trig.objective), rel=1e-14)
@@ -83,7 +83,7 @@ def test_export_form_poly_writes_the_lifted_nl_and_refuses_pb(tmp_path):
     poly = ["export", "--form", "poly", "--format", "nl"]
     assert aros(*poly, "--problem", "P1a", "--out", tmp_path / "p.nl").code == 0
     header = (tmp_path / "p.nl").read_text().splitlines()[1].split()
-    assert header[:2] == ["55", "100"]  # variables, constraints
+    assert header[:2] == ["55", "172"]  # variables, constraints: 100, and 72 orthonormality rows
     refused = aros(*poly, "--problem", "P1b", "--dt", "0.1", "--out", tmp_path / "b.nl")
     assert_one_line_exit_2(refused, "Pa only")
     assert not (tmp_path / "b.nl").exists()
