@@ -49,11 +49,14 @@ class PolyForm:
 
     def starting_at(self, free_rad: np.ndarray) -> CompiledNLP:
         """The poly NLP from the lifted start, with its rows as polynomials and, when the scene
-        has one, its verified reference posture lifted as the incumbent a solver may take."""
+        has one, its verified reference posture lifted as the incumbent a solver may take, moved
+        onto its rows to 1e−11 (inside_rows): as IPOPT left it, it breaks its active rows by
+        1e−8, and Gurobi at a feasibility tolerance of 1e−9 refuses it."""
         reference = self.instance.scene.reference
         incumbent = None
         if reference is not None:
-            incumbent = self.lift(reference.theta_f_rad[[j - 1 for j in self.instance.free_joints]])
+            lifted = self.lift(reference.theta_f_rad[[j - 1 for j in self.instance.free_joints]])
+            incumbent = inside_rows(self.nlp, lifted)
         return dataclasses.replace(
             self.nlp, x0=self.lift(free_rad), polynomial=self.rows, incumbent=incumbent
         )
@@ -64,6 +67,32 @@ class PolyForm:
             angles = self.theta_columns.tolist()
             self._rows = polynomial_rows(self.model, self.nlp.var_names, self.nlp.row_names, angles)
         return self._rows
+
+
+INSIDE = 1e-10  # how far the incumbent is moved inside each inequality row it touches (the row's units)
+
+
+def inside_rows(nlp: CompiledNLP, x: np.ndarray, margin: float = INSIDE, steps: int = 6) -> np.ndarray:
+    """`x` moved, by Newton steps of least norm, onto every equality row and `margin` inside every
+    inequality row it violates or comes within `margin` of: a verified point that holds its rows to
+    a local solver's tolerance (IPOPT relaxes bounds by 1e−8) made one that a global solver at a
+    feasibility tolerance of 1e−9 accepts. The rows that are redundant (orthonormality) make the
+    system rank-deficient but consistent, which least squares takes. x itself when it does not
+    converge (to 1e−11 on every row it moves). On a paper Pa it moves θ by at most 1.2e−6 rad and
+    the objective by 1.3e−6 relative (to Gurobi's own optimum, 1.0250870 on P1a)."""
+    start = np.asarray(x, dtype=float)
+    x, equal = start.copy(), nlp.lbg == nlp.ubg
+    for _ in range(steps):
+        g = nlp.g(x)
+        low, high = g < nlp.lbg + margin, g > nlp.ubg - margin
+        target = np.where(equal, nlp.lbg, np.where(low, nlp.lbg + margin, nlp.ubg - margin))
+        rows = equal | ((low | high) & ~equal)
+        residual = (target - g)[rows]
+        if np.abs(residual).max(initial=0.0) <= 1e-11:
+            return x
+        step, *_ = np.linalg.lstsq(nlp.jac_dense(x)[rows], residual, rcond=None)
+        x = np.clip(x + step, nlp.lbx, nlp.ubx)
+    return start
 
 
 def poly_form(instance: Instance, trig_names: list[str]) -> PolyForm:

@@ -3,6 +3,7 @@ every lifted point, its rows as data equal to its compiled rows, θ read back un
 scene's reference posture lifted into a feasible incumbent."""
 
 import numpy as np
+import pyomo.environ as pyo
 import pytest
 
 from aros_bench.errors import UserError
@@ -58,13 +59,48 @@ def test_a_lifted_point_is_the_trig_point_the_judge_sees(prepared):
         assert violation(nlp, nlp.x0) == pytest.approx(trig_violation, rel=1e-9, abs=1e-9)
 
 
-def test_the_incumbent_is_the_reference_posture_lifted_and_feasible(prepared):
+def test_the_incumbent_is_the_reference_posture_lifted_onto_its_rows(prepared):
+    """Moved by at most 2e−6 rad onto its rows to 1e−11 (Gurobi's tolerance is 1e−9), its
+    objective no more than 2e−6 relative above the reference's."""
     nlp = prepared.nlp_for("poly", prepared.nlp.x0)
     reference = prepared.instance.scene.reference.theta_f_rad
     free = reference[[j - 1 for j in prepared.instance.free_joints]]
-    assert np.allclose(prepared.free_theta("poly", nlp.incumbent), free, rtol=0, atol=0)
-    assert violation(nlp, nlp.incumbent) <= 1e-6
+    assert np.allclose(prepared.free_theta("poly", nlp.incumbent), free, rtol=0, atol=2e-6)
+    assert violation(nlp, prepared.poly.lift(free)) > 1e-9  # as IPOPT left it: Gurobi refuses it
+    assert violation(nlp, nlp.incumbent) <= 1e-11
+    assert nlp.f(nlp.incumbent) == pytest.approx(prepared.nlp.f(free), rel=2e-6)
     assert nlp.polynomial is prepared.poly.rows
+
+
+def test_the_orthonormality_rows_hold_at_random_postures_and_at_the_reference(prepared):
+    """RᵀR = I and RRᵀ = I of every lifted frame, redundant rows the relaxation gains by: they hold
+    to rounding at every lifted θ within the limits and at the lifted reference posture."""
+    poly = prepared.poly
+    names = [k for k, name in enumerate(poly.nlp.row_names) if name.startswith("orthonormal[")]
+    assert len(names) == 72  # frames 2–7 of the arm, 6 column and 6 row identities each
+    robot, rng = prepared.instance.scene.robot, np.random.default_rng(25)
+    free = [j - 1 for j in prepared.instance.free_joints]
+    postures = [rng.uniform(robot.theta_min_rad, robot.theta_max_rad)[free] for _ in range(20)]
+    postures.append(prepared.instance.scene.reference.theta_f_rad[free])
+    for theta in postures:
+        x = poly.lift(theta)
+        g = poly.nlp.g(x)[names]
+        assert np.abs(g - poly.nlp.lbg[names]).max() <= 1e-12
+        assert np.array_equal(poly.nlp.lbg[names], poly.nlp.ubg[names])  # equalities
+    for k in names:
+        assert isinstance(poly.rows.rows[k], Polynomial)  # quadratic, no trig
+
+
+def test_the_poly_form_without_orthonormality_rows_is_the_same_problem(prepared):
+    """The flag leaves every other row and the objective as they were: only its rows go."""
+    from aros_bench.models.lifted import build_poly_model
+
+    plain = build_poly_model(prepared.instance, orthonormal=False).model
+    assert not hasattr(plain, "orthonormal")
+    full = prepared.poly.model
+    kept = {c.name for c in full.component_data_objects(pyo.Constraint, active=True)}
+    without = {c.name for c in plain.component_data_objects(pyo.Constraint, active=True)}
+    assert without == {name for name in kept if not name.startswith("orthonormal[")}
 
 
 def test_a_pb_has_no_poly_form(scenes):
