@@ -13,7 +13,12 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
   the callback checks the process's CPU time (base.CpuBudget) and ends the solve there
   (`terminate`: status INTERRUPTED, claim time_limit, with Gurobi's best point); TimeLimit is only
   the wall-clock backstop, 4 × the limit.
-- `incumbent = true` hands Gurobi the scene's verified reference posture, lifted, as its start.
+- `incumbent = true` hands Gurobi the scene's verified reference posture, lifted and moved onto its
+  rows to 1e−11 (nlp/poly_form.py, inside_rows; as IPOPT left it, Gurobi refuses it), as its start.
+  With `cutoff = true` as well, its objective (+1e−6 relative) is Gurobi's Cutoff instead, and the
+  start is the run's: measured on the paper Pa (docs/global.md), P1a is proven within 1e−4 in 60 s
+  with the cutoff, and stalls at a gap of 1.3e−4 at 120 s from the start. CUTOFF (status 6, no
+  point below it found) is a failure with no point.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
 - **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi ("solve
@@ -60,6 +65,7 @@ STATUS = StatusMap.table(
         ((3, 4), Claim.INFEASIBLE, "INFEASIBLE, INF_OR_UNBD"),
         (9, Claim.TIME_LIMIT, "TIME_LIMIT"),
         ((7, 8, 10, 16), Claim.ITERATION_LIMIT, "ITERATION_LIMIT, NODE_LIMIT, SOLUTION_LIMIT, WORK_LIMIT"),
+        (6, Claim.FAILED, "CUTOFF: no point below the cutoff (option cutoff) found"),
     ],
 )
 OPTIONS = (
@@ -68,7 +74,10 @@ OPTIONS = (
     Option("threads", default=1, native="Threads", bounds=(1, 1024), doc="Gurobi's threads"),
     Option("node_limit", float, native="NodeLimit", unset="Gurobi's own (unlimited)", doc="nodes"),
     Option("incumbent", default=False, doc="start from the scene's verified reference posture (lifted)"),
+    Option("cutoff", default=False, doc="with incumbent: its objective as Gurobi's Cutoff, not its start"),
 )
+OURS = ("incumbent", "cutoff")  # keys this plugin acts on itself: not Gurobi parameters
+CUTOFF_SLACK = 1e-6  # relative: the cutoff lets Gurobi's own point at the incumbent's objective in
 PARAMETERS = {o.key: o.native for o in OPTIONS if o.native}
 SET_HERE = {"TimeLimit": "set from the run's time limit (--time-limit)"}
 LICENSE_ERRORS = (10009, 10010)  # "no license", "model too large for size-limited license"
@@ -76,7 +85,7 @@ LICENSE_ERRORS = (10009, 10010)  # "no license", "model too large for size-limit
 
 def probe(key: str, value: Any) -> str | None:
     """Gurobi's own verdict on a parameter given by its own name."""
-    if key in PARAMETERS or key == "incumbent":
+    if key in PARAMETERS or key in OURS:
         return None
     import gurobipy
 
@@ -129,13 +138,10 @@ class Gurobi(Solver):
                     with gp.Model(env=env) as model:
                         x = _build(model, nlp)
                         for key, value in options.items():
-                            if key != "incumbent":
+                            if key not in OURS:
                                 model.setParam(PARAMETERS.get(key, key), value)
                         model.setParam("TimeLimit", wall_backstop_s(limits.time_s))  # wall: see CPU_LIMIT
-                        if options.get("incumbent") and nlp.incumbent is not None:
-                            x.Start = nlp.incumbent
-                        else:
-                            x.Start = nlp.x0
+                        x.Start = _start(model, nlp, options)
                         budget = CpuBudget(float(limits.time_s))
                         model.optimize(_tracer(trace, budget))
                         return _result(model, x, trace, budget)
@@ -143,6 +149,18 @@ class Gurobi(Solver):
                 if error.errno in LICENSE_ERRORS:
                     raise Refused(f"Gurobi's license: {error}") from None
                 raise
+
+
+def _start(model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> np.ndarray:
+    """Gurobi's start: the incumbent (option incumbent), or the run's start with the incumbent's
+    objective as the Cutoff (options incumbent and cutoff), or the run's start."""
+    if not options.get("incumbent") or nlp.incumbent is None:
+        return nlp.x0
+    if options.get("cutoff"):
+        objective = nlp.f(nlp.incumbent)
+        model.setParam("Cutoff", objective + CUTOFF_SLACK * max(1.0, abs(objective)))
+        return nlp.x0
+    return nlp.incumbent
 
 
 def _build(model: Any, nlp: CompiledNLP) -> Any:

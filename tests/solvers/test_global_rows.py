@@ -36,12 +36,31 @@ def test_a_global_row_solves_the_poly_form_and_the_judge_sees_theta(name, p1a_pr
     assert record.x is not None and len(record.x) == 11  # θ, judged in the trig form
     reference = p1a_prepared.instance.scene.reference
     objective = float(np.sum((p1a_prepared.instance.scene.robot.theta_home_rad - reference.theta_f_rad) ** 2))
-    # from the incumbent, no worse than it but for Gurobi's tighter feasibility: it rejects the
-    # reference point (rows met to 1e-8, its FeasibilityTol is 1e-9) and finds 1.2e-6 above it
+    # from the incumbent, no worse than it but for Gurobi's tighter feasibility: the reference
+    # point meets its rows to 1e-8, so the incumbent is it moved onto them (1.3e-6 above it on P1a)
     assert record.objective <= objective * (1 + 1e-5)
     assert record.dual_bound is not None and record.dual_bound <= record.objective * (1 + 1e-6)
     times = [point[0] for point in record.bound_trace]
     assert times == sorted(times) and times[-1] <= SHORT_S + 5.0
+
+
+def test_gurobi_with_cutoff_starts_from_the_run_and_cuts_off_above_the_incumbent(p1a_prepared):
+    from aros_bench.solvers.gurobi import CUTOFF_SLACK, _start
+
+    class Model:
+        def __init__(self):
+            self.params = {}
+
+        def setParam(self, key, value):  # gurobipy's name
+            self.params[key] = value
+
+    nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
+    model = Model()
+    assert _start(model, nlp, {"incumbent": True, "cutoff": True}) is nlp.x0
+    assert model.params == {"Cutoff": pytest.approx(nlp.f(nlp.incumbent) * (1 + CUTOFF_SLACK), rel=1e-15)}
+    model = Model()
+    assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == {}
+    assert _start(model, nlp, {"cutoff": True}) is nlp.x0 and model.params == {}
 
 
 def test_a_record_made_without_a_solve_counts_the_rows_of_the_form(p1a_prepared):
