@@ -16,9 +16,10 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
 - `incumbent = true` hands Gurobi the scene's verified reference posture, lifted and moved onto its
   rows to 1e−11 (nlp/poly_form.py, inside_rows; as IPOPT left it, Gurobi refuses it), as its start.
   With `cutoff = true` as well, its objective (+1e−6 relative) is Gurobi's Cutoff instead, and the
-  start is the run's: measured on the paper Pa (docs/global.md), P1a is proven within 1e−4 in 60 s
-  with the cutoff, and stalls at a gap of 1.3e−4 at 120 s from the start. CUTOFF (status 6, no
-  point below it found) is a failure with no point.
+  start is the run's. Measured on the paper Pa (docs/global.md): with the cutoff P1a is proven
+  within 1e−4 in 38 s of CPU and P2a, P3a, P4a in 88, 33 and 120 s; from the start P1a takes 113 s
+  (three more runs stopped at gaps of 1.25–1.34e−4 at 120 s) and the others 31, 15 and 14 s.
+  CUTOFF (status 6, no point below it found) is a failure with no point.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
 - **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi ("solve
