@@ -12,9 +12,12 @@ setup:
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 
-# regress under this machine's OpenBLAS kernel and one other (a baseline one CPU alone passes fails)
+# The tests on two pytest-xdist workers, each test file on one worker (its module fixtures made
+# once); a test marked `serial` runs with no other beside it (tests/support/serial.py). Then
+# regress under this machine's OpenBLAS kernel and one other (a baseline one CPU alone passes fails).
+TEST_WORKERS ?= 2
 test: lint docs
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
 lint:

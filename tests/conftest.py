@@ -3,7 +3,8 @@ several modules read, each made once per session.
 
 A shared run is read-only: a test that changes one works on a copy (support.runs.copy_run), and the session
 fails at its end if a shared run's files differ from what its command wrote. Helpers that are not
-fixtures (the CLI driver, synthetic records, HS071 …) are in tests/support."""
+fixtures (the CLI driver, synthetic records, HS071 …) are in tests/support. A test marked `serial`
+runs with no other test beside it, also on pytest-xdist's workers (support/serial.py)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,25 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from support import serial
 from support.cli import Ran, aros
 
 from aros_bench.models.catalog import resolve_scene
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    beside = "run with no other test beside it, also under pytest-xdist (support/serial.py)"
+    config.addinivalue_line("markers", f"{serial.MARK}: {beside}")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[object]:
+    """Under pytest-xdist, each test in its turn (support/serial.py); without it, nothing to wait for."""
+    if not hasattr(item.config, "workerinput"):
+        return (yield)
+    shared = item.config._tmp_path_factory.getbasetemp().parent  # the workers' common folder
+    with serial.turn(shared, alone=item.get_closest_marker(serial.MARK) is not None):
+        return (yield)
 
 
 @pytest.fixture(scope="session")

@@ -166,6 +166,7 @@ def test_a_solve_that_neither_ends_nor_spends_cpu_is_killed_at_the_backstop(fake
     assert record["cpu_s"] is not None and record["cpu_s"] < 1.0
 
 
+@pytest.mark.serial  # RLIMIT_CPU against rusage: no other test beside it (support/serial.py)
 def test_burning_cpu_past_the_limit_is_a_time_limit_by_rlimit_cpu(fakes, tmp_path, monkeypatch):
     monkeypatch.setattr(base, "CPU_ALLOWANCE_S", 0.5)  # killed at 1.5 s of CPU rather than 6 s
     monkeypatch.setattr(worker, "KILL_GRACE_S", 600.0)  # whatever the load, the backstop stays out of it
@@ -176,6 +177,7 @@ def test_burning_cpu_past_the_limit_is_a_time_limit_by_rlimit_cpu(fakes, tmp_pat
     assert record["wall_s"] >= 0.9 * record["cpu_s"]  # one thread: wall time is no less than its CPU
 
 
+@pytest.mark.serial  # RLIMIT_CPU against rusage: no other test beside it (support/serial.py)
 def test_setup_is_not_charged_to_the_solve(fakes, tmp_path, monkeypatch):
     monkeypatch.setattr(base, "CPU_ALLOWANCE_S", 0.5)  # a limit counted from the fork: 1.5 s < setup
     monkeypatch.setattr(worker, "KILL_GRACE_S", 600.0)
@@ -305,6 +307,7 @@ def fake_executable(folder: Path, name: str, body: str) -> str:
     return name
 
 
+@pytest.mark.serial  # RLIMIT_CPU against rusage: no other test beside it (support/serial.py)
 def test_an_executable_burning_cpu_is_ended_by_its_rlimit(hs071_nlp, tmp_path, monkeypatch):
     name = fake_executable(tmp_path, "aros-fake-burner", "while :; do :; done\n")
     monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ.get('PATH', '')}")
