@@ -65,7 +65,7 @@ def verify_point_command(
     if as_json:
         click.echo(record.to_json())
     else:
-        for line in summary(record, passed):
+        for line in summary(record, passed, sliding=bool(instance.scene.robot.prismatic.any())):
             click.echo(line)
     if not passed:
         raise SystemExit(1)

@@ -201,8 +201,9 @@ def judge_outside(prepared: Prepared, point: OutsidePoint, solver: str) -> tuple
     return record, passed
 
 
-def summary(record: Record, passed: bool) -> list[str]:
-    """A few lines for a person: what was judged, the verdict, the numbers behind it."""
+def summary(record: Record, passed: bool, sliding: bool = False) -> list[str]:
+    """A few lines for a person: what was judged, the verdict, the numbers behind it; `sliding`:
+    the robot has a sliding joint, whose value is in mm."""
     dense = record.collision_free is not None
     if passed:
         verdict = "passes: feasible" + (", collision-free on the dense check" if dense else "")
@@ -227,6 +228,6 @@ def summary(record: Record, passed: bool) -> list[str]:
         lines.append(f"  solver said     {record.solver_status}")
     if record.message:
         lines.append(f"  note            {record.message}")
-    unit = "rad" if record.robot in (None, "aros") else "rad; mm"  # mm: a sliding joint (the Panda's fingers)
-    lines.append(f"  x ({unit})".ljust(18) + ", ".join(f"{v:.9g}" for v in record.x or []))
+    unit = "rad; mm for a slide" if sliding else "rad"
+    lines.append(f"  x ({unit}) ".ljust(18) + ", ".join(f"{v:.9g}" for v in record.x or []))
     return lines

@@ -54,6 +54,11 @@ class RecordView(StoredRecord):
         return (self.problem, None if self.dt is None else round(self.dt, 12), self.grid)
 
     @property
+    def robot_name(self) -> str:
+        """The robot file's name; a record before schema 9 (without `robot`) is ARoS's."""
+        return str(self.get("robot") or "aros")
+
+    @property
     def label(self) -> str:
         return instance_label(self.instance)
 

@@ -326,7 +326,7 @@ def _build(number: int, records: list[RecordView], starts: str) -> CellGrid:
                 c.best = within_tie(c.shown_if_eligible, low)
 
     jobs = highest_jobs(records)
-    robots = tuple(sorted({str(r.get("robot") or "aros") for r in records})) or ("aros",)
+    robots = tuple(sorted({r.robot_name for r in records})) or ("aros",)
     return CellGrid(number, starts, solvers, list(columns.values()), cells, jobs, robots)
 
 

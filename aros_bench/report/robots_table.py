@@ -42,21 +42,17 @@ from .spec import Block, RecordTable, TableSpec
 if TYPE_CHECKING:
     import pandas as pd
 
-FIRST_ROBOT = "aros"  # ARoS's records are the reference the others are set beside
+FIRST_ROBOT = "aros"  # ARoS's records are the reference the others are set beside (RecordView.robot_name)
 CSV_COLUMNS = ("robot", "solver", "sgm_s", "rank", "solved", "pairs_run", "solved_common", "common")
 Kind = tuple[str, float | None, str]  # (part, Δ or None, grid)
 MOTION_METRICS = ("straightness", "speed_peak_tau", "speed_skew")
-
-
-def robot_of(record: RecordView) -> str:
-    return str(record.get("robot") or FIRST_ROBOT)
 
 
 def by_robot(records: list[RecordView]) -> dict[str, list[RecordView]]:
     """The records of each robot, ARoS's first, the others in name order."""
     groups: dict[str, list[RecordView]] = {}
     for record in records:
-        groups.setdefault(robot_of(record), []).append(record)
+        groups.setdefault(record.robot_name, []).append(record)
     return {name: groups[name] for name in sorted(groups, key=lambda name: (name != FIRST_ROBOT, name))}
 
 

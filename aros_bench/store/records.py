@@ -185,9 +185,7 @@ class Record:
     speed_peak_tau: float | None = None  # Pb: τ of the hand-speed peak (fraction of T)
     speed_skew: float | None = None  # Pb: skewness of the hand-speed profile over τ
     jerk_cost: float | None = None  # Pb: ∫ ‖d³H/dt³‖² dt of the hand path (mm²/s⁵, T = 1 s)
-    joint_excursion_rad: list[float] | None = (
-        None  # Pb: max − min of each joint over [0, 1] (rad; mm sliding)
-    )
+    joint_excursion_rad: list[float] | None = None  # Pb: max − min of each joint on [0, 1] (rad, mm)
     form: str = "trig"  # "trig" | "poly": the algebraic form the solver was handed (docs/global.md)
     bound_contradicted: bool | None = None  # true: dual_bound above a verified objective of the run
     bound_trace: list | None = None  # [[s, primal, dual], …] of a global solver's progress (thinned)
