@@ -5,7 +5,8 @@ configs/global-suite.toml):
 
 Per paper Pa, from `table --table global`'s model (report/global_table.py): the best verified
 objective, the best bound no verified point contradicts, the gap, and each global row's CPU
-seconds to its own gaps of 1e−2, 1e−3 and 1e−4. The targets:
+seconds until its bound was within 1e−2, 1e−3 and 1e−4 of the best verified objective. The
+targets:
 
 - every paper Pa proven within 1e−4 by some row;
 - time to 1e−4 ≤ 60 s per paper Pa (aim 30 s), the fastest row's;

@@ -11,6 +11,7 @@ Functions, so no solver generates derivatives of its own.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tempfile
 import time
@@ -144,6 +145,18 @@ class Callbacks:
         return self._patterns[key]
 
 
+@dataclass(frozen=True)
+class IncumbentBall:
+    """Bounds (lbx, ubx) that every point at least as good as the incumbent meets, and the
+    objective they were drawn at (the cut, slightly above the incumbent's objective): a solver may
+    search inside them, and its dual bound there bounds the whole problem once capped at the cut
+    (a point outside them has an objective above it)."""
+
+    lbx: np.ndarray
+    ubx: np.ndarray
+    cut: float
+
+
 @dataclass
 class CompiledNLP:
     name: str
@@ -164,6 +177,7 @@ class CompiledNLP:
     lam_x0: np.ndarray | None = None  # for solvers that take them; None: a cold start
     polynomial: PolyRows | None = field(default=None, repr=False)  # the rows as data (poly form only)
     incumbent: np.ndarray | None = None  # a verified feasible point known before the solve, if any
+    incumbent_ball: IncumbentBall | None = None  # bounds no better point leaves (poly form)
     _nl_files: dict[bytes, tuple[tempfile.TemporaryDirectory[str], float]] = field(
         default_factory=dict, repr=False
     )  # shared by copies that differ only in x0 (dataclasses.replace passes it on)
@@ -188,11 +202,18 @@ class CompiledNLP:
             self._write_reduced_nl(self.source, Path(path))
         return Path(path)
 
+    def narrowed_to_incumbent(self) -> CompiledNLP:
+        """This NLP inside its incumbent ball's bounds (itself without a ball)."""
+        if self.incumbent_ball is None:
+            return self
+        ball = self.incumbent_ball
+        return dataclasses.replace(self, lbx=ball.lbx.copy(), ubx=ball.ubx.copy())
+
     def nl_folder(self) -> tuple[Path, float]:
-        """(folder holding problem.nl/.row/.col for this x0, CPU s its writing cost): written once
-        per start and process and shared, so treat the folder as read-only. Forked workers inherit
-        what the parent wrote."""
-        key = self.x0.tobytes()
+        """(folder holding problem.nl/.row/.col for this x0 and these bounds, CPU s its writing
+        cost): written once per start, bounds and process and shared, so treat the folder as
+        read-only. Forked workers inherit what the parent wrote."""
+        key = self.x0.tobytes() + self.lbx.tobytes() + self.ubx.tobytes()
         if key not in self._nl_files:
             began = time.process_time()
             folder = tempfile.TemporaryDirectory(prefix="aros-nl-")

@@ -10,6 +10,7 @@ of its answer, so the judgement, the records and the tables work on θ as for ev
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -17,9 +18,9 @@ import numpy as np
 import pyomo.environ as pyo
 
 from ..errors import UserError
-from ..models.lifted import build_poly_model, lift_point
+from ..models.lifted import build_poly_model, cos_range, lift_point, sin_range
 from ..problem.instance import Instance
-from .compiled import CompiledNLP, compile_model
+from .compiled import CompiledNLP, IncumbentBall, compile_model
 from .polynomial import PolyRows, polynomial_rows
 
 
@@ -53,13 +54,38 @@ class PolyForm:
         onto its rows to 1e−11 (inside_rows): as IPOPT left it, it breaks its active rows by
         1e−8, and Gurobi at a feasibility tolerance of 1e−9 refuses it."""
         reference = self.instance.scene.reference
-        incumbent = None
+        incumbent, ball = None, None
         if reference is not None:
             lifted = self.lift(reference.theta_f_rad[[j - 1 for j in self.instance.free_joints]])
             incumbent = inside_rows(self.nlp, lifted)
+            ball = self.ball_at(self.nlp.f(incumbent))
         return dataclasses.replace(
-            self.nlp, x0=self.lift(free_rad), polynomial=self.rows, incumbent=incumbent
+            self.nlp, x0=self.lift(free_rad), polynomial=self.rows, incumbent=incumbent, incumbent_ball=ball
         )
+
+    def ball_at(self, objective: float) -> IncumbentBall:
+        """The bounds every posture with an objective at most `objective` (+ CUT_SLACK relative)
+        meets. The objective is Σ λk (θ0,k − θk)², so such a posture has, for each free joint j,
+        λj (θj − θ0,j)² ≤ cut − (the fixed joints' terms): each θj within √(that / λj) rad of θ0,j,
+        and its sine and cosine within their ranges over that narrower interval. The lifted
+        intermediates keep their bounds (a solver's propagation narrows them from these)."""
+        cut = objective + CUT_SLACK * max(1.0, abs(objective))
+        robot = self.instance.scene.robot
+        theta0, weights = robot.theta_home_rad, robot.objective_weights
+        fixed = sum(weights[j - 1] * (theta0[j - 1] - v) ** 2 for j, v in self.instance.fixed.items())
+        room = max(cut - fixed, 0.0)
+        lbx, ubx = self.nlp.lbx.copy(), self.nlp.ubx.copy()
+        where = {name: k for k, name in enumerate(self.nlp.var_names)}
+        for column, joint in zip(self.theta_columns, self.instance.free_joints, strict=True):
+            if weights[joint - 1] <= 0:
+                continue  # a joint the objective does not weigh is not held near θ0
+            radius = math.sqrt(room / weights[joint - 1])
+            low = max(lbx[column], theta0[joint - 1] - radius)
+            high = min(ubx[column], theta0[joint - 1] + radius)
+            lbx[column], ubx[column] = low, high
+            for name, bounds in ((f"sin_theta[{joint}]", sin_range), (f"cos_theta[{joint}]", cos_range)):
+                lbx[where[name]], ubx[where[name]] = bounds(low, high)
+        return IncumbentBall(lbx, ubx, cut)
 
     @property
     def rows(self) -> PolyRows:
@@ -69,6 +95,7 @@ class PolyForm:
         return self._rows
 
 
+CUT_SLACK = 1e-6  # relative: the ball's objective above the incumbent's, so the incumbent stays inside
 INSIDE = 1e-10  # how far the incumbent is moved inside each inequality row it touches (the row's units)
 
 

@@ -9,8 +9,11 @@ Per Pa instance (problem and scene contents):
 - the gap (best objective − best bound) / |best objective|; the instance is *proven* when the gap
   is at most PROVEN_GAP (1e−4);
 - for each global solver (a row that reports a dual bound), the time to a gap of 1e−2, 1e−3 and
-  1e−4 by its own progress (`bound_trace`: CPU seconds of the solve), start 0 and repeat 0; — when
-  it never got there, and the whole trace is left out when its final bound is contradicted.
+  1e−4 by its own progress (`bound_trace`: CPU seconds of the solve), start 0 and repeat 0: until
+  its dual bound was that close to the best verified objective (to its own best point where no
+  point is verified: a solver's own best point may be one our checks refuse, just below the
+  optimum, which would flatter its gap); — when it never got there, and the whole trace is left
+  out when its final bound is contradicted.
 """
 
 from __future__ import annotations
@@ -87,11 +90,12 @@ def _proofs(pa: list[RecordView], refuted: set[int]) -> dict[InstanceKey, Proof]
     return found
 
 
-def time_to_gap(trace: list | None, target: float) -> float | None:
-    """The first time (s) of a bound trace at which the solver's own gap is at most `target`."""
+def time_to_gap(trace: list | None, target: float, objective: float | None = None) -> float | None:
+    """The first time (s) of a bound trace at which the dual bound is within `target` of
+    `objective` (relative), or of the solver's own best point at that time without one."""
     for point in trace or []:
         t, primal, dual = (number_or_none(v) for v in point)
-        gap = relative_gap(primal, dual)
+        gap = relative_gap(primal if objective is None else objective, dual)
         if t is not None and gap is not None and gap <= target:
             return t
     return None
@@ -166,7 +170,7 @@ class GlobalTableSpec(RecordTable[GlobalModel]):
                 run = next((r for r in traced if _key(r) == key and r.solver == solver), None)
                 trace = None if run is None or id(run.raw) in refuted else run.get("bound_trace")
                 for target in GAP_TARGETS:
-                    row[_time_column(solver, target)] = time_to_gap(trace, target)
+                    row[_time_column(solver, target)] = time_to_gap(trace, target, proof.objective)
             rows.append(row)
         return GlobalModel(pd.DataFrame(rows), solvers)
 
@@ -184,8 +188,9 @@ class GlobalTableSpec(RecordTable[GlobalModel]):
             "Best objective - lowest objective at a point our own check found feasible; Best bound - "
             "highest dual bound that no verified point of the run contradicts; Gap - (objective − "
             f"bound) / |objective|; Proven - gap ≤ {PROVEN_GAP:g}; s to gap - each global solver's "
-            "own progress (start 0): CPU seconds of the solve until its own gap was at most each "
-            f"target; {EMPTY} never reached"
+            "own progress (start 0): CPU seconds of the solve until its dual bound was within each "
+            f"target of the best objective (of its own best point where none is verified); {EMPTY} "
+            "never reached"
         ]
 
     def blocks(self, model: GlobalModel) -> list[Block]:

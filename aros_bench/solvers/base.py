@@ -113,6 +113,49 @@ def relative_gap(primal: float | None, dual: float | None) -> float | None:
     return max(primal - dual, 0.0) / max(abs(primal), 1e-10)
 
 
+BALL = Option(
+    "ball",
+    default=False,
+    doc="with incumbent: search only the joint box of postures at least as good as the incumbent "
+    "(the objective's ball around θ0; docs/global.md)",
+)
+
+
+def searched(nlp: CompiledNLP, options: Mapping[str, Any]) -> CompiledNLP:
+    """The NLP a global row searches: inside the incumbent's ball with options incumbent and ball
+    (a valid narrowing: no posture outside it beats the incumbent), else the whole NLP."""
+    if options.get("incumbent") and options.get(BALL.key):
+        return nlp.narrowed_to_incumbent()
+    return nlp
+
+
+OWN_GAP_SHARE = 0.1  # with an incumbent, a global row's own gap stops it at this share of the gap
+
+
+def incumbent_stops(nlp: CompiledNLP, options: Mapping[str, Any], gap: float) -> tuple[float | None, float]:
+    """(the dual bound at which a global row stops, the relative gap of its own best point at which
+    it stops). With option incumbent the gap is the incumbent's: the row stops once its bound is
+    within `gap` of the incumbent's objective, or once its own gap is a tenth of `gap`. Its own best
+    point may lie just outside our rows' tolerance and below the incumbent (SCIP's on P1a at its
+    default feasibility tolerance: 4e−5 relative below, 1.5e−3 mm off its position), and its own
+    gap of `gap` then left the incumbent unproven; the tenth still ends a solve whose better point
+    is a real one. Without the incumbent: (None, gap)."""
+    if not options.get("incumbent") or nlp.incumbent is None:
+        return None, gap
+    objective = nlp.f(nlp.incumbent)
+    return objective - gap * abs(objective), gap * OWN_GAP_SHARE
+
+
+def whole_bound(nlp: CompiledNLP, dual_bound: float | None) -> float | None:
+    """A dual bound as a bound of the whole problem: capped at the incumbent ball's cut. Every
+    posture outside the ball has an objective above the cut, so the whole problem's minimum is at
+    least min(a bound inside the ball, the cut), whether the search was narrowed or not and even
+    were the incumbent not feasible."""
+    if dual_bound is None or nlp.incumbent_ball is None:
+        return dual_bound
+    return min(dual_bound, nlp.incumbent_ball.cut)
+
+
 # A solve's time limit is CPU seconds of the solve (its process's, all threads; a subprocess
 # solver's own), never wall time: a verdict must not depend on what else runs on the machine.
 # A plugin hands it to its solver's own CPU clock where the solver has one, else checks

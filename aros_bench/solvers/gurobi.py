@@ -20,6 +20,13 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
   within 1e−4 in 38 s of CPU and P2a, P3a, P4a in 88, 33 and 120 s; from the start P1a takes 113 s
   (three more runs stopped at gaps of 1.25–1.34e−4 at 120 s) and the others 31, 15 and 14 s.
   CUTOFF (status 6, no point below it found) is a failure with no point.
+- With the incumbent, the gap is the incumbent's (base.incumbent_stops): Gurobi stops once its
+  bound is within `gap` of the incumbent's objective (BestBdStop; status 15, USER_OBJ_LIMIT, is
+  converged), or once its own gap is a tenth of `gap` (MIPGap), as scip-global does.
+- `ball = true` (with incumbent) searches the incumbent's ball only: each joint's box narrowed to
+  the postures whose objective is at most the incumbent's (+1e−6 relative), as plugin
+  scip-global does, and the dual bound capped at that objective (base.whole_bound). Measured on
+  the paper Pa (docs/global.md): P1a proven within 1e−4 in 18 s of CPU against 105 s.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
 - **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi ("solve
@@ -39,6 +46,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .base import (
+    BALL,
     BoundTrace,
     Claim,
     CpuBudget,
@@ -47,8 +55,11 @@ from .base import (
     Solver,
     SolveResult,
     StatusMap,
+    incumbent_stops,
+    searched,
     solver_output_to,
     wall_backstop_s,
+    whole_bound,
 )
 from .describe import module_doc
 from .modules import importable
@@ -67,17 +78,20 @@ STATUS = StatusMap.table(
         (9, Claim.TIME_LIMIT, "TIME_LIMIT"),
         ((7, 8, 10, 16), Claim.ITERATION_LIMIT, "ITERATION_LIMIT, NODE_LIMIT, SOLUTION_LIMIT, WORK_LIMIT"),
         (6, Claim.FAILED, "CUTOFF: no point below the cutoff (option cutoff) found"),
+        (15, Claim.CONVERGED, "USER_OBJ_LIMIT: the bound reached BestBdStop, the incumbent within the gap"),
     ],
 )
+GAP = Option("gap", default=1e-4, native="MIPGap", doc="the relative gap to stop at (see the docstring)")
 OPTIONS = (
-    Option("gap", default=1e-4, native="MIPGap", doc="the relative gap Gurobi stops at"),
+    GAP,
     Option("feastol", default=1e-9, native="FeasibilityTol", doc="Gurobi's feasibility tolerance"),
     Option("threads", default=1, native="Threads", bounds=(1, 1024), doc="Gurobi's threads"),
     Option("node_limit", float, native="NodeLimit", unset="Gurobi's own (unlimited)", doc="nodes"),
     Option("incumbent", default=False, doc="start from the scene's verified reference posture (lifted)"),
     Option("cutoff", default=False, doc="with incumbent: its objective as Gurobi's Cutoff, not its start"),
+    BALL,
 )
-OURS = ("incumbent", "cutoff")  # keys this plugin acts on itself: not Gurobi parameters
+OURS = ("incumbent", "cutoff", BALL.key)  # keys this plugin acts on itself: not Gurobi parameters
 CUTOFF_SLACK = 1e-6  # relative: the cutoff lets Gurobi's own point at the incumbent's objective in
 PARAMETERS = {o.key: o.native for o in OPTIONS if o.native}
 SET_HERE = {"TimeLimit": "set from the run's time limit (--time-limit)"}
@@ -128,6 +142,7 @@ class Gurobi(Solver):
 
         if nlp.polynomial is None:
             raise Refused("gurobi takes the poly form of a Pa only")
+        nlp = searched(nlp, options)
         trace = BoundTrace()
         with solver_output_to(limits.log_path):
             try:
@@ -145,7 +160,7 @@ class Gurobi(Solver):
                         x.Start = _start(model, nlp, options)
                         budget = CpuBudget(float(limits.time_s))
                         model.optimize(_tracer(trace, budget))
-                        return _result(model, x, trace, budget)
+                        return _result(model, nlp, x, trace, budget)
             except gp.GurobiError as error:
                 if error.errno in LICENSE_ERRORS:
                     raise Refused(f"Gurobi's license: {error}") from None
@@ -154,9 +169,13 @@ class Gurobi(Solver):
 
 def _start(model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> np.ndarray:
     """Gurobi's start: the incumbent (option incumbent), or the run's start with the incumbent's
-    objective as the Cutoff (options incumbent and cutoff), or the run's start."""
+    objective as the Cutoff (options incumbent and cutoff), or the run's start. With the
+    incumbent, the gap is the incumbent's (BestBdStop; see the module docstring)."""
     if not options.get("incumbent") or nlp.incumbent is None:
         return nlp.x0
+    bound_stop, own_gap = incumbent_stops(nlp, options, float(options.get(GAP.key, GAP.default)))
+    model.setParam("BestBdStop", bound_stop)
+    model.setParam("MIPGap", own_gap)
     if options.get("cutoff"):
         objective = nlp.f(nlp.incumbent)
         model.setParam("Cutoff", objective + CUTOFF_SLACK * max(1.0, abs(objective)))
@@ -220,7 +239,7 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) and abs(value) < 1e100 else None
 
 
-def _result(model: Any, x: Any, trace: BoundTrace, budget: CpuBudget) -> SolveResult:
+def _result(model: Any, nlp: CompiledNLP, x: Any, trace: BoundTrace, budget: CpuBudget) -> SolveResult:
     status = int(model.Status)
     found = model.SolCount > 0
     primal = _finite(model.ObjVal) if found else None
@@ -232,7 +251,7 @@ def _result(model: Any, x: Any, trace: BoundTrace, budget: CpuBudget) -> SolveRe
         solver_status=str(status),
         iterations=int(model.NodeCount),
         primal_bound=primal,
-        dual_bound=_finite(model.ObjBound),
+        dual_bound=whole_bound(nlp, _finite(model.ObjBound)),
         gap=_finite(model.MIPGap) if found else None,
         bound_trace=trace.close(),
     )

@@ -9,7 +9,16 @@ branch-and-bound relaxes bilinear terms in boxes it knows. The harness lifts the
 
 - `incumbent = true` gives SCIP the scene's verified reference posture (the best of 16 IPOPT
   starts, problems/*.toml [reference]) as a first solution, lifted: SCIP then spends its time on
-  the bound. SCIP checks it against its own tolerances and may reject it.
+  the bound. SCIP checks it against its own tolerances and may reject it. The gap is then the
+  incumbent's (base.incumbent_stops): the event handler stops SCIP once its dual bound is within
+  `gap` of the incumbent's objective (claim converged), and SCIP's own limits/gap is a tenth of
+  `gap`.
+- `ball = true` (with incumbent) hands SCIP the poly form inside the incumbent's ball: each
+  joint's box narrowed to the postures whose objective is at most the incumbent's (+1e−6
+  relative), and the sines' and cosines' bounds with it (nlp/poly_form.py, ball_at). No better
+  posture lies outside, so SCIP's dual bound there, capped at that objective (base.whole_bound),
+  bounds the whole Pa. Measured on P1a (docs/global.md): a proof within 1e−4 in 49 s of CPU against
+  59 s on the whole box.
 - `bound_trace`: plugin `scip`'s event handler, which stops SCIP at its CPU limit in user + system
   time, also records (CPU seconds of the solve, primal, dual bound) at every new incumbent and
   every solved node, thinned (base.BoundTrace), so the report can say how long SCIP took to each
@@ -23,7 +32,17 @@ import time
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from .base import BoundTrace, Limits, Refused, SolveResult
+from .base import (
+    BALL,
+    BoundTrace,
+    Claim,
+    Limits,
+    Refused,
+    SolveResult,
+    incumbent_stops,
+    searched,
+    whole_bound,
+)
 from .describe import module_doc
 from .options import Option, OptionSpec
 from .scip import OPTIONS as SCIP_OPTIONS
@@ -37,7 +56,10 @@ INCUMBENT = Option(
     default=False,
     doc="start SCIP from the scene's verified reference posture (lifted), when it has one",
 )
-OURS = {INCUMBENT.key}  # keys this plugin acts on itself: not SCIP parameters
+OURS = {INCUMBENT.key, BALL.key}
+GAP = "gap"  # plugin scip's option: SCIP's limits/gap
+GAP_DEFAULT = next(option.default for option in SCIP_OPTIONS if option.key == GAP)
+GAP_PARAMETER = PARAMETERS[GAP]  # keys this plugin acts on itself: not SCIP parameters
 
 
 class ScipGlobal(Scip):
@@ -49,6 +71,7 @@ class ScipGlobal(Scip):
     options = OptionSpec.declare(
         *SCIP_OPTIONS,
         INCUMBENT,
+        BALL,
         probe=lambda key, value: None if key in OURS else probe(key, value),
         refused=SET_HERE,
         others="any SCIP parameter by its own name, e.g. `--option scip-global.limits/solutions=1`",
@@ -60,22 +83,33 @@ class ScipGlobal(Scip):
     def solve(self, nlp: CompiledNLP, options: dict[str, Any], limits: Limits) -> SolveResult:
         if nlp.polynomial is None:  # the trig model would be plugin `scip`'s (and a Pb, hours of it)
             raise Refused("scip-global takes the poly form of a Pa only")
-        return super().solve(nlp, options, limits)
+        return super().solve(searched(nlp, options), options, limits)
 
     def configure(self, model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> None:
         for key, value in options.items():
             if key not in OURS:
                 model.setParam(PARAMETERS.get(key, key), value)
-        if options.get(INCUMBENT.key) and nlp.incumbent is not None:
+        self._bound_stop, own_gap = incumbent_stops(nlp, options, float(options.get(GAP, GAP_DEFAULT)))
+        self._proved = False
+        if self._bound_stop is not None and nlp.incumbent is not None:
             _offer(model, nlp, nlp.incumbent)
+            model.setParam(GAP_PARAMETER, own_gap)
         self._trace = BoundTrace()
         watch(model, self._budget, self.on_event)
 
     def on_event(self, model: Any, spent_s: float) -> None:
-        self._trace.add(spent_s, finite_or_none(model.getPrimalbound()), finite_or_none(model.getDualbound()))
+        dual = finite_or_none(model.getDualbound())
+        self._trace.add(spent_s, finite_or_none(model.getPrimalbound()), dual)
+        if self._bound_stop is not None and dual is not None and dual >= self._bound_stop:
+            self._proved = True  # the incumbent is within the gap: see base.incumbent_stops
+            model.interruptSolve()
 
     def result(self, model: Any, nlp: CompiledNLP) -> SolveResult:
         result = super().result(model, nlp)
+        result.dual_bound = whole_bound(nlp, result.dual_bound)
+        if self._proved and not self._budget.ran_out:
+            result.claim = Claim.CONVERGED
+            result.message = "stopped by the plugin: its bound is within the gap of the incumbent's objective"
         self._trace.add(time.process_time() - self._budget.start, result.primal_bound, result.dual_bound)
         result.bound_trace = self._trace.close()
         return result

@@ -91,6 +91,50 @@ def test_the_orthonormality_rows_hold_at_random_postures_and_at_the_reference(pr
         assert isinstance(poly.rows.rows[k], Polynomial)  # quadratic, no trig
 
 
+def inside(x, lbx, ubx) -> bool:
+    return bool(np.all(x >= lbx - 1e-12) and np.all(x <= ubx + 1e-12))
+
+
+def test_the_incumbent_ball_holds_the_incumbent_and_every_posture_at_least_as_good(prepared):
+    """The narrowed box of option `ball` (ball_at) is a valid cut: postures around θ0 out to 1.5×
+    the ball's radius, every one that is at most the cut's objective lies inside its bounds (θ,
+    sines and cosines), and the incumbent does too. It is narrower than the joint limits."""
+    nlp = prepared.nlp_for("poly", prepared.nlp.x0)
+    ball, poly = nlp.incumbent_ball, prepared.poly
+    assert ball.cut == pytest.approx(nlp.f(nlp.incumbent), rel=2e-6) and ball.cut > nlp.f(nlp.incumbent)
+    assert inside(nlp.incumbent, ball.lbx, ball.ubx)
+    assert np.all(ball.lbx >= nlp.lbx) and np.all(ball.ubx <= nlp.ubx)
+    narrowed = (ball.ubx - ball.lbx)[poly.theta_columns] < (nlp.ubx - nlp.lbx)[poly.theta_columns] - 0.1
+    assert narrowed.sum() >= 3  # rad: the ball is a real cut on every paper Pa
+    robot, rng = prepared.instance.scene.robot, np.random.default_rng(26)
+    free = [j - 1 for j in prepared.instance.free_joints]
+    theta0 = robot.theta_home_rad[free]
+    radius = np.sqrt(ball.cut)
+    better = 0
+    for _ in range(400):
+        direction = rng.normal(size=len(free))
+        theta = theta0 + direction / np.linalg.norm(direction) * radius * rng.uniform(0.0, 1.5)
+        theta = np.clip(theta, robot.theta_min_rad[free], robot.theta_max_rad[free])
+        x = poly.lift(theta)
+        if nlp.f(x) <= ball.cut:
+            better += 1
+            assert inside(x, ball.lbx, ball.ubx), theta
+        if not inside(x, ball.lbx, ball.ubx):
+            assert nlp.f(x) > ball.cut
+    assert better >= 50  # the sample did test the claim
+
+
+def test_a_narrowed_nlp_writes_its_own_nl(prepared):
+    """The .nl cache is keyed by the bounds as well as the start: the narrowed NLP, sharing the
+    cache with the whole one, must not be handed the whole one's file."""
+    nlp = prepared.nlp_for("poly", prepared.nlp.x0)
+    narrowed = nlp.narrowed_to_incumbent()
+    whole_folder, _ = nlp.nl_folder()
+    narrowed_folder, _ = narrowed.nl_folder()
+    assert whole_folder != narrowed_folder
+    assert (whole_folder / "problem.nl").read_bytes() != (narrowed_folder / "problem.nl").read_bytes()
+
+
 def test_the_poly_form_without_orthonormality_rows_is_the_same_problem(prepared):
     """The flag leaves every other row and the objective as they were: only its rows go."""
     from aros_bench.models.lifted import build_poly_model

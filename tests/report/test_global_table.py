@@ -56,6 +56,28 @@ def test_time_to_gap_reads_the_solvers_own_progress():
     assert time_to_gap(trace, 1e-4) is None
 
 
+def test_time_to_gap_is_against_the_verified_objective_when_there_is_one():
+    below = [[5.0, 1.0249, 1.02485]]  # its own point 2e-4 under the verified optimum: own gap 4.9e-5
+    assert time_to_gap(below, 1e-4) == 5.0
+    assert time_to_gap(below, 1e-4, objective=1.025087) is None  # (1.025087 − 1.02485) / 1.025087 = 2.3e-4
+    assert time_to_gap(below, 1e-3, objective=1.025087) == 5.0
+
+
+def test_the_table_times_a_solver_against_the_best_verified_point():
+    under = pa(
+        "scip-global",
+        objective=1.0249,
+        status="infeasible_point",
+        max_violation=2.6e-5,  # mm: refused by our check
+        dual_bound=1.02485,
+        form="poly",
+        bound_trace=[[5.0, 1.0249, 1.02485]],
+    )
+    row = GLOBAL.build(views([LOCAL, under]), "first").frame.iloc[0]
+    assert row["objective"] == 1.025087 and row["scip-global_s_to_0.001"] == 5.0
+    assert pd.isna(row["scip-global_s_to_0.0001"])
+
+
 def test_the_table_leaves_out_the_trace_of_a_contradicted_bound():
     model = GLOBAL.build(views([LOCAL, GUROBI, WRONG]), "first")
     row = model.frame.iloc[0]

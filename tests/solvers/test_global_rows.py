@@ -55,12 +55,88 @@ def test_gurobi_with_cutoff_starts_from_the_run_and_cuts_off_above_the_incumbent
             self.params[key] = value
 
     nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
+    objective = nlp.f(nlp.incumbent)
+    stops = {"BestBdStop": pytest.approx(objective * (1 - 1e-4), rel=1e-15), "MIPGap": 1e-5}
     model = Model()
     assert _start(model, nlp, {"incumbent": True, "cutoff": True}) is nlp.x0
-    assert model.params == {"Cutoff": pytest.approx(nlp.f(nlp.incumbent) * (1 + CUTOFF_SLACK), rel=1e-15)}
+    assert model.params == {"Cutoff": pytest.approx(objective * (1 + CUTOFF_SLACK), rel=1e-15), **stops}
     model = Model()
-    assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == {}
+    assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == stops
+    model = Model()
     assert _start(model, nlp, {"cutoff": True}) is nlp.x0 and model.params == {}
+
+
+@pytest.mark.parametrize("name", GLOBAL_ROWS)
+def test_a_global_row_in_the_incumbents_ball_bounds_the_whole_pa(name, p1a_prepared, tmp_path):
+    """Option ball: the search is narrowed, and the bound recorded is one of the whole problem, no
+    higher than the incumbent's objective (P1a's best known point, verified)."""
+    installed(name)
+    options = {"incumbent": True, "ball": True}
+    record = solve_one(p1a_prepared, name, options, SHORT_S, "test", log_dir=tmp_path)
+    cut = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0).incumbent_ball.cut
+    assert record.status in ("optimal", "feasible", "time_limit", "infeasible_point"), record.message
+    assert record.dual_bound is not None and record.dual_bound <= cut
+    assert record.options["ball"] is True
+
+
+def test_scip_global_stops_once_its_bound_proves_the_incumbent(p1a_prepared):
+    """With the incumbent, its own gap is a tenth of the gap, and the event handler ends the solve
+    (claim converged) once the dual bound is within the gap of the incumbent's objective."""
+    installed("scip-global")
+    from aros_bench.solvers.base import CpuBudget
+    from aros_bench.solvers.scip_global import ScipGlobal
+
+    class Model:
+        def __init__(self):
+            self.params, self.dual, self.interrupted = {}, 0.0, False
+
+        def setParam(self, key, value):
+            self.params[key] = value
+
+        def createSol(self):
+            return object()
+
+        def getVars(self):
+            return []
+
+        def addSol(self, solution, free):
+            pass
+
+        def includeEventhdlr(self, handler, name, doc):
+            pass
+
+        def getPrimalbound(self):
+            return 1.03
+
+        def getDualbound(self):
+            return self.dual
+
+        def interruptSolve(self):
+            self.interrupted = True
+
+    nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
+    objective = nlp.f(nlp.incumbent)
+    plugin, model = ScipGlobal(), Model()
+    plugin._budget = CpuBudget(60.0)
+    plugin.configure(model, nlp, {"gap": 1e-4, "incumbent": True})
+    assert model.params == {"limits/gap": pytest.approx(1e-5)}
+    model.dual = objective * (1 - 2e-4)
+    plugin.on_event(model, 1.0)
+    assert not model.interrupted and not plugin._proved
+    model.dual = objective * (1 - 0.9e-4)
+    plugin.on_event(model, 2.0)
+    assert model.interrupted and plugin._proved
+
+
+def test_a_bound_is_capped_at_the_balls_cut():
+    from types import SimpleNamespace
+
+    from aros_bench.solvers.base import whole_bound
+
+    ball = SimpleNamespace(incumbent_ball=SimpleNamespace(cut=1.025))
+    assert whole_bound(ball, 1.03) == 1.025 and whole_bound(ball, 1.0) == 1.0
+    assert whole_bound(ball, None) is None
+    assert whole_bound(SimpleNamespace(incumbent_ball=None), 1.03) == 1.03
 
 
 def test_a_record_made_without_a_solve_counts_the_rows_of_the_form(p1a_prepared):
