@@ -129,23 +129,6 @@ def searched(nlp: CompiledNLP, options: Mapping[str, Any]) -> CompiledNLP:
     return nlp
 
 
-OWN_GAP_SHARE = 0.1  # with an incumbent, a global row's own gap stops it at this share of the gap
-
-
-def incumbent_stops(nlp: CompiledNLP, options: Mapping[str, Any], gap: float) -> tuple[float | None, float]:
-    """(the dual bound at which a global row stops, the relative gap of its own best point at which
-    it stops). With option incumbent the gap is the incumbent's: the row stops once its bound is
-    within `gap` of the incumbent's objective, or once its own gap is a tenth of `gap`. Its own best
-    point may lie just outside our rows' tolerance and below the incumbent (SCIP's on P1a at its
-    default feasibility tolerance: 4e−5 relative below, 1.5e−3 mm off its position), and its own
-    gap of `gap` then left the incumbent unproven; the tenth still ends a solve whose better point
-    is a real one. Without the incumbent: (None, gap)."""
-    if not options.get("incumbent") or nlp.incumbent is None:
-        return None, gap
-    objective = nlp.f(nlp.incumbent)
-    return objective - gap * abs(objective), gap * OWN_GAP_SHARE
-
-
 def whole_bound(nlp: CompiledNLP, dual_bound: float | None) -> float | None:
     """A dual bound as a bound of the whole problem: capped at the incumbent ball's cut. Every
     posture outside the ball has an objective above the cut, so the whole problem's minimum is at

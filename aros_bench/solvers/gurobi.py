@@ -20,13 +20,13 @@ it as a nonconvex MINLP to a proven gap, and reports its point, its best objecti
   within 1e−4 in 38 s of CPU and P2a, P3a, P4a in 88, 33 and 120 s; from the start P1a takes 113 s
   (three more runs stopped at gaps of 1.25–1.34e−4 at 120 s) and the others 31, 15 and 14 s.
   CUTOFF (status 6, no point below it found) is a failure with no point.
-- With the incumbent, the gap is the incumbent's (base.incumbent_stops): Gurobi stops once its
-  bound is within `gap` of the incumbent's objective (BestBdStop; status 15, USER_OBJ_LIMIT, is
-  converged), or once its own gap is a tenth of `gap` (MIPGap), as scip-global does.
+- Gurobi stops at its own gap (MIPGap), also with the incumbent: at FeasibilityTol 1e−9 its
+  points pass our check (every one of results/global and results/global-suite), so its own best
+  point is the incumbent or a real, better one. scip-global needs a stop of its own for that.
 - `ball = true` (with incumbent) searches the incumbent's ball only: each joint's box narrowed to
   the postures whose objective is at most the incumbent's (+1e−6 relative), as plugin
   scip-global does, and the dual bound capped at that objective (base.whole_bound). Measured on
-  the paper Pa (docs/global.md): P1a proven within 1e−4 in 18 s of CPU against 105 s.
+  the paper Pa (docs/global.md): P1a proven within 1e−4 in 47.9 s of CPU against 105.1 s.
 - `bound_trace`: a callback records (CPU seconds of the solve, best objective, best bound) in the
   MIP search, thinned (base.BoundTrace), and the state it ended in.
 - **The license.** gurobipy from PyPI carries a size-limited license for trying Gurobi ("solve
@@ -55,7 +55,6 @@ from .base import (
     Solver,
     SolveResult,
     StatusMap,
-    incumbent_stops,
     searched,
     solver_output_to,
     wall_backstop_s,
@@ -78,12 +77,10 @@ STATUS = StatusMap.table(
         (9, Claim.TIME_LIMIT, "TIME_LIMIT"),
         ((7, 8, 10, 16), Claim.ITERATION_LIMIT, "ITERATION_LIMIT, NODE_LIMIT, SOLUTION_LIMIT, WORK_LIMIT"),
         (6, Claim.FAILED, "CUTOFF: no point below the cutoff (option cutoff) found"),
-        (15, Claim.CONVERGED, "USER_OBJ_LIMIT: the bound reached BestBdStop, the incumbent within the gap"),
     ],
 )
-GAP = Option("gap", default=1e-4, native="MIPGap", doc="the relative gap to stop at (see the docstring)")
 OPTIONS = (
-    GAP,
+    Option("gap", default=1e-4, native="MIPGap", doc="the relative gap Gurobi stops at"),
     Option("feastol", default=1e-9, native="FeasibilityTol", doc="Gurobi's feasibility tolerance"),
     Option("threads", default=1, native="Threads", bounds=(1, 1024), doc="Gurobi's threads"),
     Option("node_limit", float, native="NodeLimit", unset="Gurobi's own (unlimited)", doc="nodes"),
@@ -169,13 +166,9 @@ class Gurobi(Solver):
 
 def _start(model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> np.ndarray:
     """Gurobi's start: the incumbent (option incumbent), or the run's start with the incumbent's
-    objective as the Cutoff (options incumbent and cutoff), or the run's start. With the
-    incumbent, the gap is the incumbent's (BestBdStop; see the module docstring)."""
+    objective as the Cutoff (options incumbent and cutoff), or the run's start."""
     if not options.get("incumbent") or nlp.incumbent is None:
         return nlp.x0
-    bound_stop, own_gap = incumbent_stops(nlp, options, float(options.get(GAP.key, GAP.default)))
-    model.setParam("BestBdStop", bound_stop)
-    model.setParam("MIPGap", own_gap)
     if options.get("cutoff"):
         objective = nlp.f(nlp.incumbent)
         model.setParam("Cutoff", objective + CUTOFF_SLACK * max(1.0, abs(objective)))

@@ -9,16 +9,21 @@ branch-and-bound relaxes bilinear terms in boxes it knows. The harness lifts the
 
 - `incumbent = true` gives SCIP the scene's verified reference posture (the best of 16 IPOPT
   starts, problems/*.toml [reference]) as a first solution, lifted: SCIP then spends its time on
-  the bound. SCIP checks it against its own tolerances and may reject it. The gap is then the
-  incumbent's (base.incumbent_stops): the event handler stops SCIP once its dual bound is within
-  `gap` of the incumbent's objective (claim converged), and SCIP's own limits/gap is a tenth of
-  `gap`.
+  the bound. SCIP checks it against its own tolerances and may reject it.
+- With the incumbent, the gap is the incumbent's (`incumbent_stop`): the event handler stops SCIP
+  (claim converged) once its dual bound is within `gap` of the incumbent's objective while its
+  own best point is no worse than the incumbent (+1e−6 relative), and SCIP's own limits/gap is a
+  tenth of `gap`. SCIP's own best point can lie just outside our rows' tolerance and below the
+  incumbent: on P1a in the ball, at SCIP's default feasibility tolerance, 1.0250467, 4e−5
+  relative below it and 1.5e−3 mm off its position row. Its own gap of `gap` to that point ended
+  the solve at a bound that left the verified 1.0250870 unproven (1.4e−4); the tenth still ends a
+  solve whose better point is a real one.
 - `ball = true` (with incumbent) hands SCIP the poly form inside the incumbent's ball: each
   joint's box narrowed to the postures whose objective is at most the incumbent's (+1e−6
   relative), and the sines' and cosines' bounds with it (nlp/poly_form.py, ball_at). No better
   posture lies outside, so SCIP's dual bound there, capped at that objective (base.whole_bound),
-  bounds the whole Pa. Measured on P1a (docs/global.md): a proof within 1e−4 in 49 s of CPU against
-  59 s on the whole box.
+  bounds the whole Pa. Measured on P1a (docs/global.md): a proof within 1e−4 in 45.9 s of CPU
+  against 85.3 s on the whole box.
 - `bound_trace`: plugin `scip`'s event handler, which stops SCIP at its CPU limit in user + system
   time, also records (CPU seconds of the solve, primal, dual bound) at every new incumbent and
   every solved node, thinned (base.BoundTrace), so the report can say how long SCIP took to each
@@ -29,6 +34,7 @@ branch-and-bound relaxes bilinear terms in boxes it knows. The harness lifts the
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -39,7 +45,6 @@ from .base import (
     Limits,
     Refused,
     SolveResult,
-    incumbent_stops,
     searched,
     whole_bound,
 )
@@ -56,10 +61,34 @@ INCUMBENT = Option(
     default=False,
     doc="start SCIP from the scene's verified reference posture (lifted), when it has one",
 )
-OURS = {INCUMBENT.key, BALL.key}
+OURS = {INCUMBENT.key, BALL.key}  # keys this plugin acts on itself: not SCIP parameters
 GAP = "gap"  # plugin scip's option: SCIP's limits/gap
 GAP_DEFAULT = next(option.default for option in SCIP_OPTIONS if option.key == GAP)
-GAP_PARAMETER = PARAMETERS[GAP]  # keys this plugin acts on itself: not SCIP parameters
+GAP_PARAMETER = PARAMETERS[GAP]
+OWN_GAP_SHARE = 0.1  # with the incumbent, SCIP's own gap stops it at this share of the gap
+NO_WORSE = 1e-6  # relative: SCIP's own best point counts as the incumbent's within this
+
+
+@dataclass(frozen=True)
+class IncumbentStop:
+    """Stop once the dual bound reaches `bound` while the primal bound is at most `primal`."""
+
+    bound: float
+    primal: float
+
+    def reached(self, primal: float | None, dual: float | None) -> bool:
+        return primal is not None and dual is not None and primal <= self.primal and dual >= self.bound
+
+
+def incumbent_stop(nlp: CompiledNLP, options: dict[str, Any]) -> tuple[IncumbentStop | None, float]:
+    """(where the event handler stops SCIP, SCIP's own limits/gap): with the incumbent, its gap
+    (module docstring); without it, no stop of ours and the gap as given."""
+    gap = float(options.get(GAP, GAP_DEFAULT))
+    if not options.get(INCUMBENT.key) or nlp.incumbent is None:
+        return None, gap
+    objective = nlp.f(nlp.incumbent)
+    stop = IncumbentStop(objective - gap * abs(objective), objective + NO_WORSE * max(1.0, abs(objective)))
+    return stop, gap * OWN_GAP_SHARE
 
 
 class ScipGlobal(Scip):
@@ -89,19 +118,19 @@ class ScipGlobal(Scip):
         for key, value in options.items():
             if key not in OURS:
                 model.setParam(PARAMETERS.get(key, key), value)
-        self._bound_stop, own_gap = incumbent_stops(nlp, options, float(options.get(GAP, GAP_DEFAULT)))
+        self._stop, own_gap = incumbent_stop(nlp, options)
         self._proved = False
-        if self._bound_stop is not None and nlp.incumbent is not None:
+        if self._stop is not None and nlp.incumbent is not None:
             _offer(model, nlp, nlp.incumbent)
             model.setParam(GAP_PARAMETER, own_gap)
         self._trace = BoundTrace()
         watch(model, self._budget, self.on_event)
 
     def on_event(self, model: Any, spent_s: float) -> None:
-        dual = finite_or_none(model.getDualbound())
-        self._trace.add(spent_s, finite_or_none(model.getPrimalbound()), dual)
-        if self._bound_stop is not None and dual is not None and dual >= self._bound_stop:
-            self._proved = True  # the incumbent is within the gap: see base.incumbent_stops
+        primal, dual = finite_or_none(model.getPrimalbound()), finite_or_none(model.getDualbound())
+        self._trace.add(spent_s, primal, dual)
+        if self._stop is not None and self._stop.reached(primal, dual):
+            self._proved = True  # the incumbent is within the gap: see the module docstring
             model.interruptSolve()
 
     def result(self, model: Any, nlp: CompiledNLP) -> SolveResult:

@@ -55,14 +55,11 @@ def test_gurobi_with_cutoff_starts_from_the_run_and_cuts_off_above_the_incumbent
             self.params[key] = value
 
     nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
-    objective = nlp.f(nlp.incumbent)
-    stops = {"BestBdStop": pytest.approx(objective * (1 - 1e-4), rel=1e-15), "MIPGap": 1e-5}
     model = Model()
     assert _start(model, nlp, {"incumbent": True, "cutoff": True}) is nlp.x0
-    assert model.params == {"Cutoff": pytest.approx(objective * (1 + CUTOFF_SLACK), rel=1e-15), **stops}
+    assert model.params == {"Cutoff": pytest.approx(nlp.f(nlp.incumbent) * (1 + CUTOFF_SLACK), rel=1e-15)}
     model = Model()
-    assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == stops
-    model = Model()
+    assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == {}
     assert _start(model, nlp, {"cutoff": True}) is nlp.x0 and model.params == {}
 
 
@@ -81,14 +78,15 @@ def test_a_global_row_in_the_incumbents_ball_bounds_the_whole_pa(name, p1a_prepa
 
 def test_scip_global_stops_once_its_bound_proves_the_incumbent(p1a_prepared):
     """With the incumbent, its own gap is a tenth of the gap, and the event handler ends the solve
-    (claim converged) once the dual bound is within the gap of the incumbent's objective."""
+    (claim converged) once the dual bound is within the gap of the incumbent's objective while
+    SCIP's own best point is no worse than the incumbent."""
     installed("scip-global")
     from aros_bench.solvers.base import CpuBudget
     from aros_bench.solvers.scip_global import ScipGlobal
 
     class Model:
         def __init__(self):
-            self.params, self.dual, self.interrupted = {}, 0.0, False
+            self.params, self.primal, self.dual, self.interrupted = {}, 1e20, 0.0, False
 
         def setParam(self, key, value):
             self.params[key] = value
@@ -106,7 +104,7 @@ def test_scip_global_stops_once_its_bound_proves_the_incumbent(p1a_prepared):
             pass
 
         def getPrimalbound(self):
-            return 1.03
+            return self.primal
 
         def getDualbound(self):
             return self.dual
@@ -120,12 +118,43 @@ def test_scip_global_stops_once_its_bound_proves_the_incumbent(p1a_prepared):
     plugin._budget = CpuBudget(60.0)
     plugin.configure(model, nlp, {"gap": 1e-4, "incumbent": True})
     assert model.params == {"limits/gap": pytest.approx(1e-5)}
-    model.dual = objective * (1 - 2e-4)
+    model.primal, model.dual = objective, objective * (1 - 2e-4)
     plugin.on_event(model, 1.0)
     assert not model.interrupted and not plugin._proved
-    model.dual = objective * (1 - 0.9e-4)
+    model.primal, model.dual = objective * (1 + 1e-5), objective * (1 - 0.9e-4)  # SCIP refused it
     plugin.on_event(model, 2.0)
+    assert not model.interrupted and not plugin._proved  # its own point is worse: its own gap decides
+    model.primal = objective * (1 - 4e-5)  # a point of its own just below the incumbent
+    plugin.on_event(model, 3.0)
     assert model.interrupted and plugin._proved
+
+
+@pytest.mark.parametrize("name", GLOBAL_ROWS)
+def test_the_solver_is_handed_the_balls_bounds(name, p1a_prepared, monkeypatch):
+    """Option ball changes what reaches the solver: Gurobi's model and SCIP's .nl are built from
+    the narrowed bounds (both read lbx/ubx of the NLP they are handed)."""
+    installed(name)
+    from aros_bench.solvers import gurobi, scip
+
+    handed = []
+    if name == "gurobi":
+        build = gurobi._build
+        monkeypatch.setattr(gurobi, "_build", lambda model, nlp: handed.append(nlp) or build(model, nlp))
+    else:
+        solve = scip.Scip.solve
+        monkeypatch.setattr(
+            scip.Scip, "solve", lambda self, nlp, *a: handed.append(nlp) or solve(self, nlp, *a)
+        )
+    nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
+    plugin = registry.get(name)
+    from aros_bench.solvers.base import Limits
+
+    for options in ({"incumbent": True}, {"incumbent": True, "ball": True}):
+        plugin.solve(nlp, {**options, "node_limit": 1}, Limits(time_s=5.0))
+    whole, narrowed = handed
+    assert np.array_equal(whole.lbx, nlp.lbx) and np.array_equal(whole.ubx, nlp.ubx)
+    ball = nlp.incumbent_ball
+    assert np.array_equal(narrowed.lbx, ball.lbx) and np.array_equal(narrowed.ubx, ball.ubx)
 
 
 def test_a_bound_is_capped_at_the_balls_cut():
