@@ -145,16 +145,27 @@ class Callbacks:
         return self._patterns[key]
 
 
+CUT_SLACK = 1e-6  # relative: the cut above the incumbent's objective, so the incumbent stays inside
+
+
+def cut_above(objective: float) -> float:
+    """The objective an incumbent ball is drawn at: `objective` plus CUT_SLACK relative."""
+    return objective + CUT_SLACK * max(1.0, abs(objective))
+
+
 @dataclass(frozen=True)
 class IncumbentBall:
     """Bounds (lbx, ubx) that every point at least as good as the incumbent meets, and the
-    objective they were drawn at (the cut, slightly above the incumbent's objective): a solver may
-    search inside them, and its dual bound there bounds the whole problem once capped at the cut
-    (a point outside them has an objective above it)."""
+    incumbent's objective: a solver may search inside them, and its dual bound there bounds the
+    whole problem once capped at the cut (a point outside them has an objective above it)."""
 
     lbx: np.ndarray
     ubx: np.ndarray
-    cut: float
+    objective: float  # the incumbent's
+
+    @property
+    def cut(self) -> float:
+        return cut_above(self.objective)
 
 
 @dataclass
@@ -177,7 +188,7 @@ class CompiledNLP:
     lam_x0: np.ndarray | None = None  # for solvers that take them; None: a cold start
     polynomial: PolyRows | None = field(default=None, repr=False)  # the rows as data (poly form only)
     incumbent: np.ndarray | None = None  # a verified feasible point known before the solve, if any
-    incumbent_ball: IncumbentBall | None = None  # bounds no better point leaves (poly form)
+    incumbent_ball: IncumbentBall | None = None  # bounds no better point leaves (set with incumbent)
     _nl_files: dict[bytes, tuple[tempfile.TemporaryDirectory[str], float]] = field(
         default_factory=dict, repr=False
     )  # shared by copies that differ only in x0 (dataclasses.replace passes it on)

@@ -20,7 +20,7 @@ import pyomo.environ as pyo
 from ..errors import UserError
 from ..models.lifted import build_poly_model, cos_range, lift_point, sin_range
 from ..problem.instance import Instance
-from .compiled import CompiledNLP, IncumbentBall, compile_model
+from .compiled import CompiledNLP, IncumbentBall, compile_model, cut_above
 from .polynomial import PolyRows, polynomial_rows
 
 
@@ -64,12 +64,13 @@ class PolyForm:
         )
 
     def ball_at(self, objective: float) -> IncumbentBall:
-        """The bounds every posture with an objective at most `objective` (+ CUT_SLACK relative)
-        meets. The objective is Σ λk (θ0,k − θk)², so such a posture has, for each free joint j,
-        λj (θj − θ0,j)² ≤ cut − (the fixed joints' terms): each θj within √(that / λj) rad of θ0,j,
-        and its sine and cosine within their ranges over that narrower interval. The lifted
-        intermediates keep their bounds (a solver's propagation narrows them from these)."""
-        cut = objective + CUT_SLACK * max(1.0, abs(objective))
+        """The bounds every posture with an objective at most the cut (`objective` + 1e−6 relative,
+        compiled.cut_above) meets. The objective is Σ λk (θ0,k − θk)², so such a posture has, for
+        each free joint j, λj (θj − θ0,j)² ≤ cut − (the fixed joints' terms): each θj within
+        √(that / λj) rad of θ0,j, and its sine and cosine within their ranges over that narrower
+        interval. The lifted intermediates keep their bounds (a solver's propagation narrows them
+        from these)."""
+        cut = cut_above(objective)
         robot = self.instance.scene.robot
         theta0, weights = robot.theta_home_rad, robot.objective_weights
         fixed = sum(weights[j - 1] * (theta0[j - 1] - v) ** 2 for j, v in self.instance.fixed.items())
@@ -85,7 +86,7 @@ class PolyForm:
             lbx[column], ubx[column] = low, high
             for name, bounds in ((f"sin_theta[{joint}]", sin_range), (f"cos_theta[{joint}]", cos_range)):
                 lbx[where[name]], ubx[where[name]] = bounds(low, high)
-        return IncumbentBall(lbx, ubx, cut)
+        return IncumbentBall(lbx, ubx, objective)
 
     @property
     def rows(self) -> PolyRows:
@@ -95,7 +96,6 @@ class PolyForm:
         return self._rows
 
 
-CUT_SLACK = 1e-6  # relative: the ball's objective above the incumbent's, so the incumbent stays inside
 INSIDE = 1e-10  # how far the incumbent is moved inside each inequality row it touches (the row's units)
 
 

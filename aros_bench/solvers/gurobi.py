@@ -89,7 +89,6 @@ OPTIONS = (
     BALL,
 )
 OURS = ("incumbent", "cutoff", BALL.key)  # keys this plugin acts on itself: not Gurobi parameters
-CUTOFF_SLACK = 1e-6  # relative: the cutoff lets Gurobi's own point at the incumbent's objective in
 PARAMETERS = {o.key: o.native for o in OPTIONS if o.native}
 SET_HERE = {"TimeLimit": "set from the run's time limit (--time-limit)"}
 LICENSE_ERRORS = (10009, 10010)  # "no license", "model too large for size-limited license"
@@ -166,12 +165,12 @@ class Gurobi(Solver):
 
 def _start(model: Any, nlp: CompiledNLP, options: dict[str, Any]) -> np.ndarray:
     """Gurobi's start: the incumbent (option incumbent), or the run's start with the incumbent's
-    objective as the Cutoff (options incumbent and cutoff), or the run's start."""
-    if not options.get("incumbent") or nlp.incumbent is None:
+    objective as the Cutoff (options incumbent and cutoff: the incumbent ball's cut, which lets
+    Gurobi's own point at the incumbent's objective in), or the run's start."""
+    if not options.get("incumbent") or nlp.incumbent is None or nlp.incumbent_ball is None:
         return nlp.x0
     if options.get("cutoff"):
-        objective = nlp.f(nlp.incumbent)
-        model.setParam("Cutoff", objective + CUTOFF_SLACK * max(1.0, abs(objective)))
+        model.setParam("Cutoff", nlp.incumbent_ball.cut)
         return nlp.x0
     return nlp.incumbent
 

@@ -66,7 +66,6 @@ GAP = "gap"  # plugin scip's option: SCIP's limits/gap
 GAP_DEFAULT = next(option.default for option in SCIP_OPTIONS if option.key == GAP)
 GAP_PARAMETER = PARAMETERS[GAP]
 OWN_GAP_SHARE = 0.1  # with the incumbent, SCIP's own gap stops it at this share of the gap
-NO_WORSE = 1e-6  # relative: SCIP's own best point counts as the incumbent's within this
 
 
 @dataclass(frozen=True)
@@ -84,11 +83,11 @@ def incumbent_stop(nlp: CompiledNLP, options: dict[str, Any]) -> tuple[Incumbent
     """(where the event handler stops SCIP, SCIP's own limits/gap): with the incumbent, its gap
     (module docstring); without it, no stop of ours and the gap as given."""
     gap = float(options.get(GAP, GAP_DEFAULT))
-    if not options.get(INCUMBENT.key) or nlp.incumbent is None:
+    ball = nlp.incumbent_ball
+    if not options.get(INCUMBENT.key) or nlp.incumbent is None or ball is None:
         return None, gap
-    objective = nlp.f(nlp.incumbent)
-    stop = IncumbentStop(objective - gap * abs(objective), objective + NO_WORSE * max(1.0, abs(objective)))
-    return stop, gap * OWN_GAP_SHARE
+    # its own best point counts as the incumbent's up to the ball's cut (+1e−6 relative)
+    return IncumbentStop(ball.objective - gap * abs(ball.objective), ball.cut), gap * OWN_GAP_SHARE
 
 
 class ScipGlobal(Scip):

@@ -45,7 +45,8 @@ def test_a_global_row_solves_the_poly_form_and_the_judge_sees_theta(name, p1a_pr
 
 
 def test_gurobi_with_cutoff_starts_from_the_run_and_cuts_off_above_the_incumbent(p1a_prepared):
-    from aros_bench.solvers.gurobi import CUTOFF_SLACK, _start
+    from aros_bench.nlp.compiled import CUT_SLACK
+    from aros_bench.solvers.gurobi import _start
 
     class Model:
         def __init__(self):
@@ -57,7 +58,7 @@ def test_gurobi_with_cutoff_starts_from_the_run_and_cuts_off_above_the_incumbent
     nlp = p1a_prepared.nlp_for("poly", p1a_prepared.nlp.x0)
     model = Model()
     assert _start(model, nlp, {"incumbent": True, "cutoff": True}) is nlp.x0
-    assert model.params == {"Cutoff": pytest.approx(nlp.f(nlp.incumbent) * (1 + CUTOFF_SLACK), rel=1e-15)}
+    assert model.params == {"Cutoff": pytest.approx(nlp.f(nlp.incumbent) * (1 + CUT_SLACK), rel=1e-15)}
     model = Model()
     assert _start(model, nlp, {"incumbent": True}) is nlp.incumbent and model.params == {}
     assert _start(model, nlp, {"cutoff": True}) is nlp.x0 and model.params == {}
