@@ -23,13 +23,14 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 import pyomo.environ as pyo
-from scipy import sparse
 
 from ..models.export import NL_OPTIONS
 from ..models.pyomo_model import deep_recursion
 from .presolve import RawRow, presolve
 
 if TYPE_CHECKING:
+    from scipy import sparse
+
     from .polynomial import PolyRows
 from .to_casadi import Translator
 
@@ -296,6 +297,10 @@ class CompiledNLP:
         return _structure(self.callbacks.functions["hess"].sparsity_out(0))
 
     def _matrix(self, key: str, values: np.ndarray) -> sparse.csc_matrix:
+        # scipy on first use: imported beside Pyomo, scipy costs ~0.9 s of CPU (Pyomo's hook on
+        # it imports scipy.stats), which a process whose solver takes no sparse matrix never pays
+        from scipy import sparse
+
         colind, row, shape = self.callbacks.pattern(key)
         return sparse.csc_matrix((values, row, colind), shape=shape)
 

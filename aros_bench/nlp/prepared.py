@@ -10,7 +10,6 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.stats import qmc
 
 from ..models.pyomo_model import ProblemModel, build_model
 from ..problem.instance import Instance
@@ -129,8 +128,9 @@ def start_points(prepared: Prepared, count: int) -> list[np.ndarray]:
     """Start 0 = the model's start; 1 … K−1 = scrambled Sobol (seed 0) over the free bounds. Drawn
     once per instance and process (a prefix of the sequence is the same however many are drawn),
     so that a worker forked after the parent drew them does not draw them again."""
-    if len(prepared._starts) < count:  # drawing is mostly Sobol's set-up: draw ahead
-        prepared._starts = _draw_starts(prepared, max(count, 2 * len(prepared._starts), STARTS_AHEAD))
+    if len(prepared._starts) < count:  # drawing is mostly Sobol's set-up: draw ahead (start 0 is x0)
+        ahead = 1 if count == 1 else max(count, 2 * len(prepared._starts), STARTS_AHEAD)
+        prepared._starts = _draw_starts(prepared, ahead)
     return [start.copy() for start in prepared._starts[:count]]
 
 
@@ -138,6 +138,8 @@ def _draw_starts(prepared: Prepared, count: int) -> list[np.ndarray]:
     nlp = prepared.nlp
     starts = [nlp.x0.copy()]
     if count > 1:
+        from scipy.stats import qmc  # on first use, as compiled.py imports scipy
+
         sampler = qmc.Sobol(d=nlp.n, scramble=True, seed=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # Sobol prefers powers of two; any prefix is deterministic

@@ -9,7 +9,10 @@ started with that variable set.
 
 from __future__ import annotations
 
+import ctypes
+import importlib.util
 import platform
+import sys
 from functools import cache
 from pathlib import Path
 
@@ -46,13 +49,30 @@ def native_kernel() -> str | None:
     """The kernel of the OpenBLAS that numpy and scipy load in this process, e.g. "SkylakeX"
     (None when the BLAS is not OpenBLAS)."""
     import numpy  # noqa: F401  (loads the BLAS that threadpoolctl then reads)
-    import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_info
+
+    _load_scipy_blas()
 
     names = sorted(
         {str(lib.get("architecture")) for lib in threadpool_info() if lib.get("internal_api") == "openblas"}
     )
     return "/".join(names) if names else None
+
+
+def _load_scipy_blas() -> None:
+    """Load the OpenBLAS scipy computes with, for threadpoolctl to read. From its wheel's
+    scipy.libs folder when scipy is not imported yet: beside Pyomo, `import scipy` costs about
+    0.9 s of CPU (Pyomo's import hook on scipy imports scipy.stats), which a record of a solver
+    that never uses scipy should not pay. Loading the file is what importing scipy.linalg does
+    to the BLAS; a scipy built against another BLAS is imported."""
+    spec = None if "scipy" in sys.modules else importlib.util.find_spec("scipy")
+    if spec is not None and spec.origin is not None:
+        bundled = sorted((Path(spec.origin).parent.parent / "scipy.libs").glob("libscipy_openblas*.so*"))
+        if bundled:
+            for library in bundled:
+                ctypes.CDLL(str(library))
+            return
+    import scipy.linalg  # noqa: F401
 
 
 def _cpu_flags() -> frozenset[str]:

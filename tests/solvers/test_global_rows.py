@@ -151,7 +151,7 @@ def test_the_solver_is_handed_the_balls_bounds(name, p1a_prepared, monkeypatch):
     from aros_bench.solvers.base import Limits
 
     for options in ({"incumbent": True}, {"incumbent": True, "ball": True}):
-        plugin.solve(nlp, {**options, "node_limit": 1}, Limits(time_s=5.0))
+        plugin.solve(nlp, {**options, "node_limit": 1}, Limits(time_s=1.0))  # what it is handed counts
     whole, narrowed = handed
     assert np.array_equal(whole.lbx, nlp.lbx) and np.array_equal(whole.ubx, nlp.ubx)
     ball = nlp.incumbent_ball
