@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.ma  # np.unique imports it on first use: loaded once here, not in each forked worker
 
 from ..models.certificate import CERTIFY_TOL, Certificate, certify
 from ..models.feasibility import FEAS_TOL, objective_value, row_violations, violation

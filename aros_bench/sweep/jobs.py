@@ -10,6 +10,7 @@ inherit the prepared instance from the parent, a Dask worker prepares it once
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -153,9 +154,23 @@ def share_preparation(job: Job) -> None:
 
 def warm(job: Job) -> None:
     """What every solve of a job would otherwise compute afresh in its short-lived worker — the
-    record's provenance, the start point — computed in the long-lived process that forks it."""
+    record's provenance, the start point, the solver's modules and version — computed in the
+    long-lived process that forks it."""
     provenance()
     job.start_free  # noqa: B018
+    load_solver(job.solver)
+
+
+@functools.cache
+def load_solver(name: str) -> None:
+    """The solver's modules and libraries loaded in this process, once, as its available() and
+    version() load them (and cache the version), so that the workers forked from it do not each
+    load them: scipy's beside Pyomo cost each scipy-slsqp worker 0.9 s of CPU, cyipopt's 1 s. A
+    failure is the worker's to meet and record."""
+    plugin = registry.get(name)
+    with contextlib.suppress(Exception):
+        if plugin.available()[0]:
+            plugin.version()
 
 
 def start_job(job: Job, context: SweepContext) -> Worker:

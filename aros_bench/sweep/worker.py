@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import faulthandler
+import gc
 import os
 import resource
 import select
@@ -108,9 +109,15 @@ class Worker:
         # Held while forking: a Ctrl-C inside the interpreter's at-fork hooks (logging's lock)
         # could only be printed as "Exception ignored"; held, it lands after the fork instead.
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        # Frozen, what the parent holds is out of the child's collections: they neither copy its
+        # pages (each object's header is written as a collection walks it) nor finalize its
+        # garbage. A Dask Client left unreferenced by the parent, finalized in a child, waited
+        # there ~10 s for an event loop that does not exist after a fork.
+        gc.freeze()
         try:
             pid = os.fork()
         except BaseException:
+            gc.unfreeze()
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             raise
         if pid == 0:  # the child: never returns, whatever fails before its work runs
@@ -120,6 +127,7 @@ class Worker:
                 _run_child(work, write_end, memory_cap, scratch, mask)
             finally:
                 os._exit(1)
+        gc.unfreeze()  # the parent collects its own garbage as before
         os.close(write_end)
         worker = cls(pid, read_end, limit_s, scratch)
         try:

@@ -17,6 +17,7 @@ from aros_bench.solvers import registry
 from aros_bench.solvers.base import Claim, SolveResult
 from aros_bench.store.reading import read_records
 from aros_bench.store.records import RECORD_KEYS
+from aros_bench.sweep import worker
 from aros_bench.sweep.config import load_config
 from aros_bench.sweep.runner import Sweep
 
@@ -109,7 +110,10 @@ solvers = ["ipopt", "uno-filtersqp"]
     assert len(records) == 4 and set(keys.values()) == {1}
 
 
-def test_crashing_and_hanging_solvers_are_contained(tmp_path, misbehaving):
+def test_crashing_and_hanging_solvers_are_contained(tmp_path, misbehaving, monkeypatch):
+    # the hung child is killed at 4 × its 1 s limit + the grace: 1 s of grace, not 10, for a child
+    # whose setup is a fork and whose checks never come (the test waited 14 s for nothing)
+    monkeypatch.setattr(worker, "KILL_GRACE_S", 1.0)
     config = load_config(
         write_config(
             tmp_path,
