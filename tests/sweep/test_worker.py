@@ -103,6 +103,71 @@ def test_a_worker_that_raises_reports_the_exception():
     assert outcome.payload == "" and not outcome.timed_out
 
 
+class Finalized:
+    """Garbage only a collection reclaims (a cycle); its finalizer says in which process it ran."""
+
+    def __init__(self, said: list[int]):
+        self.said, self.me = said, self
+
+    def __del__(self):
+        self.said.append(os.getpid())
+
+
+def test_a_worker_never_finalizes_what_its_parent_left_unreferenced():
+    """The parent's garbage is frozen across the fork: a child's collection neither finalizes it
+    (a Dask Client closing there waited ~10 s for an event loop a fork leaves behind) nor walks it;
+    the parent still collects it."""
+    import gc
+
+    from aros_bench.sweep.worker import in_child
+
+    said: list[int] = []
+    gc.disable()  # no collection before the fork may take the garbage
+    try:
+        Finalized(said)
+
+        def work() -> str:
+            gc.collect()
+            return ",".join(map(str, said)) or "none"
+
+        outcome = in_child(work, limit_s=10.0, memory_cap=4 << 30)
+    finally:
+        gc.enable()
+    assert outcome.payload == "none", outcome
+    gc.collect()
+    assert said == [os.getpid()]
+
+
+def test_the_parent_loads_each_solver_once_before_forking(monkeypatch):
+    from aros_bench.sweep import jobs
+
+    asked = []
+
+    class Counting(FakeSolver):
+        name = "test-counting"
+
+        def available(self):
+            asked.append("available")
+            return True, ""
+
+        def version(self):
+            asked.append("version")
+            return "1"
+
+        def solve(self, nlp, options, limits):
+            raise AssertionError("loading a solver solves nothing")
+
+    registry.register(Counting.name, Counting)
+    jobs.load_solver.cache_clear()
+    try:
+        for _ in range(3):
+            jobs.load_solver(Counting.name)
+    finally:
+        registry.unregister(Counting.name)
+        jobs.load_solver.cache_clear()
+    assert asked == ["available", "version"]
+
+
 def test_abandoning_a_worker_already_reaped_is_harmless():
     from aros_bench.sweep.worker import Worker
 
