@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup test lint docs results-pages reference clean cyipopt
+.PHONY: setup test unit-tests lint docs results-pages reference clean cyipopt
 
 setup:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,13 +12,19 @@ setup:
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 
-# The tests on two pytest-xdist workers, each test file on one worker (its module fixtures made
-# once); a test marked `serial` runs with no other beside it (tests/support/serial.py). Then
-# regress under this machine's OpenBLAS kernel and one other (a baseline one CPU alone passes fails).
-TEST_WORKERS ?= 2
-test: lint docs
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+# The tests on three pytest-xdist workers, each test file on one worker (its module fixtures made
+# once): one more than this machine's two cores, for the time tests spend waiting on processes and
+# clocks; a test marked `serial` runs with no other beside it (tests/support/serial.py). Lint and the
+# docs site run beside the tests (mypy takes one core for ~25 s in a fresh clone); each target's
+# output is printed as it ends. Then regress under this machine's OpenBLAS kernel and one other (a
+# baseline one CPU alone passes fails).
+TEST_WORKERS ?= 3
+test:
+	$(MAKE) --no-print-directory -j 3 --output-sync=target lint docs unit-tests
 	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
+
+unit-tests:
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 lint:
 	$(BIN)/ruff check .

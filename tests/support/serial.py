@@ -1,5 +1,5 @@
 """Tests marked `serial` run while no other test of the session runs, also under pytest-xdist
-(`make test` runs the tests on two workers).
+(`make test` runs the tests on three workers).
 
 A test that compares the kernel's RLIMIT_CPU with the CPU a process reports (wait4's rusage) needs
 the machine to itself: the kernel checks the limit against CPU sampled at each tick, rusage reports
