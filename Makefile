@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup test unit-tests lint docs results-pages reference clean cyipopt
+.PHONY: setup test regress lint docs results-pages reference clean cyipopt
 
 setup:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,19 +12,20 @@ setup:
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 
-# The tests on three pytest-xdist workers, each test file on one worker (its module fixtures made
-# once): one more than this machine's two cores, for the time tests spend waiting on processes and
-# clocks; a test marked `serial` runs with no other beside it (tests/support/serial.py). Lint and the
-# docs site run beside the tests (mypy takes one core for ~25 s in a fresh clone); each target's
-# output is printed as it ends. Then regress under this machine's OpenBLAS kernel and one other (a
-# baseline one CPU alone passes fails).
+# Lint, the docs site and regress side by side, each target's output printed as it ends: mypy takes
+# one core for ~25 s in a fresh clone, and regress's solves end far from their CPU limits, so their
+# results do not depend on the load. regress runs under this machine's OpenBLAS kernel and one other
+# (a baseline one CPU alone passes fails). Then the tests, alone, on three pytest-xdist workers
+# (one more than this machine's two cores, for the time tests wait on processes and clocks), each
+# test file on one worker (its module fixtures made once); a test marked `serial` runs with no
+# other beside it (tests/support/serial.py).
 TEST_WORKERS ?= 3
 test:
-	$(MAKE) --no-print-directory -j 3 --output-sync=target lint docs unit-tests
-	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
-
-unit-tests:
+	$(MAKE) --no-print-directory -j 3 --output-sync=target lint docs regress
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+
+regress:
+	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
 lint:
 	$(BIN)/ruff check .

@@ -33,12 +33,13 @@ def children_cpu_s() -> float:
 
 
 def one_sweep(tree: Path, config: Path, out: Path) -> dict[str, float]:
-    """One `bench` of `config` at -j 1 with `tree` first on PYTHONPATH: its CPU with its workers'
-    and the sum of its records' cpu_s (s)."""
+    """One `bench` of `config` at -j 1 run in `tree` (`python -m` puts the working folder first on
+    sys.path, so the package imported is the tree's): its CPU with its workers' and the sum of its
+    records' cpu_s (s)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     arguments = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "-j", "1"]
     before = children_cpu_s()
-    done = subprocess.run([*arguments, "--out", str(out)], capture_output=True, text=True, env=env, cwd=ROOT)
+    done = subprocess.run([*arguments, "--out", str(out)], capture_output=True, text=True, env=env, cwd=tree)
     total = children_cpu_s() - before
     if done.returncode not in (0, 1):
         raise SystemExit(f"{tree}: bench failed ({done.returncode}): {done.stderr[-600:]}")

@@ -194,7 +194,7 @@ def hs071_solved_and_verified(name: str, bench: Bench) -> None:
 # 7–9: through the harness -----------------------------------------------------------------------
 def record_has_status_options_and_version(name: str, bench: Bench) -> None:
     solver = usable(name)
-    ran, _, _ = logged_solve(name, bench)
+    ran = bench.solve(name, registry.solver_options(name, {}), SMALL_TIME_LIMIT_S, None)  # no log folder
 
     assert ran.status in bench.statuses, ran.status
     assert ran.status not in bench.not_run, (ran.status, ran.message)
@@ -203,8 +203,8 @@ def record_has_status_options_and_version(name: str, bench: Bench) -> None:
 
 
 def logged_solve(name: str, bench: Bench) -> tuple[Ran, str, str]:
-    """The plugin's solve at its defaults on the small problem, with a log folder, and what reached
-    the terminal meanwhile: once a bench, for checks 7–9 read the same solve (SCIP's takes seconds)."""
+    """The plugin's solve with a log folder, and what reached the terminal meanwhile (once a bench:
+    checks 8 and 9 read the same solve)."""
     if name not in bench.logged:
         options = registry.solver_options(name, {})
         bench.warm()  # whatever came before the solve is not the solver's

@@ -164,9 +164,9 @@ def warm(job: Job) -> None:
 @functools.cache
 def load_solver(name: str) -> None:
     """The solver's modules and libraries loaded in this process, once, as its available() and
-    version() load them (and cache the version), so that the workers forked from it do not each
-    load them: scipy's beside Pyomo cost each scipy-slsqp worker 0.9 s of CPU, cyipopt's 1 s. A
-    failure is the worker's to meet and record."""
+    version() load them, so that the workers forked from it do not each load them again: scipy's
+    beside Pyomo cost each scipy-slsqp worker 0.9 s of CPU, cyipopt's 1 s. A failure is the
+    worker's to meet and record."""
     plugin = registry.get(name)
     with contextlib.suppress(Exception):
         if plugin.available()[0]:

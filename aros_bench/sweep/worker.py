@@ -35,6 +35,7 @@ from typing import Any
 from ..solvers.base import WALL_MULTIPLE, WORKER_ENV, wall_backstop_s
 
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}  # what a sweep stops on
+_FORKING = threading.Lock()
 KILL_GRACE_S = 10.0  # beyond the backstop: the child's setup before its solve, our checks after it
 MIN_WORKER_MEMORY = 4 << 30  # bytes
 READ_CHUNK = 65536
@@ -109,25 +110,33 @@ class Worker:
         # Held while forking: a Ctrl-C inside the interpreter's at-fork hooks (logging's lock)
         # could only be printed as "Exception ignored"; held, it lands after the fork instead.
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
-        # Frozen, what the parent holds is out of the child's collections: they neither copy its
-        # pages (each object's header is written as a collection walks it) nor finalize its
-        # garbage. A Dask Client left unreferenced by the parent, finalized in a child, waited
-        # there ~10 s for an event loop that does not exist after a fork.
-        gc.freeze()
-        try:
-            pid = os.fork()
-        except BaseException:
-            gc.unfreeze()
-            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-            raise
-        if pid == 0:  # the child: never returns, whatever fails before its work runs
+        # No collection across the fork, and the child freezes what it inherits first: its
+        # collections then neither copy the parent's pages (a collection writes each object's
+        # header as it walks it) nor finalize the parent's garbage (a Dask Client left
+        # unreferenced, finalized in a child, waited there ~10 s for an event loop that a fork
+        # does not copy). The parent's own collections are left as they were; one fork at a time
+        # (a Dask worker forks from its threads), so that none sees another's gc.disable().
+        with _FORKING:
+            collecting = gc.isenabled()
+            gc.disable()
             try:
-                os.close(read_end)
-                _die_with(parent)
-                _run_child(work, write_end, memory_cap, scratch, mask)
-            finally:
-                os._exit(1)
-        gc.unfreeze()  # the parent collects its own garbage as before
+                pid = os.fork()
+            except BaseException:
+                if collecting:
+                    gc.enable()
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+                raise
+            if pid == 0:  # the child: never returns, whatever fails before its work runs
+                try:
+                    gc.freeze()
+                    gc.enable()
+                    os.close(read_end)
+                    _die_with(parent)
+                    _run_child(work, write_end, memory_cap, scratch, mask)
+                finally:
+                    os._exit(1)
+            if collecting:
+                gc.enable()
         os.close(write_end)
         worker = cls(pid, read_end, limit_s, scratch)
         try:

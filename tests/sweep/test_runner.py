@@ -111,9 +111,9 @@ solvers = ["ipopt", "uno-filtersqp"]
 
 
 def test_crashing_and_hanging_solvers_are_contained(tmp_path, misbehaving, monkeypatch):
-    # the hung child is killed at 4 × its 1 s limit + the grace: 1 s of grace, not 10, for a child
+    # the hung child is killed at 4 × its 1 s limit + the grace: 2 s of grace, not 10, for a child
     # whose setup is a fork and whose checks never come (the test waited 14 s for nothing)
-    monkeypatch.setattr(worker, "KILL_GRACE_S", 1.0)
+    monkeypatch.setattr(worker, "KILL_GRACE_S", 2.0)
     config = load_config(
         write_config(
             tmp_path,

@@ -138,34 +138,40 @@ def test_a_worker_never_finalizes_what_its_parent_left_unreferenced():
     assert said == [os.getpid()]
 
 
-def test_the_parent_loads_each_solver_once_before_forking(monkeypatch):
+def test_a_sweeps_parent_loads_each_solver_once_before_forking(tmp_path):
+    """available() and version() (where a plugin loads its modules) run in the sweep's own process,
+    once per solver however many jobs it has, so that its forked workers inherit what they load."""
+    from aros_bench.solvers.base import Claim, SolveResult
     from aros_bench.sweep import jobs
 
-    asked = []
+    parent = os.getpid()
+    asked: list[tuple[str, int]] = []  # a worker's appends stay in the worker
 
     class Counting(FakeSolver):
         name = "test-counting"
 
         def available(self):
-            asked.append("available")
+            asked.append(("available", os.getpid()))
             return True, ""
 
         def version(self):
-            asked.append("version")
+            asked.append(("version", os.getpid()))
             return "1"
 
         def solve(self, nlp, options, limits):
-            raise AssertionError("loading a solver solves nothing")
+            return SolveResult(x=None, claim=Claim.FAILED, solver_status="nothing to find")
 
+    config = tmp_path / "c.toml"
+    config.write_text('problems = ["P1a", "P2a"]\nsolvers = ["test-counting"]\n')
     registry.register(Counting.name, Counting)
     jobs.load_solver.cache_clear()
     try:
-        for _ in range(3):
-            jobs.load_solver(Counting.name)
+        Sweep(load_config(config), tmp_path / "run", jobs=1, repeats=None, resume=False).execute()
     finally:
         registry.unregister(Counting.name)
         jobs.load_solver.cache_clear()
-    assert asked == ["available", "version"]
+    assert len(read_records(tmp_path / "run")) == 2
+    assert asked.count(("available", parent)) == 1 and asked.count(("version", parent)) == 1, asked
 
 
 def test_abandoning_a_worker_already_reaped_is_harmless():
