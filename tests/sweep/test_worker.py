@@ -114,9 +114,9 @@ class Finalized:
 
 
 def test_a_worker_never_finalizes_what_its_parent_left_unreferenced():
-    """The parent's garbage is frozen across the fork: a child's collection neither finalizes it
-    (a Dask Client closing there waited ~10 s for an event loop a fork leaves behind) nor walks it;
-    the parent still collects it."""
+    """A worker freezes what it inherits before it collects anything, so its collection does not
+    finalize the parent's garbage (a Dask Client closing there waited ~10 s for an event loop a
+    fork leaves behind); the parent still collects it."""
     import gc
 
     from aros_bench.sweep.worker import in_child
