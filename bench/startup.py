@@ -15,12 +15,10 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-from trees import checkout  # bench/trees.py (this script's folder is on sys.path)
+from trees import checkout, python_cpu_s  # bench/trees.py (this script's folder is on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_BASELINE = "2ce1d2f"  # main when issue 24 measured the start-up
@@ -35,22 +33,6 @@ COMMANDS: list[tuple[str, list[str], float | None]] = [
 BARE = ["-c", "pass"]
 
 
-def cpu_s(arguments: list[str], tree: Path | None) -> float:
-    """User + system CPU of one `python ARGS` process (its children included), output discarded."""
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    if tree is not None:
-        env["PYTHONPATH"] = str(tree)
-    process = subprocess.Popen(
-        [sys.executable, *arguments], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, cwd=tree
-    )
-    _, status, usage = os.wait4(process.pid, 0)
-    process.returncode = os.waitstatus_to_exitcode(status)
-    error = process.stderr.read().decode() if process.stderr else ""
-    if process.returncode != 0:
-        raise SystemExit(f"python {' '.join(arguments)} failed ({process.returncode}): {error[-400:]}")
-    return usage.ru_utime + usage.ru_stime
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default=DEFAULT_BASELINE, help="the old tree's git revision")
@@ -62,10 +44,10 @@ def main() -> None:
         old_tree = checkout(args.baseline, Path(folder))
         times: dict[str, list[float]] = {}
         for _ in range(args.repeats):  # interleaved, so that a change of load hits old and new alike
-            times.setdefault("bare", []).append(cpu_s(BARE, None))
+            times.setdefault("bare", []).append(python_cpu_s(BARE, None))
             for label, arguments, _target in COMMANDS:
-                times.setdefault(f"old {label}", []).append(cpu_s(arguments, old_tree))
-                times.setdefault(f"new {label}", []).append(cpu_s(arguments, ROOT))
+                times.setdefault(f"old {label}", []).append(python_cpu_s(arguments, old_tree))
+                times.setdefault(f"new {label}", []).append(python_cpu_s(arguments, ROOT))
     bare = statistics.median(times["bare"])
     print(f"\n  {'CPU s':26} {'old':>7} {'new':>7} {'new/old':>7} {'new/bare':>8} {'target':>7}")
     print(f"  {'python -c pass':26} {'':>7} {bare:7.3f}")

@@ -15,34 +15,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import resource
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-from trees import ROOT, checkout  # bench/trees.py (this script's folder is on sys.path)
+from trees import ROOT, checkout, python_cpu_s  # bench/trees.py (this script's folder is on sys.path)
 
 DEFAULT_BASELINE = "1443589"  # main before the workers stopped paying for the parent's imports
 
 
-def children_cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def one_sweep(tree: Path, config: Path, out: Path) -> dict[str, float]:
-    """One `bench` of `config` at -j 1 run in `tree` (`python -m` puts the working folder first on
-    sys.path, so the package imported is the tree's): its CPU with its workers' and the sum of its
+    """One `bench` of `config` at -j 1 run in `tree`: its CPU with its workers' and the sum of its
     records' cpu_s (s)."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    arguments = [sys.executable, "-m", "aros_bench", "bench", "--config", str(config), "-j", "1"]
-    before = children_cpu_s()
-    done = subprocess.run([*arguments, "--out", str(out)], capture_output=True, text=True, env=env, cwd=tree)
-    total = children_cpu_s() - before
-    if done.returncode not in (0, 1):
-        raise SystemExit(f"{tree}: bench failed ({done.returncode}): {done.stderr[-600:]}")
+    arguments = ["-m", "aros_bench", "bench", "--config", str(config), "-j", "1", "--out", str(out)]
+    total = python_cpu_s(arguments, tree)
     records = [json.loads(line) for line in (out / "records.jsonl").read_text().splitlines()]
     solving = sum(float(r["cpu_s"] or 0.0) for r in records)
     return {"total": total, "solving": solving, "rest": total - solving, "solves": len(records)}
