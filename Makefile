@@ -27,10 +27,14 @@ test:
 regress:
 	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
+# mypy's incremental cache is kept outside the checkout, as the engine cache is, so that a fresh
+# clone re-checks only what differs from the last check here (with no cache mypy takes ~26 s of
+# one core, with it ~0.5 s); mypy validates every entry against the source's hash.
+MYPY_CACHE ?= $${XDG_CACHE_HOME:-$$HOME/.cache}/aros-bench-mypy
 lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy
+	$(BIN)/mypy --cache-dir "$(MYPY_CACHE)"
 
 # The docs as a site (mkdocs.yml), strict: a broken link or anchor fails (not with --quiet, under
 # which mkdocs 1.6 counts no warnings). Into .cache/ (git-ignored).
