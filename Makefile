@@ -13,7 +13,7 @@ setup:
 	$(BIN)/aros-bench cache warm
 
 # Lint, the docs site and regress side by side, each target's output printed as it ends: mypy takes
-# one core for ~25 s in a fresh clone, and regress's solves end far from their CPU limits, so their
+# one core for ~25 s with no cache (see lint), and regress's solves end far from their CPU limits, so their
 # results do not depend on the load. regress runs under this machine's OpenBLAS kernel and one other
 # (a baseline one CPU alone passes fails). Then the tests, alone, on three pytest-xdist workers
 # (one more than this machine's two cores, for the time tests wait on processes and clocks), each
@@ -27,14 +27,16 @@ test:
 regress:
 	$(BIN)/aros-bench regress --kernels native,other -j 2 --out .cache/regress/$$(date -u +%Y%m%dT%H%M%SZ)
 
-# mypy's incremental cache is kept outside the checkout, as the engine cache is, so that a fresh
-# clone re-checks only what differs from the last check here (with no cache mypy takes ~26 s of
-# one core, with it ~0.5 s); mypy validates every entry against the source's hash.
-MYPY_CACHE ?= $${XDG_CACHE_HOME:-$$HOME/.cache}/aros-bench-mypy
+# mypy's incremental cache is kept outside the checkout, in the user's cache folder, so that a
+# fresh clone re-checks only what differs from the last check here (with no cache mypy takes ~26 s
+# of one core, with it ~0.5 s); mypy validates every entry against the source's hash. One mypy at a
+# time uses it (flock): checkouts here may run `make test` at once. `MYPY_CACHE=.mypy_cache` keeps
+# it in the checkout; `rm -rf ~/.cache/aros-bench-mypy` drops it.
+MYPY_CACHE ?= $${XDG_CACHE_HOME:-$${HOME:-.}/.cache}/aros-bench-mypy
 lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy --cache-dir "$(MYPY_CACHE)"
+	mkdir -p "$(MYPY_CACHE)" && flock "$(MYPY_CACHE)/.lock" $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"
 
 # The docs as a site (mkdocs.yml), strict: a broken link or anchor fails (not with --quiet, under
 # which mkdocs 1.6 counts no warnings). Into .cache/ (git-ignored).

@@ -3,9 +3,10 @@ a figure that is not a ratio (a suite's or a sweep's wall time).
 
     .venv/bin/python bench/machine_speed.py [--repeats 3]
 
-On the shared 2-core machine these docs were measured on, the same loop's CPU moved by a factor of
-2.5 within one hour, each time alone (docs/speed.md): two figures taken at different speeds are not
-comparable, while a ratio measured side by side in one run is.
+On the shared 2-core machine these docs were measured on, the same additions run at a module's top
+level (a slower loop than this one's, docs/speed.md) moved by a factor of 2.5 within one hour, each
+time alone: two figures taken at different speeds are not comparable, while a ratio measured side
+by side in one run is.
 """
 
 from __future__ import annotations

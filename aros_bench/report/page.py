@@ -240,7 +240,7 @@ def write_report(
     written: list[Path] = []
     records = paper_records(everything)  # Tables 1–2: fixed grids, unperturbed
 
-    md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, records), ""]
+    md = [f"# aros-bench report — {run_dir.name}", "", *_run_summary(run_dir, views(everything)), ""]
     md += ["## Tables 1–2", "", render(records, fmt="markdown").rstrip(), ""]
     if any(r.get("form") == "poly" for r in records):  # a run of the global rows (docs/global.md)
         md += ["## Global optima of Pa", "", render(records, table="global").rstrip(), ""]

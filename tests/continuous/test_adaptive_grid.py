@@ -153,6 +153,7 @@ def test_plot_and_report_show_an_adaptive_record(tmp_path):
     page = (out / "report.md").read_text()
     assert "## Table 3: Pb in continuous time" in page and "adaptive from Δ=0.1" in page
     assert "No Pb records." in page  # Tables 1–2 take fixed grids only; this run has none
+    assert f"`{out}` — 1 records" in page  # the run's summary counts every record, not Tables 1–2's
     assert_one_line_exit_2(aros("table", out, "--table", "3", "--starts", "best"), "start 0 only")
     assert "report-figures/P1b_dt0.1_adaptive_uno-filtersqp_margins.png" in page
     # verify recomputes the working set's rows and the certificate from the record alone
