@@ -12,13 +12,13 @@ setup:
 	scripts/build_cyipopt.sh $(VENV)
 	$(BIN)/aros-bench cache warm
 
-# Lint, the docs site and regress side by side, each target's output printed as it ends: mypy takes
-# one core for ~25 s with no cache (see lint), and regress's solves end far from their CPU limits, so their
-# results do not depend on the load. regress runs under this machine's OpenBLAS kernel and one other
-# (a baseline one CPU alone passes fails). Then the tests, alone, on three pytest-xdist workers
-# (one more than this machine's two cores, for the time tests wait on processes and clocks), each
-# test file on one worker (its module fixtures made once); a test marked `serial` runs with no
-# other beside it (tests/support/serial.py).
+# Lint, the docs site and regress side by side, each target's output printed as it ends: mypy
+# takes one core for ~25 s with no cache (see lint), and regress's solves end far from their CPU
+# limits, so their results do not depend on the load. regress runs under this machine's OpenBLAS
+# kernel and one other (a baseline one CPU alone passes fails). Then the tests, alone, on three
+# pytest-xdist workers (one more than this machine's two cores, for the time tests wait on
+# processes and clocks), each test file on one worker (its module fixtures made once); a test
+# marked `serial` runs with no other beside it (tests/support/serial.py).
 TEST_WORKERS ?= 3
 test:
 	$(MAKE) --no-print-directory -j 3 --output-sync=target lint docs regress
@@ -29,14 +29,16 @@ regress:
 
 # mypy's incremental cache is kept outside the checkout, in the user's cache folder, so that a
 # fresh clone re-checks only what differs from the last check here (with no cache mypy takes ~26 s
-# of one core, with it ~0.5 s); mypy validates every entry against the source's hash. One mypy at a
-# time uses it (flock): checkouts here may run `make test` at once. `MYPY_CACHE=.mypy_cache` keeps
-# it in the checkout; `rm -rf ~/.cache/aros-bench-mypy` drops it.
+# of one core, with it ~0.5 s); mypy validates every entry against the source's hash. One mypy at
+# a time uses it (flock, where there is one): checkouts here may run `make test` at once.
+# `MYPY_CACHE=.mypy_cache` keeps it in the checkout; `rm -rf ~/.cache/aros-bench-mypy` drops it.
 MYPY_CACHE ?= $${XDG_CACHE_HOME:-$${HOME:-.}/.cache}/aros-bench-mypy
 lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	mkdir -p "$(MYPY_CACHE)" && flock "$(MYPY_CACHE)/.lock" $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"
+	mkdir -p "$(MYPY_CACHE)"
+	if command -v flock >/dev/null; then flock "$(MYPY_CACHE)/.lock" $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"; \
+	else $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"; fi
 
 # The docs as a site (mkdocs.yml), strict: a broken link or anchor fails (not with --quiet, under
 # which mkdocs 1.6 counts no warnings). Into .cache/ (git-ignored).
