@@ -33,12 +33,12 @@ regress:
 # a time uses it (flock, where there is one): checkouts here may run `make test` at once.
 # `MYPY_CACHE=.mypy_cache` keeps it in the checkout; `rm -rf ~/.cache/aros-bench-mypy` drops it.
 MYPY_CACHE ?= $${XDG_CACHE_HOME:-$${HOME:-.}/.cache}/aros-bench-mypy
+MYPY := $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"
 lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	mkdir -p "$(MYPY_CACHE)"
-	if command -v flock >/dev/null; then flock "$(MYPY_CACHE)/.lock" $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"; \
-	else $(BIN)/mypy --cache-dir "$(MYPY_CACHE)"; fi
+	if command -v flock >/dev/null; then flock "$(MYPY_CACHE)/.lock" $(MYPY); else $(MYPY); fi
 
 # The docs as a site (mkdocs.yml), strict: a broken link or anchor fails (not with --quiet, under
 # which mkdocs 1.6 counts no warnings). Into .cache/ (git-ignored).

@@ -119,24 +119,24 @@ class Worker:
         with _FORKING:
             collecting = gc.isenabled()
             gc.disable()
-            try:
-                pid = os.fork()
-            except BaseException:
+            try:  # its `finally` is the parent's alone: the child leaves by os._exit, unwinding nothing
+                try:
+                    pid = os.fork()
+                except BaseException:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+                    raise
+                if pid == 0:  # the child: never returns, whatever fails before its work runs
+                    try:
+                        gc.freeze()
+                        gc.enable()
+                        os.close(read_end)
+                        _die_with(parent)
+                        _run_child(work, write_end, memory_cap, scratch, mask)
+                    finally:
+                        os._exit(1)
+            finally:
                 if collecting:
                     gc.enable()
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-                raise
-            if pid == 0:  # the child: never returns, whatever fails before its work runs
-                try:
-                    gc.freeze()
-                    gc.enable()
-                    os.close(read_end)
-                    _die_with(parent)
-                    _run_child(work, write_end, memory_cap, scratch, mask)
-                finally:
-                    os._exit(1)
-            if collecting:
-                gc.enable()
         os.close(write_end)
         worker = cls(pid, read_end, limit_s, scratch)
         try:
